@@ -1,0 +1,3 @@
+"""Robot descriptions as data and the model files generated from them (Menagerie style)."""
+
+__all__: list[str] = []
