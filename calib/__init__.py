@@ -1,4 +1,4 @@
-"""Calibration math that runs on real data: transforms, registration, kinematics, IK, identification.
+"""Calibration math for real data: transforms, registration, kinematics, IK, identification.
 
 This package imports nothing of the rest of the project, nor mujoco or rerun: numpy and scipy only.
 """

@@ -37,8 +37,8 @@ from calib import transforms as tf
 __all__ = [
     "BASE_PARAMETER_NAMES",
     "LINK_PARAMETER_KINDS",
-    "KinematicModel",
     "JointLimitError",
+    "KinematicModel",
 ]
 
 Array = NDArray[np.float64]
@@ -368,8 +368,9 @@ def _check_point(p_flange: ArrayLike, n_poses: int) -> Array:
     if p.shape == (3,):
         p = np.broadcast_to(p, (n_poses, 3))
     if p.shape != (n_poses, 3):
-        raise ValueError(f"p_flange must have shape (3,) or ({n_poses}, 3) in metres, got {p.shape}")
+        raise ValueError(
+            f"p_flange must have shape (3,) or ({n_poses}, 3) in metres, got {p.shape}"
+        )
     if not np.all(np.isfinite(p)):
         raise ValueError("p_flange contains NaN or inf")
     return p
-

@@ -5,8 +5,8 @@ See ``models/kr5_arc/README.md`` for where every number comes from.
 
 from models.kr5_arc.description import (
     AXIS_RANGES_DEG,
-    DH_ALPHA,
     DH_A,
+    DH_ALPHA,
     DH_D,
     DH_THETA_OFFSET,
     FIXTURE_TARGETS,
@@ -23,8 +23,8 @@ from models.kr5_arc.description import (
 
 __all__ = [
     "AXIS_RANGES_DEG",
-    "DH_ALPHA",
     "DH_A",
+    "DH_ALPHA",
     "DH_D",
     "DH_THETA_OFFSET",
     "FIXTURE_TARGETS",

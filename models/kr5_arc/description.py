@@ -47,8 +47,14 @@ DH_THETA_OFFSET: Array = np.zeros(6)
 
 #: KUKA axis ranges A1..A6 in degrees (KR 5 arc specification).
 AXIS_RANGES_DEG: Array = np.array(
-    [[-155.0, 155.0], [-180.0, 65.0], [-15.0, 158.0], [-350.0, 350.0], [-130.0, 130.0],
-     [-350.0, 350.0]]
+    [
+        [-155.0, 155.0],
+        [-180.0, 65.0],
+        [-15.0, 158.0],
+        [-350.0, 350.0],
+        [-130.0, 130.0],
+        [-350.0, 350.0],
+    ]
 )
 
 _SIGN = np.array([-1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
@@ -113,10 +119,18 @@ def _unit(v: list[float]) -> Array:
 #: and four retro-reflective photogrammetry targets on the faces of a 40 mm block around it.
 FIXTURE_TARGETS: tuple[FixtureTarget, ...] = (
     FixtureTarget("smr", "smr", SMR_OFFSET, _unit([0.0, 0.0, 1.0])),
-    FixtureTarget("photo_0", "photogrammetry", SMR_OFFSET + [0.020, 0.0, -0.020], _unit([1.0, 0.0, 0.0])),
-    FixtureTarget("photo_1", "photogrammetry", SMR_OFFSET + [0.0, 0.020, -0.020], _unit([0.0, 1.0, 0.0])),
-    FixtureTarget("photo_2", "photogrammetry", SMR_OFFSET + [-0.020, 0.0, -0.020], _unit([-1.0, 0.0, 0.0])),
-    FixtureTarget("photo_3", "photogrammetry", SMR_OFFSET + [0.0, 0.0, 0.012], _unit([0.0, 0.0, 1.0])),
+    FixtureTarget(
+        "photo_0", "photogrammetry", SMR_OFFSET + [0.020, 0.0, -0.020], _unit([1.0, 0.0, 0.0])
+    ),
+    FixtureTarget(
+        "photo_1", "photogrammetry", SMR_OFFSET + [0.0, 0.020, -0.020], _unit([0.0, 1.0, 0.0])
+    ),
+    FixtureTarget(
+        "photo_2", "photogrammetry", SMR_OFFSET + [-0.020, 0.0, -0.020], _unit([-1.0, 0.0, 0.0])
+    ),
+    FixtureTarget(
+        "photo_3", "photogrammetry", SMR_OFFSET + [0.0, 0.0, 0.012], _unit([0.0, 0.0, 1.0])
+    ),
 )
 
 
