@@ -52,7 +52,7 @@ def test_noise_free_exact_and_subset_masks():
     m = np.stack([c.project(x) for c in cams], 1)
     mask = np.ones((50, 4), bool)
     mask[::3, 0] = False
-    mask[1::5, 1:3] = False
+    mask[1::3, 1:3] = False
     t = triangulate(m, cams, mask=mask, sigma_px=0.05)
     assert np.abs(t.points - x).max() < 1e-10
     assert np.all(t.valid)
