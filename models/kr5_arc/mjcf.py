@@ -1,0 +1,262 @@
+"""Build the KR 5 arc as a :class:`mujoco.MjSpec` from the data in this package.
+
+One builder makes both the nominal model written to ``kr5_arc.xml`` / ``scene.xml`` and the
+perturbed physical robot of :mod:`sim.robot`: the caller passes the joint-independent part
+``L_i`` of each link transform, ``A_i(q_i) = Rz(q_i) @ L_i`` (nominal:
+``L_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``, see :mod:`calib.kinematics`).
+
+Body tree (frames as in :mod:`models.kr5_arc.shapes`)::
+
+    world -> base (at T_world_base) -> link1 -> ... -> link6 -> flange -> fixture
+
+``link_i`` sits at ``L_{i-1}`` in its parent (``L_0 = I``) and turns about its own ``z`` axis
+by hinge ``joint_i``, so its pose is ``T_base_link_i = A_1 ... A_{i-1} Rz(q_i)`` and the
+``flange`` body (at ``L_6`` in ``link6``) is D-H frame 6. Every joint is driven by a position
+servo ``actuator_i`` of stiffness ``k_i`` (N m/rad) and damping ``c_i`` (N m s/rad): at rest
+under gravity it settles at ``q = q_cmd - g(q) / k``, the compliance model of
+:mod:`sim.robot`. The fixture body carries a site and a geom per target of
+:data:`models.kr5_arc.description.FIXTURE_TARGETS`, the site's ``z`` axis along the target's
+normal; ``attachment_site`` on the flange is where tools attach (Menagerie convention).
+
+This module imports mujoco: it is part of the file generator and of ``sim``, never imported by
+``models.kr5_arc`` itself.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from calib import transforms as tf
+from models.kr5_arc.description import FIXTURE_TARGETS, HOME_Q, JOINT_LIMITS
+from models.kr5_arc.shapes import (
+    BODY_SHAPES,
+    PHOTO_TARGET_RADIUS,
+    PHOTO_TARGET_THICKNESS,
+    SMR_RADIUS,
+    Shape,
+    body_masses,
+)
+
+__all__ = [
+    "DEFAULT_DAMPING",
+    "DEFAULT_STIFFNESS",
+    "FIXTURE_GEOM_GROUP",
+    "ROBOT_GEOM_GROUP",
+    "TARGET_GEOM_GROUP",
+    "build_spec",
+    "nominal_link_transforms",
+]
+
+Array = NDArray[np.float64]
+
+#: Joint stiffness (N m/rad) of the servo-plus-gearbox compliance, joints 1..6. Of the order
+#: identified for robots of this class (1e5 to 1e6 N m/rad at the main axes); it gives the
+#: KR 5 arc a flange sag of a few tenths of a millimetre with the arm stretched horizontally.
+DEFAULT_STIFFNESS: Array = np.array([8.0e5, 1.0e6, 5.0e5, 6.0e4, 5.0e4, 2.5e4])
+#: Joint damping (N m s/rad): about critical for each joint's inertia, so stepping settles fast.
+DEFAULT_DAMPING: Array = np.array([1.0e4, 1.0e4, 3.0e3, 2.0e2, 1.0e2, 2.0e1])
+
+#: Geom groups: arm links and base, fixture body, and the measurement targets.
+ROBOT_GEOM_GROUP = 2
+FIXTURE_GEOM_GROUP = 2
+TARGET_GEOM_GROUP = 1
+
+_N = 6
+
+
+def nominal_link_transforms() -> Array:
+    """``(6, 4, 4)`` nominal ``L_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``."""
+    from models.kr5_arc.description import nominal_model
+
+    return nominal_model().link_transforms(np.zeros((1, _N)))[0]
+
+
+def _pose(body_or_site: object, t: Array) -> None:
+    body_or_site.pos = t[:3, 3]  # type: ignore[attr-defined]
+    body_or_site.quat = tf.matrix_to_quaternion(t[:3, :3])  # type: ignore[attr-defined]
+
+
+def _frame_z_to(normal: Array) -> Array:
+    """A rotation whose z axis is ``normal`` (unit)."""
+    z = normal / np.linalg.norm(normal)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def _add_shape(body: mujoco.MjsBody, shape: Shape, mass: float, group: int, name: str) -> None:
+    geom = body.add_geom(name=name)
+    geom.group = group
+    geom.contype = 0
+    geom.conaffinity = 0
+    geom.rgba = shape.rgba
+    geom.mass = mass
+    if shape.kind == "box":
+        geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        geom.pos = shape.start
+        geom.size = shape.size
+        return
+    geom.type = (
+        mujoco.mjtGeom.mjGEOM_CAPSULE if shape.kind == "capsule" else mujoco.mjtGeom.mjGEOM_CYLINDER
+    )
+    a, b = np.asarray(shape.start), np.asarray(shape.end)
+    geom.pos = 0.5 * (a + b)
+    geom.quat = tf.matrix_to_quaternion(_frame_z_to(b - a))
+    geom.size = [shape.size[0], 0.5 * float(np.linalg.norm(b - a)), 0.0]
+
+
+def _add_shapes(body: mujoco.MjsBody, body_name: str, mass: float, group: int) -> None:
+    shapes = BODY_SHAPES[body_name]
+    volumes = np.array([s.volume() for s in shapes])
+    for k, (shape, vol) in enumerate(zip(shapes, volumes, strict=True)):
+        _add_shape(body, shape, mass * vol / volumes.sum(), group, f"{body_name}_geom{k}")
+
+
+def _check_stack(value: ArrayLike, shape: tuple[int, ...], name: str, unit: str) -> Array:
+    a = np.asarray(value, dtype=np.float64)
+    if a.shape != shape or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite with shape {shape} ({unit}), got {a.shape}")
+    return a
+
+
+def build_spec(
+    link_transforms: ArrayLike | None = None,
+    *,
+    fixture_offset: ArrayLike = (0.0, 0.0, 0.0),
+    base_pose: ArrayLike | None = None,
+    stiffness: ArrayLike | None = None,
+    damping: ArrayLike | None = None,
+    gravity: bool = True,
+    scene: bool = True,
+    name: str = "kr5_arc",
+) -> mujoco.MjSpec:
+    """The KR 5 arc as an uncompiled MuJoCo spec (see module docstring).
+
+    Args:
+        link_transforms: ``(6, 4, 4)`` joint-independent link parts ``L_i`` (m); default the
+            nominal D-H table.
+        fixture_offset: ``(3,)`` shift of the fixture in the flange frame, metres.
+        base_pose: ``(4, 4)`` ``T_world_base``; default identity.
+        stiffness: ``(6,)`` servo stiffness per joint, N m/rad (> 0); default
+            :data:`DEFAULT_STIFFNESS`.
+        damping: ``(6,)`` servo damping per joint, N m s/rad (>= 0); default
+            :data:`DEFAULT_DAMPING`.
+        gravity: world gravity ``(0, 0, -9.81) m/s^2`` when True, zero otherwise.
+        scene: add the floor (8 m x 8 m, room for the tracker and cameras around the robot),
+            the lights and the visual settings of ``scene.xml``.
+        name: the model name.
+
+    Returns:
+        The spec, in radians (``compiler.degree = False``) and saving uncompiled values at
+        full precision (``compiler.savecompiled = False``).
+    """
+    links = nominal_link_transforms() if link_transforms is None else link_transforms
+    links = _check_stack(links, (_N, 4, 4), "link_transforms", "homogeneous transforms, m")
+    fixture = _check_stack(fixture_offset, (3,), "fixture_offset", "m")
+    t_wb = np.eye(4) if base_pose is None else _check_stack(base_pose, (4, 4), "base_pose", "m")
+    k = (
+        DEFAULT_STIFFNESS
+        if stiffness is None
+        else _check_stack(stiffness, (_N,), "stiffness", "N m/rad")
+    )
+    c = DEFAULT_DAMPING if damping is None else _check_stack(damping, (_N,), "damping", "N m s/rad")
+    if np.any(k <= 0):
+        raise ValueError(f"stiffness must be > 0 N m/rad for every joint, got {k.tolist()}")
+    if np.any(c < 0):
+        raise ValueError(f"damping must be >= 0 N m s/rad for every joint, got {c.tolist()}")
+
+    spec = mujoco.MjSpec()
+    spec.modelname = name
+    spec.compiler.degree = False
+    spec.compiler.autolimits = True
+    spec.compiler.savecompiled = False
+    spec.option.timestep = 0.001
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = [0.0, 0.0, -9.81] if gravity else [0.0, 0.0, 0.0]
+    masses = body_masses()
+
+    if scene:
+        spec.visual.global_.offwidth = 1280
+        spec.visual.global_.offheight = 960
+        spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
+        floor = spec.worldbody.add_geom(name="floor")
+        floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+        floor.size = [4.0, 4.0, 0.05]
+        floor.rgba = [0.55, 0.58, 0.6, 1.0]
+        floor.group = 0
+        light = spec.worldbody.add_light(name="top_light")
+        light.pos = [0.0, 0.0, 4.0]
+        light.dir = [0.0, 0.0, -1.0]
+        light.diffuse = [0.7, 0.7, 0.7]
+
+    base = spec.worldbody.add_body(name="base")
+    _pose(base, t_wb)
+    _add_shapes(base, "base", masses["base"], ROBOT_GEOM_GROUP)
+
+    parent = base
+    lo, hi = JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]
+    for i in range(_N):
+        body = parent.add_body(name=f"link{i + 1}")
+        _pose(body, np.eye(4) if i == 0 else links[i - 1])
+        joint = body.add_joint(name=f"joint{i + 1}")
+        joint.type = mujoco.mjtJoint.mjJNT_HINGE
+        joint.axis = [0.0, 0.0, 1.0]
+        joint.range = [lo[i], hi[i]]
+        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        _add_shapes(body, f"link{i + 1}", masses[f"link{i + 1}"], ROBOT_GEOM_GROUP)
+        parent = body
+
+    flange = parent.add_body(name="flange")
+    _pose(flange, links[_N - 1])
+    attach = flange.add_site(name="attachment_site")
+    attach.size = [0.005, 0.005, 0.005]
+    attach.rgba = [0.1, 0.8, 0.1, 1.0]
+    attach.group = 5
+
+    fixture_body = flange.add_body(name="fixture")
+    fixture_body.pos = fixture
+    _add_shapes(fixture_body, "fixture", masses["fixture"], FIXTURE_GEOM_GROUP)
+    for target in FIXTURE_TARGETS:
+        rot = _frame_z_to(np.asarray(target.normal, dtype=np.float64))
+        quat = tf.matrix_to_quaternion(rot)
+        site = fixture_body.add_site(name=target.name)
+        site.pos = target.offset
+        site.quat = quat
+        site.size = [0.002, 0.002, 0.002]
+        site.group = 4
+        geom = fixture_body.add_geom(name=target.name)
+        geom.contype = 0
+        geom.conaffinity = 0
+        geom.group = TARGET_GEOM_GROUP
+        geom.pos = target.offset
+        geom.quat = quat
+        geom.mass = 1e-3
+        if target.kind == "smr":
+            geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
+            geom.size = [SMR_RADIUS, 0.0, 0.0]
+            geom.rgba = [0.9, 0.9, 0.95, 1.0]
+        else:
+            geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+            geom.size = [PHOTO_TARGET_RADIUS, 0.5 * PHOTO_TARGET_THICKNESS, 0.0]
+            geom.rgba = [1.0, 1.0, 1.0, 1.0]
+
+    for i in range(_N):
+        act = spec.add_actuator(name=f"actuator{i + 1}")
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.target = f"joint{i + 1}"
+        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+        gain = np.zeros(10)
+        gain[0] = k[i]
+        bias = np.zeros(10)
+        bias[1], bias[2] = -k[i], -c[i]
+        act.gainprm = gain
+        act.biasprm = bias
+        act.ctrlrange = [lo[i], hi[i]]
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+
+    spec.add_key(name="home", qpos=HOME_Q, ctrl=HOME_Q)
+    return spec

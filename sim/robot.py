@@ -1,0 +1,362 @@
+"""The physical KR 5 arc in MuJoCo: perturbed link geometry, joint compliance, base in world.
+
+The robot is built with :func:`models.kr5_arc.mjcf.build_spec` from the same data as the
+controller's nominal model, with the true link transforms of a
+:class:`sim.perturbation.Perturbation`::
+
+    A_i_true(q_i) = A_i_nominal(q_i + joint_offset_i) @ E_i
+
+The joint variables of MuJoCo's ``qpos`` are the joint angles the encoders read (the D-H
+variables of the nominal table); the zero offsets live in the link geometry.
+
+Gravity deflection (issue 2, item 7). Each joint is a position servo of stiffness ``k_i``.
+Commanded ``q_cmd``, the arm comes to rest where the servo torque balances gravity::
+
+    K (q_cmd - q) = g(q)   =>   q = q_cmd - K^-1 g(q)
+
+with ``g(q)`` MuJoCo's generalised gravity force (``qfrc_bias`` at zero velocity). The fixed
+point is solved by iteration; the contraction factor is ``|K^-1 dg/dq|``, about 1e-3 here, so
+a few iterations reach 1e-13 rad. :meth:`SimRobot.settle` steps the MuJoCo model to rest
+instead, an independent check of the same equilibrium.
+
+Frames: ``world`` (MuJoCo's), ``base`` (the robot base frame, ``T_world_base``), ``flange``
+(D-H frame 6). Units SI.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from typing import Literal
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from calib import transforms as tf
+from calib.kinematics import KinematicModel
+from models.kr5_arc import FIXTURE_TARGETS, nominal_model
+from models.kr5_arc.mjcf import (
+    DEFAULT_DAMPING,
+    DEFAULT_STIFFNESS,
+    FIXTURE_GEOM_GROUP,
+    ROBOT_GEOM_GROUP,
+    TARGET_GEOM_GROUP,
+    build_spec,
+)
+from sim.perturbation import Perturbation
+
+__all__ = ["FIXTURE_GEOM_GROUP", "ROBOT_GEOM_GROUP", "TARGET_GEOM_GROUP", "SimRobot"]
+
+Array = NDArray[np.float64]
+Frame = Literal["world", "base"]
+
+_N = 6
+
+
+class SimRobot:
+    """The virtual physical robot (see module docstring).
+
+    Args:
+        perturbation: the geometric errors; ``None`` for the nominal robot.
+        gravity: world gravity on (and with it the joint deflection); off gives
+            ``deflected(q) == q``.
+        base_pose: ``(4, 4)`` ``T_world_base``; default identity.
+        stiffness: ``(6,)`` joint stiffness, N m/rad; default
+            :data:`models.kr5_arc.mjcf.DEFAULT_STIFFNESS`.
+        scene_decorators: callables ``f(spec) -> None`` applied to the spec before it is
+            compiled (the sensors add their bodies and cameras this way).
+
+    Attributes:
+        spec: the :class:`mujoco.MjSpec` the model was compiled from.
+        model: the compiled :class:`mujoco.MjModel`.
+        data: its :class:`mujoco.MjData`, holding the state of the last
+            :meth:`set_configuration`.
+        nominal: the controller's nominal :class:`calib.kinematics.KinematicModel` (base frame).
+        T_world_base: ``(4, 4)`` pose of the robot base frame in the world.
+        perturbation: the :class:`sim.perturbation.Perturbation` of this robot.
+        stiffness: ``(6,)`` joint stiffness, N m/rad.
+        gravity: whether gravity (and joint deflection) is on.
+        target_names: names of the fixture targets (``"smr"``, ``"photo_0"`` ...).
+        robot_body_ids: MuJoCo body ids of the robot (base, links, flange, fixture).
+        robot_geom_group: geom group of the arm and fixture geoms; targets use
+            :data:`TARGET_GEOM_GROUP`.
+    """
+
+    def __init__(
+        self,
+        perturbation: Perturbation | None = None,
+        *,
+        gravity: bool = True,
+        base_pose: ArrayLike | None = None,
+        stiffness: ArrayLike | None = None,
+        scene_decorators: Iterable[Callable[[mujoco.MjSpec], None]] = (),
+    ) -> None:
+        if perturbation is None:
+            perturbation = Perturbation.zero()
+        if not isinstance(perturbation, Perturbation):
+            raise ValueError(
+                f"perturbation must be a sim.perturbation.Perturbation or None, got "
+                f"{type(perturbation).__name__}"
+            )
+        self.perturbation = perturbation
+        self.gravity = bool(gravity)
+        self.nominal: KinematicModel = nominal_model()
+        self.T_world_base = _check_pose(base_pose)
+        self.T_base_world = tf.inverse(self.T_world_base)
+        k = DEFAULT_STIFFNESS if stiffness is None else np.asarray(stiffness, dtype=np.float64)
+        if k.shape != (_N,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
+            raise ValueError(
+                f"stiffness must be 6 finite values > 0 in N m/rad, got {np.asarray(stiffness)!r}"
+            )
+        self.stiffness = k.copy()
+        self.stiffness.setflags(write=False)
+        # Damping scaled with sqrt(k) keeps each joint near critical damping.
+        damping = DEFAULT_DAMPING * np.sqrt(k / DEFAULT_STIFFNESS)
+        links = perturbation.link_fixed_transforms(self.nominal)
+        self.spec = build_spec(
+            links,
+            fixture_offset=perturbation.fixture_offset,
+            base_pose=self.T_world_base,
+            stiffness=k,
+            damping=damping,
+            gravity=self.gravity,
+            scene=True,
+            name="kr5_arc_physical",
+        )
+        for decorate in scene_decorators:
+            if not callable(decorate):
+                raise ValueError(
+                    f"scene_decorators must be callables f(spec) -> None, got {decorate!r}"
+                )
+            decorate(self.spec)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.target_names: tuple[str, ...] = tuple(t.name for t in FIXTURE_TARGETS)
+        self._site_ids = np.array(
+            [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, n) for n in self.target_names]
+        )
+        self._geom_ids = {
+            n: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in self.target_names
+        }
+        names = ("base",) + tuple(f"link{i + 1}" for i in range(_N)) + ("flange", "fixture")
+        self.robot_body_ids: tuple[int, ...] = tuple(self.model.body(n).id for n in names)
+        self.robot_geom_group = ROBOT_GEOM_GROUP
+        self._flange_id = self.model.body("flange").id
+        self._qadr = np.array([self.model.joint(f"joint{i + 1}").qposadr[0] for i in range(_N)])
+        self._dofadr = np.array([self.model.joint(f"joint{i + 1}").dofadr[0] for i in range(_N)])
+        self._scratch = mujoco.MjData(self.model)
+
+    # ------------------------------------------------------------------ lookup
+    def target_geom_id(self, name: str) -> int:
+        """MuJoCo geom id of a fixture target (``"smr"``, ``"photo_0"`` ...)."""
+        if name not in self._geom_ids:
+            raise ValueError(f"name must be one of {self.target_names}, got {name!r}")
+        return int(self._geom_ids[name])
+
+    def target_site_id(self, name: str) -> int:
+        """MuJoCo site id at the centre of a fixture target (its z axis is the normal)."""
+        if name not in self._geom_ids:
+            raise ValueError(f"name must be one of {self.target_names}, got {name!r}")
+        return int(self._site_ids[self.target_names.index(name)])
+
+    # ------------------------------------------------------------------ compliance
+    def gravity_torque(self, q: ArrayLike) -> Array:
+        """``(N, 6)`` generalised gravity force ``g(q)`` (N m) at true joint angles ``q``.
+
+        ``qfrc_bias`` at zero velocity after ``mj_kinematics``, ``mj_comPos`` and ``mj_rne``.
+        """
+        qq, single = self.nominal.check_q(q)
+        d = self._scratch
+        d.qvel[:] = 0.0
+        out = np.empty_like(qq)
+        res = np.empty(self.model.nv)
+        for n, row in enumerate(qq):
+            d.qpos[self._qadr] = row
+            mujoco.mj_kinematics(self.model, d)
+            mujoco.mj_comPos(self.model, d)
+            mujoco.mj_rne(self.model, d, 0, res)
+            out[n] = res[self._dofadr]
+        return out[0] if single else out
+
+    def deflected(
+        self,
+        q_cmd: ArrayLike,
+        *,
+        tol: float = 1e-13,
+        max_iter: int = 50,
+        enforce_limits: bool = True,
+    ) -> Array:
+        """True joint angles after gravity sag: the fixed point ``q = q_cmd - K^-1 g(q)``.
+
+        Args:
+            q_cmd: ``(N, 6)`` or ``(6,)`` commanded joint angles, rad.
+            tol: stop when no angle moves by more than this (rad).
+            max_iter: iteration limit.
+            enforce_limits: reject commands outside the joint limits.
+
+        Returns:
+            Same shape as ``q_cmd``: ``q_cmd`` itself when gravity is off.
+
+        Raises:
+            ValueError: bad shape, NaN, outside the limits, or no convergence.
+        """
+        qq, single = self.nominal.check_q(q_cmd, enforce_limits=enforce_limits)
+        if not self.gravity:
+            out = qq.copy()
+            return out[0] if single else out
+        q = qq.copy()
+        for _ in range(max_iter):
+            q_new = qq - self.gravity_torque(q) / self.stiffness
+            step = np.max(np.abs(q_new - q))
+            q = q_new
+            if step <= tol:
+                break
+        else:
+            raise ValueError(
+                f"gravity deflection did not converge in max_iter={max_iter} iterations "
+                f"(last step {step:.3g} rad): raise max_iter or the stiffness"
+            )
+        return q[0] if single else q
+
+    def settle(self, q_cmd: ArrayLike, *, vel_tol: float = 1e-11, max_steps: int = 50_000) -> Array:
+        """Step MuJoCo with the servos holding ``q_cmd`` until the arm is at rest.
+
+        Starts at ``q_cmd`` with zero velocity, sets ``ctrl = q_cmd`` and integrates
+        (implicit-fast, 1 ms steps) until every joint speed has stayed below ``vel_tol``
+        (rad/s) for 50 consecutive steps. An independent check of :meth:`deflected`, which
+        solves the same equilibrium as a fixed point. Leaves :attr:`data` untouched.
+
+        Args:
+            q_cmd: ``(6,)`` commanded joint angles, rad.
+            vel_tol: rest criterion on the joint speeds, rad/s.
+            max_steps: step limit.
+
+        Returns:
+            ``(6,)`` joint angles at rest, rad.
+
+        Raises:
+            ValueError: bad ``q_cmd`` or the arm does not come to rest within ``max_steps``.
+        """
+        q_arr = np.asarray(q_cmd, dtype=np.float64)
+        if q_arr.shape != (_N,):
+            raise ValueError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
+        self.nominal.check_q(q_arr, enforce_limits=True)
+        d = mujoco.MjData(self.model)
+        d.qpos[self._qadr] = q_arr
+        d.ctrl[:_N] = q_arr
+        quiet = 0
+        for _ in range(max_steps):
+            mujoco.mj_step(self.model, d)
+            quiet = quiet + 1 if np.max(np.abs(d.qvel[self._dofadr])) < vel_tol else 0
+            if quiet >= 50:
+                return d.qpos[self._qadr].copy()
+        raise ValueError(
+            f"the arm did not come to rest (joint speed < vel_tol={vel_tol} rad/s) in "
+            f"max_steps={max_steps} steps: raise max_steps or vel_tol"
+        )
+
+    # ------------------------------------------------------------------ state
+    def set_configuration(self, q_cmd: ArrayLike) -> Array:
+        """Put MuJoCo in the rest state for command ``q_cmd`` (6,) and run ``mj_forward``.
+
+        Cameras and lights are updated, so the sensors can render and ray-cast the scene.
+
+        Returns:
+            ``(6,)`` the true (deflected) joint angles, rad.
+        """
+        q_arr = np.asarray(q_cmd, dtype=np.float64)
+        if q_arr.shape != (_N,):
+            raise ValueError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
+        q_true = self.deflected(q_arr)
+        self.data.qpos[self._qadr] = q_true
+        self.data.qvel[:] = 0.0
+        self.data.ctrl[:_N] = q_arr
+        mujoco.mj_forward(self.model, self.data)
+        return q_true.copy()
+
+    def _poses(self, q_cmd: ArrayLike) -> tuple[Array, Array, Array, bool]:
+        """World flange poses ``(N,4,4)``, site positions ``(N,T,3)``, site z axes ``(N,T,3)``."""
+        q_true = self.deflected(q_cmd)
+        single = q_true.ndim == 1
+        qq = np.atleast_2d(q_true)
+        d = self._scratch
+        n_t = len(self._site_ids)
+        flange = np.zeros((qq.shape[0], 4, 4))
+        flange[:, 3, 3] = 1.0
+        pos = np.empty((qq.shape[0], n_t, 3))
+        normal = np.empty((qq.shape[0], n_t, 3))
+        for n, row in enumerate(qq):
+            d.qpos[self._qadr] = row
+            mujoco.mj_kinematics(self.model, d)
+            flange[n, :3, :3] = d.xmat[self._flange_id].reshape(3, 3)
+            flange[n, :3, 3] = d.xpos[self._flange_id]
+            pos[n] = d.site_xpos[self._site_ids]
+            normal[n] = d.site_xmat[self._site_ids].reshape(n_t, 3, 3)[:, :, 2]
+        return flange, pos, normal, single
+
+    def _check_frame(self, frame: str) -> None:
+        if frame not in ("world", "base"):
+            raise ValueError(f"frame must be 'world' or 'base', got {frame!r}")
+
+    def target_positions(self, q_cmd: ArrayLike, frame: Frame = "world") -> dict[str, Array]:
+        """True positions of every fixture target for commanded joint angles.
+
+        Args:
+            q_cmd: ``(N, 6)`` or ``(6,)`` commanded joint angles, rad.
+            frame: ``"world"`` or ``"base"``.
+
+        Returns:
+            ``{name: (N, 3)}`` metres (``(3,)`` each for a single command).
+        """
+        self._check_frame(frame)
+        _, pos, _, single = self._poses(q_cmd)
+        if frame == "base":
+            pos = (
+                np.einsum("ij,ntj->nti", self.T_base_world[:3, :3], pos) + self.T_base_world[:3, 3]
+            )
+        return {
+            name: (pos[0, k] if single else pos[:, k]).copy()
+            for k, name in enumerate(self.target_names)
+        }
+
+    def target_normals(self, q_cmd: ArrayLike, frame: Frame = "world") -> dict[str, Array]:
+        """Unit directions the targets face, ``{name: (N, 3)}``, in ``frame``."""
+        self._check_frame(frame)
+        _, _, normal, single = self._poses(q_cmd)
+        if frame == "base":
+            normal = np.einsum("ij,ntj->nti", self.T_base_world[:3, :3], normal)
+        return {
+            name: (normal[0, k] if single else normal[:, k]).copy()
+            for k, name in enumerate(self.target_names)
+        }
+
+    def flange_pose(self, q_cmd: ArrayLike, frame: Frame = "world") -> Array:
+        """True flange poses ``T_frame_flange``: ``(N, 4, 4)`` (or ``(4, 4)``), metres."""
+        self._check_frame(frame)
+        flange, _, _, single = self._poses(q_cmd)
+        if frame == "base":
+            flange = self.T_base_world @ flange
+        return flange[0] if single else flange
+
+    def nominal_target_positions(self, q_cmd: ArrayLike) -> dict[str, Array]:
+        """Where the controller believes the targets are (nominal model, base frame), m."""
+        return {t.name: self.nominal.point(q_cmd, t.offset) for t in FIXTURE_TARGETS}
+
+
+def _check_pose(base_pose: ArrayLike | None) -> Array:
+    if base_pose is None:
+        return np.eye(4)
+    m = np.array(base_pose, dtype=np.float64)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise ValueError(f"base_pose must be a finite 4x4 transform T_world_base, got {m.shape}")
+    r = m[:3, :3]
+    if (
+        not np.allclose(r.T @ r, np.eye(3), atol=1e-9)
+        or np.linalg.det(r) < 0
+        or not np.allclose(m[3], [0, 0, 0, 1])
+    ):
+        raise ValueError(
+            "base_pose must be a rigid transform T_world_base (orthonormal rotation, "
+            "last row 0 0 0 1)"
+        )
+    return m
