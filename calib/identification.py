@@ -1,0 +1,719 @@
+"""Kinematic identification from joint angles and measured target positions.
+
+Two identifiers share one measurement model. For pose ``k`` with joint angles ``q_k`` the
+target (the point ``t`` on the flange, flange frame) is predicted in the dataset's frame as
+
+    p_k(x) = T_ref_flange(q_k; x) t,
+
+and the measured ``y_k`` (with optional ``3 x 3`` covariance ``S_k``) gives the residual
+``r_k = y_k - p_k(x)``. The columns of ``dp_k / dx`` come analytically from
+:meth:`calib.kinematics.KinematicModel.parameter_jacobian` and ``offset_jacobian`` (see
+:func:`calib.identifiability.full_jacobian`).
+
+``method="paper"`` (Liu et al., Sensors 2016, sec. 3.2, eqs. (17)-(20))
+    the 24 standard D-H parameters ``theta_i, alpha_i, a_i, d_i`` and the fixture translation
+    ``tx, ty, tz``, base frame held at the registered one, ordinary least squares in the
+    generalised-inverse sense iterated to convergence: Gauss-Newton
+    ``x <- x + J^+ r`` with the Moore-Penrose pseudo-inverse ``J^+``. On this arm the 27
+    columns have rank 22, so ``J^+`` silently returns the minimum-norm split of the unobservable
+    combinations; the report says which.
+
+``method="default"``
+    1. *Hayati rows*: a row whose next axis is (nearly) parallel (``|sin alpha_i| < 1e-3``)
+       uses ``beta_i`` (rotation about y) instead of ``d_i`` (Hayati and Mirmirani 1985), which
+       keeps the model continuous when the axes tilt by a hundredth of a degree.
+    2. *Minimal set*: the candidate columns (rows, optionally the 6 base parameters, target
+       offset) are scaled to unit norm and the dependent ones removed by QR with column
+       pivoting (:func:`calib.identifiability.analyse`); each removal is reported with the
+       combination it belongs to.
+    3. *Generalised least squares*: residuals whitened by ``L_k^-1`` with ``S_k = L_k L_k^T``,
+       so the cost is ``sum_k r_k^T S_k^-1 r_k``.
+    4. *Levenberg-Marquardt* (Marquardt 1963, with Moré's diagonal scaling) on the analytic
+       Jacobian: ``(J^T W J + lambda diag(J^T W J)) dx = J^T W r``.
+    5. *Huber loss* (optional): iteratively reweighted per pose on the whitened residual norm
+       ``e_k``, ``w_k = min(1, c / e_k)``; poses with ``w_k < 1`` are reported as outliers.
+    6. *Covariance*: ``C = (J^T W J)^-1`` at the solution; if no covariance was given, scaled by
+       the residual variance ``s^2 = sum |r|^2 / (3 N - p)``.
+
+Lengths are metres, angles radians inside; reports print mm, um and degrees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.stats
+from numpy.typing import ArrayLike, NDArray
+
+from calib import transforms as tf
+from calib.identifiability import (
+    OFFSET_PARAMETER_NAMES,
+    IdentifiabilityReport,
+    analyse,
+    candidate_parameters,
+    full_jacobian,
+    full_parameter_names,
+    is_angle,
+    paper_parameters,
+)
+from calib.kinematics import KinematicModel
+
+if TYPE_CHECKING:
+    from calib.dataset import Dataset
+
+__all__ = [
+    "METHODS",
+    "Identification",
+    "IdentificationError",
+    "RemovedParameter",
+    "hayati_model",
+    "identify",
+    "parameter_values",
+]
+
+Array = NDArray[np.float64]
+
+#: The identifiers :func:`identify` offers.
+METHODS: tuple[str, ...] = ("default", "paper")
+
+
+class IdentificationError(ValueError):
+    """The data cannot support the requested identification (too few poses, bad input)."""
+
+
+@dataclass(frozen=True)
+class RemovedParameter:
+    """A candidate column removed as dependent, and why.
+
+    Attributes:
+        name: the parameter (held at its initial value).
+        dependency: e.g. ``"J[d6] = -1 * J[tz]"``: its column in terms of kept ones.
+        explanation: the reason in D-H terms.
+    """
+
+    name: str
+    dependency: str
+    explanation: str
+
+
+def hayati_model(model: KinematicModel, *, parallel_tol: float = 1e-3) -> KinematicModel:
+    """Switch rows with (nearly) parallel next axes to Hayati rows (``beta_i`` instead of ``d_i``).
+
+    Row ``i`` (1-based, ``i < n``) is switched when ``|sin alpha_i| < parallel_tol``: then axes
+    ``i`` and ``i+1`` are parallel to within ``parallel_tol`` rad and standard D-H's ``d_i`` is
+    ill defined. Rows already Hayati stay so; ``beta`` keeps its value.
+    """
+    flags = list(model.hayati)
+    for i in range(model.n_joints - 1):
+        if abs(np.sin(model.dh[i, 3])) < parallel_tol:
+            flags[i] = True
+    return model.with_(hayati=tuple(flags))
+
+
+def _value_of(model: KinematicModel, offset: Array, base0: Array, name: str) -> float:
+    if name in OFFSET_PARAMETER_NAMES:
+        return float(offset[OFFSET_PARAMETER_NAMES.index(name)])
+    if name.startswith("base_"):
+        delta = model.base @ tf.inverse(base0)
+        k = "xyz".index(name[-1])
+        if name[5] == "r":
+            return float(tf.matrix_to_rotvec(delta[:3, :3])[k])
+        return float(delta[k, 3])
+    for kind, col in (("theta", 0), ("d", 1), ("alpha", 3), ("a", 2), ("beta", -1)):
+        if name.startswith(kind) and name[len(kind) :].isdigit():
+            i = int(name[len(kind) :]) - 1
+            return float(model.beta[i] if col < 0 else model.dh[i, col])
+    raise ValueError(f"unknown parameter name {name!r}")
+
+
+def parameter_values(
+    model: KinematicModel,
+    target_offset: ArrayLike,
+    names: tuple[str, ...],
+    *,
+    reference_base: ArrayLike | None = None,
+) -> Array:
+    """Values of named parameters of a model (m, rad).
+
+    Base parameters are the left rotation vector / translation of ``model.base`` relative to
+    ``reference_base`` (identity by default).
+    """
+    base0 = np.eye(4) if reference_base is None else np.asarray(reference_base, dtype=float)
+    off = np.asarray(target_offset, dtype=np.float64)
+    return np.array([_value_of(model, off, base0, n) for n in names])
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """Result of :func:`identify`: the identified model, its uncertainty and diagnostics.
+
+    Attributes:
+        model: identified :class:`KinematicModel` (reference frame = the dataset's frame).
+        target_offset: ``(3,)`` identified target point on the flange, flange frame, m.
+        method: ``"paper"`` or ``"default"``.
+        parameter_names: the estimated parameters, in column order.
+        values: their identified values (m, rad; base: relative to the initial base).
+        initial_values: their values before identification.
+        covariance: ``(p, p)`` parameter covariance (m^2, rad^2, m rad); for ``"paper"`` the
+            pseudo-inverse covariance, meaningless along unidentifiable directions.
+        std: ``sqrt(diag(covariance))``.
+        rank: numerical rank of the scaled identification Jacobian of the analysed set.
+        n_parameters: number of estimated parameters ``p``.
+        n_candidates: number of candidate parameters analysed before any removal.
+        unidentifiable: names the data cannot determine separately (removed columns).
+        removed: each removal with its dependency and explanation (``default``).
+        identifiability: the full :class:`IdentifiabilityReport` at the start model.
+        converged: whether the solver met a convergence criterion.
+        stop_reason: why it stopped, in words.
+        iterations: accepted iterations (Jacobian evaluations).
+        cost_history: ``0.5 * sum |whitened r|^2`` (robust cost with Huber) per iteration.
+        residuals: ``(N, 3)`` measured minus predicted at the solution, m.
+        weights: ``(N,)`` Huber weights (all 1 without the robust loss).
+        outliers: pose indices with Huber weight < 1.
+        reduced_chi2: ``sum r^T S^-1 r / (3N - p)`` (about 1 when the covariances are right).
+        frame: the dataset's frame name.
+        estimate_base: whether the base frame was estimated with the kinematics.
+    """
+
+    model: KinematicModel
+    target_offset: Array
+    method: str
+    parameter_names: tuple[str, ...]
+    values: Array
+    initial_values: Array
+    covariance: Array
+    std: Array
+    rank: int
+    n_parameters: int
+    n_candidates: int
+    unidentifiable: tuple[str, ...]
+    removed: tuple[RemovedParameter, ...]
+    identifiability: IdentifiabilityReport
+    converged: bool
+    stop_reason: str
+    iterations: int
+    cost_history: Array
+    residuals: Array
+    weights: Array
+    outliers: tuple[int, ...]
+    reduced_chi2: float
+    frame: str = "base"
+    estimate_base: bool = False
+    initial_model: KinematicModel | None = field(default=None, repr=False)
+
+    def predict(self, q: ArrayLike) -> Array:
+        """``(N, 3)`` predicted target positions (m) in the dataset's frame for ``q`` (rad)."""
+        return self.model.point(q, self.target_offset)
+
+    @property
+    def residual_rms_m(self) -> float:
+        """RMS of the 3-D residual norm at the solution, m."""
+        return float(np.sqrt(np.mean(np.sum(self.residuals**2, axis=1))))
+
+    def report(self) -> str:
+        """Human-readable report: method, convergence, residuals, parameters with std, rank."""
+        lines = [
+            f"kinematic identification, method '{self.method}', frame '{self.frame}'",
+            f"  {self.residuals.shape[0]} poses, {self.n_parameters} parameters estimated of "
+            f"{self.n_candidates} candidates; rank {self.rank} of {self.n_candidates}",
+            f"  {'converged' if self.converged else 'NOT CONVERGED'} after {self.iterations} "
+            f"iterations: {self.stop_reason}",
+            f"  residual RMS {self.residual_rms_m * 1e3:.4f} mm (3-D), max "
+            f"{np.max(np.linalg.norm(self.residuals, axis=1)) * 1e3:.4f} mm, reduced chi^2 "
+            f"{self.reduced_chi2:.3f}",
+        ]
+        if self.outliers:
+            lines.append(f"  outliers (Huber weight < 1), pose indices: {list(self.outliers)}")
+        if self.method == "paper" and self.rank < self.n_candidates:
+            lines.append(
+                f"  WARNING: the paper's {self.n_candidates} parameters have rank {self.rank}: "
+                f"{self.n_candidates - self.rank} combinations are not identifiable and the "
+                "pseudo-inverse picks a minimum-norm split of them (values below are not "
+                "individually meaningful for: " + ", ".join(self.unidentifiable) + ")"
+            )
+        lines.append(
+            f"  {'parameter':<10} {'initial':>14} {'identified':>14} {'change':>12} "
+            f"{'std':>12}  unit"
+        )
+        for n, v0, v, s in zip(
+            self.parameter_names, self.initial_values, self.values, self.std, strict=True
+        ):
+            if is_angle(n):
+                f, unit = np.degrees(1.0), "deg (std, change: mdeg)"
+                lines.append(
+                    f"  {n:<10} {v0 * f:>14.6f} {v * f:>14.6f} {(v - v0) * f * 1e3:>12.4f} "
+                    f"{s * f * 1e3:>12.4f}  {unit}"
+                )
+            else:
+                lines.append(
+                    f"  {n:<10} {v0 * 1e3:>14.5f} {v * 1e3:>14.5f} {(v - v0) * 1e6:>12.2f} "
+                    f"{s * 1e6:>12.2f}  mm (std, change: um)"
+                )
+        for r in self.removed:
+            lines.append(f"  removed {r.name}: {r.dependency}. {r.explanation}")
+        lines.append(self.identifiability.summary())
+        return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- internals
+@dataclass
+class _Problem:
+    q: Array
+    y: Array
+    winv: Array | None  # (N, 3, 3) whitening L^-1
+    idx: NDArray[np.intp]
+    n: int
+
+    def residual(self, model: KinematicModel, offset: Array) -> Array:
+        r = self.y - model.point(self.q, offset)
+        if self.winv is not None:
+            r = np.einsum("nij,nj->ni", self.winv, r)
+        return r
+
+    def jacobian(self, model: KinematicModel, offset: Array) -> Array:
+        j = full_jacobian(model, self.q, offset)[:, :, self.idx]
+        if self.winv is not None:
+            j = np.einsum("nij,njk->nik", self.winv, j)
+        return j
+
+    def apply(
+        self, model: KinematicModel, offset: Array, dx: Array
+    ) -> tuple[KinematicModel, Array]:
+        full = np.zeros(5 * self.n + 9)
+        full[self.idx] = dx
+        return model.perturbed(full[: 5 * self.n + 6]), offset + full[5 * self.n + 6 :]
+
+
+def _huber(e: Array, c: float | None) -> tuple[float, Array]:
+    """Robust cost ``sum rho(e_k)`` and IRLS weights for per-pose residual norms ``e``."""
+    if c is None:
+        return 0.5 * float(np.sum(e**2)), np.ones_like(e)
+    small = e <= c
+    rho = np.where(small, 0.5 * e**2, c * e - 0.5 * c**2)
+    w = np.where(small, 1.0, c / np.maximum(e, 1e-300))
+    return float(np.sum(rho)), w
+
+
+@dataclass
+class _SolveResult:
+    model: KinematicModel
+    offset: Array
+    converged: bool
+    reason: str
+    iterations: int
+    history: list[float]
+    weights: Array
+
+
+def _lm(
+    prob: _Problem,
+    model: KinematicModel,
+    offset: Array,
+    *,
+    huber: float | None,
+    max_iter: int,
+    ftol: float,
+    xtol: float,
+    gtol: float,
+) -> _SolveResult:
+    r = prob.residual(model, offset)
+    cost, w = _huber(np.linalg.norm(r, axis=1), huber)
+    history = [cost]
+    lam = 1e-3
+    it = 0
+    while it < max_iter:
+        j = prob.jacobian(model, offset)
+        sw = np.sqrt(w)[:, None]
+        jw = (j * sw[..., None]).reshape(-1, j.shape[2])
+        rw = (r * sw).reshape(-1)
+        a = jw.T @ jw
+        g = jw.T @ rw
+        d = np.sqrt(np.maximum(np.diag(a), 1e-300))
+        if not np.all(np.isfinite(a)) or not np.all(np.isfinite(g)):
+            return _SolveResult(model, offset, False, "non-finite Jacobian", it, history, w)
+        gnorm = float(np.max(np.abs(g / d)))
+        if cost <= 1e-30 or gnorm <= gtol * max(np.sqrt(2 * cost), 1e-300):
+            reason = (
+                "the residual is zero to machine precision"
+                if cost <= 1e-30
+                else f"scaled gradient {gnorm:.3g} <= gtol {gtol:g} * |r|"
+            )
+            return _SolveResult(model, offset, True, reason, it, history, w)
+        while True:
+            try:
+                dx = np.linalg.solve(a + lam * np.diag(np.diag(a)), g)
+            except np.linalg.LinAlgError:
+                dx = np.full_like(g, np.nan)
+            if np.all(np.isfinite(dx)):
+                m_new, o_new = prob.apply(model, offset, dx)
+                r_new = prob.residual(m_new, o_new)
+                cost_new, w_new = _huber(np.linalg.norm(r_new, axis=1), huber)
+            else:
+                cost_new = np.inf
+            if np.isfinite(cost_new) and cost_new <= cost:
+                break
+            lam *= 10.0
+            if lam > 1e12:
+                # No descent step exists: either a minimum (gradient tiny) or a failure.
+                pred = float(g @ np.linalg.lstsq(a, g, rcond=None)[0]) / 2
+                if pred <= max(ftol, 1e-12) * cost * 10:
+                    return _SolveResult(
+                        model,
+                        offset,
+                        True,
+                        "no step reduces the cost further (at a minimum to rounding)",
+                        it,
+                        history,
+                        w,
+                    )
+                return _SolveResult(
+                    model,
+                    offset,
+                    False,
+                    f"Levenberg-Marquardt stalled: damping reached 1e12 with the predicted "
+                    f"reduction {pred:.3g} still > ftol * cost",
+                    it,
+                    history,
+                    w,
+                )
+        it += 1
+        lam = max(lam / 10.0, 1e-12)
+        step = float(np.linalg.norm(d * dx))
+        drop = cost - cost_new
+        model, offset, r, w, cost = m_new, o_new, r_new, w_new, cost_new
+        history.append(cost)
+        if drop <= ftol * max(cost + drop, 1e-300):
+            return _SolveResult(
+                model,
+                offset,
+                True,
+                f"relative cost reduction {drop / max(cost + drop, 1e-300):.3g} <= ftol {ftol:g}",
+                it,
+                history,
+                w,
+            )
+        if step <= xtol * (1.0 + np.sqrt(2 * cost)):
+            return _SolveResult(
+                model,
+                offset,
+                True,
+                f"step {step:.3g} (scaled) <= xtol {xtol:g}",
+                it,
+                history,
+                w,
+            )
+    return _SolveResult(
+        model,
+        offset,
+        False,
+        f"maximum of {max_iter} iterations reached (last relative cost reduction "
+        f"{(history[-2] - history[-1]) / max(history[-2], 1e-300):.3g})"
+        if len(history) > 1
+        else f"maximum of {max_iter} iterations reached",
+        it,
+        history,
+        w,
+    )
+
+
+def _gauss_newton_pinv(
+    prob: _Problem,
+    model: KinematicModel,
+    offset: Array,
+    *,
+    max_iter: int,
+    xtol: float,
+    rcond: float,
+) -> _SolveResult:
+    r = prob.residual(model, offset)
+    cost = 0.5 * float(np.sum(r**2))
+    history = [cost]
+    w = np.ones(r.shape[0])
+    for it in range(1, max_iter + 1):
+        j = prob.jacobian(model, offset).reshape(-1, prob.idx.size)
+        dx = np.linalg.pinv(j, rcond=rcond) @ r.reshape(-1)
+        if not np.all(np.isfinite(dx)):
+            return _SolveResult(model, offset, False, "non-finite step", it, history, w)
+        model, offset = prob.apply(model, offset, dx)
+        r = prob.residual(model, offset)
+        cost = 0.5 * float(np.sum(r**2))
+        history.append(cost)
+        if not np.isfinite(cost):
+            return _SolveResult(model, offset, False, "the cost became non-finite", it, history, w)
+        moved = float(np.sqrt(np.mean(np.sum((j @ dx).reshape(-1, 3) ** 2, axis=1))))
+        if moved <= xtol:
+            return _SolveResult(
+                model,
+                offset,
+                True,
+                f"predicted position change of the last step {moved * 1e9:.3g} nm RMS <= xtol",
+                it,
+                history,
+                w,
+            )
+    return _SolveResult(
+        model,
+        offset,
+        False,
+        f"maximum of {max_iter} Gauss-Newton iterations reached; last cost change "
+        f"{history[-2] - history[-1]:.3g}",
+        max_iter,
+        history,
+        w,
+    )
+
+
+def _whitening(cov: Array) -> Array:
+    bad = []
+    chol = np.empty_like(cov)
+    for k in range(cov.shape[0]):
+        try:
+            chol[k] = np.linalg.cholesky(cov[k])
+        except np.linalg.LinAlgError:
+            bad.append(k)
+    if bad:
+        raise IdentificationError(
+            f"cov of poses {bad[:10]} is not positive definite (eigenvalues "
+            f"{np.linalg.eigvalsh(0.5 * (cov[bad[0]] + cov[bad[0]].T)).tolist()} m^2); give "
+            "symmetric positive-definite 3x3 covariances or drop them (use_covariance=False)"
+        )
+    eye = np.broadcast_to(np.eye(3), cov.shape)
+    return np.linalg.solve(chol, eye)
+
+
+def identify(
+    dataset: Dataset,
+    model: KinematicModel,
+    method: str = "default",
+    **options: Any,
+) -> Identification:
+    """Identify the kinematic parameters of ``model`` from a calibration dataset.
+
+    Args:
+        dataset: a :class:`calib.dataset.Dataset` (``q`` rad, ``points`` m in ``frame``,
+            optional ``cov`` m^2, optional ``target_offset`` m).
+        model: the initial (nominal) model; its reference frame must be the dataset's frame
+            (``base``), or ``estimate_base=True`` with ``model.base`` a rough registration.
+        method: ``"default"`` or ``"paper"`` (see module docstring).
+        **options:
+            target_offset: initial flange point (3,) m; default the dataset's.
+            estimate_base (bool): estimate the 6 base parameters too (default only; default
+                ``False`` for frame ``base``, otherwise ``True``).
+            use_covariance (bool): GLS with the dataset's covariances (default ``True``; the
+                paper method is ordinary least squares unless ``weighted=True``).
+            robust (``None`` | ``"huber"``): robust loss (default only).
+            huber_threshold (float): ``c`` on the whitened per-pose residual norm; default
+                ``sqrt(chi2_3.ppf(0.99)) = 3.37``.
+            max_iter (int, 100), ftol (1e-12), xtol (1e-12), gtol (1e-10): LM stopping rules.
+            rank_rtol (float, 1e-6): dependent-column tolerance of the QR pass.
+            pinv_rcond (float, 1e-10): singular value cut-off of the paper's pseudo-inverse.
+            enforce_limits (bool, True): reject joint angles outside ``model.joint_limits``.
+
+    Returns:
+        An :class:`Identification`.
+
+    Raises:
+        IdentificationError: unknown method or option, fewer measurements than parameters,
+            NaN, non-positive-definite covariances, missing target offset.
+        calib.kinematics.JointLimitError: joint angles outside the limits.
+    """
+    known = {
+        "target_offset",
+        "estimate_base",
+        "use_covariance",
+        "robust",
+        "huber_threshold",
+        "max_iter",
+        "ftol",
+        "xtol",
+        "gtol",
+        "rank_rtol",
+        "pinv_rcond",
+        "enforce_limits",
+        "weighted",
+    }
+    unknown = set(options) - known
+    if unknown:
+        raise IdentificationError(
+            f"unknown options {sorted(unknown)} for identify(); valid: {sorted(known)}"
+        )
+    if method not in METHODS:
+        raise IdentificationError(f"method={method!r} is unknown; use one of {METHODS}")
+    if not isinstance(model, KinematicModel):
+        raise IdentificationError(f"model must be a calib.kinematics.KinematicModel, got {model!r}")
+    q, _ = model.check_q(dataset.q, enforce_limits=bool(options.get("enforce_limits", True)))
+    y = np.asarray(dataset.points, dtype=np.float64)
+    if y.shape != (q.shape[0], 3):
+        raise IdentificationError(
+            f"dataset.points must be ({q.shape[0]}, 3) m to match q, got {y.shape}"
+        )
+    if not np.all(np.isfinite(y)):
+        bad = np.flatnonzero(~np.all(np.isfinite(y), axis=1))
+        raise IdentificationError(
+            f"dataset.points has NaN/inf at poses {bad[:10].tolist()}; drop missing "
+            "measurements (Dataset.subset) before identifying"
+        )
+    off0 = options.get("target_offset", dataset.target_offset)
+    if off0 is None:
+        raise IdentificationError(
+            "target_offset is unknown: the dataset header has no target_offset_mm and no "
+            "target_offset= option was given; pass the nominal flange point in metres"
+        )
+    off0 = np.asarray(off0, dtype=np.float64)
+    if off0.shape != (3,) or not np.all(np.isfinite(off0)):
+        raise IdentificationError(f"target_offset must be 3 finite values in m, got {off0}")
+    frame = getattr(dataset, "frame", "base") or "base"
+    estimate_base = bool(options.get("estimate_base", frame != "base"))
+    if method == "paper":
+        estimate_base = False
+    if frame != "base" and not estimate_base:
+        raise IdentificationError(
+            f"dataset points are in frame {frame!r} but the base is held fixed: register them "
+            "into the robot base frame first, or use method='default' with estimate_base=True "
+            "and model.base set to the registration"
+        )
+    use_cov = bool(options.get("use_covariance", True))
+    if method == "paper":
+        use_cov = bool(options.get("weighted", False))
+    cov = dataset.cov if use_cov else None
+    winv = None
+    if cov is not None:
+        cov = np.asarray(cov, dtype=np.float64)
+        if cov.shape != (q.shape[0], 3, 3) or not np.all(np.isfinite(cov)):
+            raise IdentificationError(
+                f"dataset.cov must be finite ({q.shape[0]}, 3, 3) m^2, got {cov.shape}"
+            )
+        winv = _whitening(0.5 * (cov + cov.transpose(0, 2, 1)))
+    max_iter = int(options.get("max_iter", 100))
+    if max_iter < 1:
+        raise IdentificationError(f"max_iter must be >= 1, got {max_iter}")
+    rank_rtol = float(options.get("rank_rtol", 1e-6))
+
+    start = model if method == "paper" else hayati_model(model)
+    names_all = full_parameter_names(start)
+    cand = (
+        paper_parameters(start)
+        if method == "paper"
+        else candidate_parameters(start, estimate_base=estimate_base)
+    )
+    cidx = np.array([names_all.index(c) for c in cand], dtype=np.intp)
+    prob = _Problem(q=q, y=y, winv=winv, idx=cidx, n=start.n_joints)
+    j0 = prob.jacobian(start, off0).reshape(-1, cidx.size)
+    ident = analyse(start, q, off0, cand, rank_rtol=rank_rtol, jacobian=j0)
+    explain = {}
+    for g in ident.groups:
+        for nm in g.parameters:
+            explain[nm] = g.explanation
+    dep_text = {}
+    for g in ident.groups:
+        for line in g.dependencies:
+            dep_text[line.split("]", 1)[0][2:]] = line
+    if method == "paper":
+        est = cand
+        removed: tuple[RemovedParameter, ...] = ()
+    else:
+        est = tuple(c for c in cand if c in set(ident.kept))
+        removed = tuple(
+            RemovedParameter(nm, dep_text.get(nm, ""), explain.get(nm, ""))
+            for nm in ident.unidentifiable
+        )
+    n_meas = 3 * q.shape[0]
+    need = ident.rank if method == "paper" else len(est)
+    if n_meas <= need:
+        raise IdentificationError(
+            f"{q.shape[0]} poses give {n_meas} equations for {need} identifiable parameters: "
+            f"need at least {need // 3 + 1} poses (more, well spread, for a useful fit)"
+        )
+    idx = np.array([names_all.index(c) for c in est], dtype=np.intp)
+    prob.idx = idx
+    base0 = start.base.copy()
+    v0 = parameter_values(start, off0, est, reference_base=base0)
+
+    if method == "paper":
+        res = _gauss_newton_pinv(
+            prob,
+            start,
+            off0,
+            max_iter=max_iter,
+            xtol=float(options.get("xtol", 1e-12)),
+            rcond=float(options.get("pinv_rcond", 1e-10)),
+        )
+        huber_c = None
+    else:
+        lm_opts = {
+            "max_iter": max_iter,
+            "ftol": float(options.get("ftol", 1e-12)),
+            "xtol": float(options.get("xtol", 1e-12)),
+            "gtol": float(options.get("gtol", 1e-10)),
+        }
+        res = _lm(prob, start, off0, huber=None, **lm_opts)
+        robust = options.get("robust")
+        huber_c = None
+        if robust not in (None, "huber"):
+            raise IdentificationError(f"robust={robust!r} is unknown; use None or 'huber'")
+        if robust == "huber":
+            huber_c = float(options.get("huber_threshold", np.sqrt(scipy.stats.chi2.ppf(0.99, 3))))
+            if not huber_c > 0:
+                raise IdentificationError(f"huber_threshold must be > 0, got {huber_c}")
+            if winv is None:
+                # No covariance: whiten by a robust scale (MAD of the per-pose norms).
+                e = np.linalg.norm(prob.residual(res.model, res.offset), axis=1)
+                scale = float(np.median(e) / np.sqrt(scipy.stats.chi2.ppf(0.5, 3)))
+                prob.winv = np.broadcast_to(np.eye(3) / max(scale, 1e-15), (q.shape[0], 3, 3))
+            first = res
+            res = _lm(prob, res.model, res.offset, huber=huber_c, **lm_opts)
+            res.iterations += first.iterations
+            res.history = first.history + res.history
+            res.converged = res.converged and first.converged
+    r_w = prob.residual(res.model, res.offset)
+    j = prob.jacobian(res.model, res.offset)
+    jw = (j * np.sqrt(res.weights)[:, None, None]).reshape(-1, idx.size)
+    a = jw.T @ jw
+    dof = n_meas - (ident.rank if method == "paper" else idx.size)
+    chi2 = float(np.sum(res.weights[:, None] * r_w**2))
+    red = chi2 / dof
+    cov_p = (
+        np.linalg.pinv(a, rcond=1e-12, hermitian=True) if method == "paper" else (np.linalg.inv(a))
+    )
+    if winv is None:
+        # No measurement covariance: unit (or robust-scale) weights, so scale C by the
+        # residual variance in the same whitened units (C = s^2 (J^T J)^-1).
+        cov_p = cov_p * red
+    cov_p = 0.5 * (cov_p + cov_p.T)
+    std = np.sqrt(np.maximum(np.diag(cov_p), 0.0))
+    residuals = y - res.model.point(q, res.offset)
+    outliers = tuple(int(k) for k in np.flatnonzero(res.weights < 1.0))
+    final_model = res.model.with_(
+        name=f"{model.name} identified ({method})" if "identified" not in model.name else model.name
+    )
+    for arr in (res.offset, cov_p, std, residuals, res.weights):
+        arr.setflags(write=False)
+    return Identification(
+        model=final_model,
+        target_offset=res.offset,
+        method=method,
+        parameter_names=est,
+        values=parameter_values(res.model, res.offset, est, reference_base=base0),
+        initial_values=v0,
+        covariance=cov_p,
+        std=std,
+        rank=ident.rank,
+        n_parameters=len(est),
+        n_candidates=len(cand),
+        unidentifiable=ident.unidentifiable,
+        removed=removed,
+        identifiability=ident,
+        converged=res.converged,
+        stop_reason=res.reason,
+        iterations=res.iterations,
+        cost_history=np.array(res.history),
+        residuals=residuals,
+        weights=res.weights,
+        outliers=outliers,
+        reduced_chi2=red,
+        frame=frame,
+        estimate_base=estimate_base,
+        initial_model=start,
+    )
