@@ -1,0 +1,267 @@
+"""Output files of a scenario: writable-folder check, atomic writes, canonical JSON, versions.
+
+Every scenario writes its results so that
+
+* a run that cannot write its output fails *before* any simulation work
+  (:func:`ensure_writable_dir`),
+* an interrupted run never leaves a half-written file behind: content goes to a temporary file
+  in the destination folder, is flushed and ``fsync``-ed, and only then renamed onto the final
+  name with :func:`os.replace`, which is atomic on POSIX and Windows for paths on one file
+  system (:func:`atomic_path`, :func:`atomic_write_text`),
+* the same seed gives byte-identical JSON: keys sorted, floats rounded to a fixed number of
+  significant digits, NaN/inf written as ``null``, numpy scalars and arrays converted, and
+  anything that varies between runs (wall-clock timings) kept out of it by the caller under a
+  separate ``"timing"`` key (:func:`canonical_json`, :func:`split_timing`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "JSON_DIGITS",
+    "OutputFolderError",
+    "atomic_path",
+    "atomic_write_bytes",
+    "atomic_write_csv",
+    "atomic_write_json",
+    "atomic_write_text",
+    "canonical_json",
+    "ensure_writable_dir",
+    "split_timing",
+    "to_jsonable",
+    "versions",
+]
+
+#: Significant digits kept for floats in canonical JSON. 10 digits resolve 1 nm at 10 m and keep
+#: last-bit differences of float arithmetic out of the file.
+JSON_DIGITS = 10
+
+_PACKAGES = ("numpy", "scipy", "mujoco", "rerun-sdk", "yourdfpy", "robcal-testbench")
+
+
+class OutputFolderError(ValueError):
+    """The output folder cannot be created or written to."""
+
+
+def ensure_writable_dir(path: str | os.PathLike[str], *, argument: str = "--out") -> Path:
+    """Create ``path`` if needed and prove that a file can be written in it.
+
+    A probe file is created with :func:`tempfile.mkstemp` in the folder and removed again, so
+    the check covers permissions, read-only mounts and a full disk's inode table, not just the
+    mode bits (``os.access`` is unreliable for root and network file systems).
+
+    Args:
+        path: the output folder.
+        argument: the command-line flag or parameter name to name in the error message.
+
+    Returns:
+        The folder as an absolute :class:`~pathlib.Path`.
+
+    Raises:
+        OutputFolderError: the folder cannot be created, is a file, or is not writable.
+    """
+    folder = Path(path).expanduser().absolute()
+    if folder.exists() and not folder.is_dir():
+        raise OutputFolderError(
+            f"{argument} {str(folder)!r} is an existing file, not a folder: pass a folder path"
+        )
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OutputFolderError(
+            f"{argument} {str(folder)!r} cannot be written ({exc.strerror or exc}): choose a "
+            f"folder you can write to, e.g. {argument} /tmp/out"
+        ) from exc
+    return folder
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; rename it onto ``path`` only on success.
+
+    Use it for writers that want a file name (for example ``Dataset.to_csv``)::
+
+        with atomic_path(out / "dataset.csv") as tmp:
+            dataset.to_csv(tmp)
+
+    If the block raises (or the process is interrupted before the rename) the final file is
+    untouched (an older version stays complete) and the temporary file is removed.
+
+    Args:
+        path: the final file name.
+
+    Yields:
+        The temporary file's path (same folder, hidden name ending in ``.tmp``).
+    """
+    final = Path(path)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp, final)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file + ``os.replace``).
+
+    Returns:
+        The final path.
+    """
+    final = Path(path)
+    with atomic_path(final) as tmp:
+        tmp.write_bytes(data)
+    return final
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` as UTF-8 to ``path`` atomically (no newline translation).
+
+    Returns:
+        The final path.
+    """
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _round_float(x: float, digits: int) -> float | None:
+    if not math.isfinite(x):
+        return None
+    if x == 0.0:
+        return 0.0  # also folds -0.0 into 0.0
+    return float(f"{x:.{digits}g}")
+
+
+def to_jsonable(obj: Any, *, digits: int = JSON_DIGITS) -> Any:
+    """Convert ``obj`` into plain JSON types with floats rounded to ``digits`` significant digits.
+
+    numpy scalars and arrays become Python numbers and (nested) lists; tuples become lists;
+    mapping keys become strings; NaN and inf become ``None`` (JSON has no NaN); ``-0.0``
+    becomes ``0.0``.
+
+    Raises:
+        TypeError: an object that has no JSON form (the message names its type).
+    """
+    if isinstance(obj, bool | type(None) | str):
+        return obj
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        return _round_float(float(obj), digits)
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist(), digits=digits)
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v, digits=digits) for k, v in obj.items()}
+    if isinstance(obj, Sequence):
+        return [to_jsonable(v, digits=digits) for v in obj]
+    raise TypeError(f"cannot write an object of type {type(obj).__name__} to JSON")
+
+
+def canonical_json(obj: Any, *, digits: int = JSON_DIGITS) -> str:
+    """Deterministic JSON text: sorted keys, rounded floats, 2-space indent, trailing newline.
+
+    The same input gives the same bytes on every run, so results can be compared with ``cmp``.
+    """
+    return (
+        json.dumps(
+            to_jsonable(obj, digits=digits),
+            sort_keys=True,
+            indent=2,
+            ensure_ascii=False,
+            allow_nan=False,
+        )
+        + "\n"
+    )
+
+
+def atomic_write_json(
+    path: str | os.PathLike[str], obj: Any, *, digits: int = JSON_DIGITS
+) -> Path:
+    """Write :func:`canonical_json` of ``obj`` to ``path`` atomically.
+
+    Returns:
+        The final path.
+    """
+    return atomic_write_text(path, canonical_json(obj, digits=digits))
+
+
+def atomic_write_csv(
+    path: str | os.PathLike[str],
+    header: Sequence[str],
+    rows: Sequence[Sequence[Any]],
+    *,
+    comments: Sequence[str] = (),
+    float_format: str = ".9g",
+) -> Path:
+    """Write a CSV file atomically: ``# comment`` lines, a header row, then ``rows``.
+
+    Args:
+        path: final file name.
+        header: column names (put the unit in the name: ``x_mm``).
+        rows: the data; floats formatted with ``float_format``.
+        comments: metadata lines written first, each prefixed with ``"# "``.
+        float_format: :func:`format` spec for floats.
+
+    Returns:
+        The final path.
+    """
+    buffer = io.StringIO()
+    for line in comments:
+        buffer.write(f"# {line}\n")
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        if len(row) != len(header):
+            raise ValueError(
+                f"rows: a row has {len(row)} values but the header has {len(header)} columns"
+            )
+        writer.writerow(
+            [format(v, float_format) if isinstance(v, float | np.floating) else v for v in row]
+        )
+    return atomic_write_text(path, buffer.getvalue())
+
+
+def split_timing(results: Mapping[str, Any]) -> tuple[dict[str, Any], Any]:
+    """Return ``(results without "timing", the timing part)`` for byte-comparisons of results."""
+    rest = {k: v for k, v in results.items() if k != "timing"}
+    return rest, results.get("timing")
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python and of the packages a result depends on (``"not installed"`` if absent).
+
+    Returns:
+        ``{"python": "3.11.x", "numpy": ..., "scipy": ..., "mujoco": ..., "rerun-sdk": ...,
+        "yourdfpy": ..., "robcal-testbench": ...}``.
+    """
+    out = {"python": ".".join(str(v) for v in sys.version_info[:3])}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out

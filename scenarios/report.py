@@ -1,0 +1,168 @@
+"""Aligned text tables with units, for the printed report and its markdown twin.
+
+A :class:`Table` holds a title, column headers (each with its unit in the header text, e.g.
+``"RMS / mm"``), rows of cells and optional notes. ``str(table)`` / :meth:`Table.text` gives a
+fixed-width table for the terminal: text columns left-aligned, numbers right-aligned on their
+decimal point (every number in a column printed with that column's format); :meth:`Table.markdown`
+gives a GitHub-flavoured markdown table for Rerun's ``TextDocument``. :class:`Report` collects
+sections (tables and paragraphs) and renders both forms.
+
+Numbers are formatted by column: ``formats`` maps a column index to a :func:`format` spec
+(``".3f"``) or a callable; ``None`` cells print as ``"-"``; NaN prints as ``"n/a"``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Report", "Table", "format_cell"]
+
+Formatter = str | Callable[[Any], str]
+
+
+def format_cell(value: Any, fmt: Formatter | None = None) -> str:
+    """Format a cell: numbers with ``fmt`` (default ``".4g"``), None as ``-``, NaN as ``n/a``."""
+    if value is None:
+        return "-"
+    if callable(fmt):
+        return fmt(value)
+    if isinstance(value, bool | np.bool_):
+        return "yes" if value else "no"
+    if isinstance(value, int | np.integer) and (fmt is None or fmt.endswith("d")):
+        return format(int(value), fmt or "d")
+    if isinstance(value, float | int | np.floating | np.integer):
+        v = float(value)
+        if math.isnan(v):
+            return "n/a"
+        return format(v, fmt or ".4g")
+    return str(value)
+
+
+def _is_numeric(value: Any) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool | np.bool_
+    )
+
+
+@dataclass
+class Table:
+    """A titled table with units in its headers.
+
+    Attributes:
+        title: the caption printed above the table.
+        headers: column headers, units included (``"max / mm"``).
+        rows: one sequence of cells per row, ``len(headers)`` cells each.
+        formats: per-column format spec or callable (index -> spec); default ``".4g"``.
+        notes: lines printed under the table (sources, footnotes).
+    """
+
+    title: str
+    headers: Sequence[str]
+    rows: list[Sequence[Any]] = field(default_factory=list)
+    formats: dict[int, Formatter] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def add_row(self, *cells: Any) -> None:
+        """Append a row; the number of cells must equal the number of headers."""
+        if len(cells) != len(self.headers):
+            raise ValueError(
+                f"cells: table {self.title!r} has {len(self.headers)} columns, got "
+                f"{len(cells)} cells"
+            )
+        self.rows.append(cells)
+
+    def _cells(self) -> tuple[list[list[str]], list[bool]]:
+        text = [[format_cell(c, self.formats.get(j)) for j, c in enumerate(r)] for r in self.rows]
+        numeric = [
+            bool(self.rows) and all(_is_numeric(r[j]) or r[j] is None for r in self.rows)
+            for j in range(len(self.headers))
+        ]
+        return text, numeric
+
+    def text(self) -> str:
+        """Fixed-width rendering: title, header, rule, rows, notes."""
+        cells, numeric = self._cells()
+        widths = [
+            max([len(h)] + [len(r[j]) for r in cells]) for j, h in enumerate(self.headers)
+        ]
+
+        def line(items: Sequence[str], header: bool = False) -> str:
+            parts = []
+            for j, s in enumerate(items):
+                right = numeric[j] and not (header and j == 0)
+                parts.append(s.rjust(widths[j]) if right else s.ljust(widths[j]))
+            return "  ".join(parts).rstrip()
+
+        out = [self.title, line(self.headers, header=True), "  ".join("-" * w for w in widths)]
+        out += [line(r) for r in cells]
+        out += self.notes
+        return "\n".join(out)
+
+    def markdown(self) -> str:
+        """GitHub-flavoured markdown rendering (bold title, pipe table, notes as text)."""
+        cells, numeric = self._cells()
+        esc = [h.replace("|", "\\|") for h in self.headers]
+        align = ["---:" if n else ":---" for n in numeric]
+        out = [f"**{self.title}**", "", "| " + " | ".join(esc) + " |", "|" + "|".join(align) + "|"]
+        out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in cells]
+        if self.notes:
+            out += [""] + [f"{n}  " for n in self.notes]
+        return "\n".join(out)
+
+    def __str__(self) -> str:
+        return self.text()
+
+
+@dataclass
+class Report:
+    """An ordered list of sections (headings, paragraphs, tables) with text and markdown forms."""
+
+    title: str
+    sections: list[tuple[str, Any]] = field(default_factory=list)
+
+    def heading(self, text: str) -> None:
+        """Start a new section with a heading."""
+        self.sections.append(("heading", text))
+
+    def paragraph(self, text: str) -> None:
+        """Add a paragraph of plain text."""
+        self.sections.append(("paragraph", text))
+
+    def table(self, table: Table) -> Table:
+        """Add a table and return it."""
+        self.sections.append(("table", table))
+        return table
+
+    def text(self) -> str:
+        """Terminal rendering with underlined headings."""
+        out = [self.title, "=" * len(self.title)]
+        for kind, item in self.sections:
+            out.append("")
+            if kind == "heading":
+                out += [item, "-" * len(item)]
+            elif kind == "paragraph":
+                out.append(item)
+            else:
+                out.append(item.text())
+        return "\n".join(out) + "\n"
+
+    def markdown(self) -> str:
+        """Markdown rendering (for ``rr.TextDocument(..., media_type=rr.MediaType.MARKDOWN)``)."""
+        out = [f"# {self.title}"]
+        for kind, item in self.sections:
+            out.append("")
+            if kind == "heading":
+                out.append(f"## {item}")
+            elif kind == "paragraph":
+                out.append(item)
+            else:
+                out.append(item.markdown())
+        return "\n".join(out) + "\n"
+
+    def __str__(self) -> str:
+        return self.text()
