@@ -46,6 +46,7 @@ __all__ = [
     "ROBOT_GEOM_GROUP",
     "TARGET_GEOM_GROUP",
     "build_spec",
+    "frame_z_along",
     "nominal_link_transforms",
 ]
 
@@ -54,9 +55,9 @@ Array = NDArray[np.float64]
 #: Joint stiffness (N m/rad) of the servo-plus-gearbox compliance, joints 1..6. Of the order
 #: identified for robots of this class (1e5 to 1e6 N m/rad at the main axes); it gives the
 #: KR 5 arc a flange sag of a few tenths of a millimetre with the arm stretched horizontally.
-DEFAULT_STIFFNESS: Array = np.array([8.0e5, 1.0e6, 5.0e5, 6.0e4, 5.0e4, 2.5e4])
+DEFAULT_STIFFNESS: Array = np.array([1.0e6, 1.5e6, 7.0e5, 8.0e4, 6.0e4, 3.0e4])
 #: Joint damping (N m s/rad): about critical for each joint's inertia, so stepping settles fast.
-DEFAULT_DAMPING: Array = np.array([1.0e4, 1.0e4, 3.0e3, 2.0e2, 1.0e2, 2.0e1])
+DEFAULT_DAMPING: Array = np.array([1.2e4, 1.2e4, 3.5e3, 2.5e2, 1.2e2, 2.5e1])
 
 #: Geom groups: arm links and base, fixture body, and the measurement targets.
 ROBOT_GEOM_GROUP = 2
@@ -78,8 +79,8 @@ def _pose(body_or_site: object, t: Array) -> None:
     body_or_site.quat = tf.matrix_to_quaternion(t[:3, :3])  # type: ignore[attr-defined]
 
 
-def _frame_z_to(normal: Array) -> Array:
-    """A rotation whose z axis is ``normal`` (unit)."""
+def frame_z_along(normal: Array) -> Array:
+    """``(3, 3)`` a rotation whose z axis is the unit vector along ``normal``."""
     z = normal / np.linalg.norm(normal)
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = np.cross(helper, z)
@@ -104,7 +105,7 @@ def _add_shape(body: mujoco.MjsBody, shape: Shape, mass: float, group: int, name
     )
     a, b = np.asarray(shape.start), np.asarray(shape.end)
     geom.pos = 0.5 * (a + b)
-    geom.quat = tf.matrix_to_quaternion(_frame_z_to(b - a))
+    geom.quat = tf.matrix_to_quaternion(frame_z_along(b - a))
     geom.size = [shape.size[0], 0.5 * float(np.linalg.norm(b - a)), 0.0]
 
 
@@ -220,7 +221,7 @@ def build_spec(
     fixture_body.pos = fixture
     _add_shapes(fixture_body, "fixture", masses["fixture"], FIXTURE_GEOM_GROUP)
     for target in FIXTURE_TARGETS:
-        rot = _frame_z_to(np.asarray(target.normal, dtype=np.float64))
+        rot = frame_z_along(np.asarray(target.normal, dtype=np.float64))
         quat = tf.matrix_to_quaternion(rot)
         site = fixture_body.add_site(name=target.name)
         site.pos = target.offset
