@@ -1,0 +1,206 @@
+"""Closed-form rigid registrations.
+
+SVD (Arun/Kabsch/Umeyama), quaternion (Horn), Rodrigues (Cayley) and the three-point
+intermediate frame.
+
+Every solver receives the centred sets ``A = P - mean(P)`` (source) and ``B = Q - mean(Q)``
+(target) and returns the rotation ``R`` with ``B ~ A R^T``; unless stated otherwise the
+translation is ``t = mean(Q) - R mean(P)``. ``svd_rotation`` and ``quaternion_rotation`` are
+vectorised over a leading batch axis.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from calib import transforms as tf
+from calib.registration._checks import DegenerateGeometryError, Geometry
+
+__all__ = [
+    "quaternion_rotation",
+    "rodrigues_rotation",
+    "svd_rotation",
+    "three_point_frames",
+    "three_point_indices",
+]
+
+Array = NDArray[np.float64]
+
+# The Klein four-group {I, Rx(pi), Ry(pi), Rz(pi)}: some member brings any rotation within 120 deg.
+_FLIPS = (
+    np.eye(3),
+    np.diag([1.0, -1.0, -1.0]),
+    np.diag([-1.0, 1.0, -1.0]),
+    np.diag([-1.0, -1.0, 1.0]),
+)
+
+
+def svd_rotation(geo: Geometry) -> Array:
+    """Arun/Kabsch rotation with Umeyama's reflection guard.
+
+    With ``H = A^T B = U S V^T``: ``R = V diag(1, 1, d) U^T``, ``d = sign(det U det V)``
+    (Umeyama 1991, eq. 40). ``det H`` is never used: it is zero for coplanar points.
+    """
+    v = np.swapaxes(geo.vt, -1, -2)
+    vd = v.copy()
+    vd[..., :, 2] *= geo.d[..., None]
+    return vd @ np.swapaxes(geo.u, -1, -2)
+
+
+def _horn_matrix(h: Array) -> Array:
+    """Horn's 4x4 symmetric matrix ``N`` from ``H = A^T B`` (Horn 1987, eq. 20), batched."""
+    sxx, sxy, sxz = h[..., 0, 0], h[..., 0, 1], h[..., 0, 2]
+    syx, syy, syz = h[..., 1, 0], h[..., 1, 1], h[..., 1, 2]
+    szx, szy, szz = h[..., 2, 0], h[..., 2, 1], h[..., 2, 2]
+    rows = [
+        [sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
+        [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
+        [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
+        [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def quaternion_rotation(a_c: Array, b_c: Array) -> tuple[Array, Array]:
+    """Horn's closed form: the unit quaternion maximising ``q^T N q``.
+
+    ``N`` is the 4x4 symmetric matrix built from ``H = A^T B`` (Horn 1987, "Closed-form solution
+    of absolute orientation using unit quaternions", JOSA A 4(4), eq. 20); the optimal rotation's
+    quaternion ``(w, x, y, z)`` is the eigenvector of its largest eigenvalue. Exact at 180 deg
+    (then ``w = 0``). Returns the rotation and the eigenvalues (ascending).
+    """
+    h = np.swapaxes(a_c, -1, -2) @ b_c
+    if h.ndim == 2:
+        (sxx, sxy, sxz), (syx, syy, syz), (szx, szy, szz) = h.tolist()
+        n = np.array([
+            [sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
+            [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
+            [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
+            [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
+        ])
+    else:
+        n = _horn_matrix(h)
+    scale = np.max(np.abs(n), axis=(-1, -2), keepdims=True)
+    w, v = np.linalg.eigh(n / scale)
+    q = v[..., :, 3]
+    return tf.quaternion_to_matrix(q), w * scale[..., 0]
+
+
+def rodrigues_rotation(
+    a_c: Array, b_c: Array, h: Array | None = None
+) -> tuple[Array, dict[str, Any]]:
+    """Rotation from the Cayley (Rodrigues) parameterisation by linear least squares.
+
+    With ``R = (I - [u]x)^-1 (I + [u]x)``, ``u = tan(theta/2) n`` (Rodrigues' vector),
+    ``b = R a`` becomes linear: ``b - a = u x (a + b) = -[a + b]x u``. Stacking the points gives
+    the normal equations ``sum(|c|^2 I - c c^T) u = sum c x d`` with ``c = a + b``, ``d = b - a``.
+
+    ``|u| -> inf`` at 180 deg (the known singularity). It is avoided by solving for
+    ``R' = R F^T`` with the source pre-rotated by a half-turn ``F`` from ``{I, Rx(pi), Ry(pi),
+    Rz(pi)}``: these multiply the quaternion by ``1, i, j, k``, permuting its components, so one
+    of them leaves ``|w| >= 1/2`` (angle <= 120 deg, ``|u| <= sqrt(3)``); the one giving the
+    smallest ``|u|`` is used and ``R = R' F``.
+
+    The sums are formed from 3x3 moments: with ``S_a = A^T A``, ``S_b = B^T B`` and
+    ``H = A^T B``, ``sum c c^T = S_a + S_b + H + H^T`` and ``sum c x d = 2 sum a x b =
+    2 (H_23 - H_32, H_31 - H_13, H_12 - H_21)``; a half-turn ``F`` maps ``S_a -> F S_a F^T``
+    and ``H -> F H``.
+    """
+    if h is None:
+        h = a_c.T @ b_c
+    sa0 = a_c.T @ a_c
+    sb = b_c.T @ b_c
+    best = None
+    for k, f in enumerate(_FLIPS):
+        hf = f @ h
+        sa = f @ sa0 @ f.T
+        cc = sa + sb + hf + hf.T
+        m = np.trace(cc) * np.eye(3) - cc
+        rhs = 2.0 * np.array([hf[1, 2] - hf[2, 1], hf[2, 0] - hf[0, 2], hf[0, 1] - hf[1, 0]])
+        try:
+            u = np.linalg.solve(m, rhs)
+        except np.linalg.LinAlgError:
+            continue
+        nu = float(u @ u)
+        if best is None or nu < best[0]:
+            best = (nu, k, u)
+        if nu <= 1.0:  # within 90 deg: well conditioned, keep it
+            break
+    if best is None:
+        raise DegenerateGeometryError(
+            "rodrigues: the Cayley normal matrix is singular for every half-turn start; the points "
+            "do not determine a rotation (add non-collinear points)"
+        )
+    _, k, u = best
+    s = tf.skew(u)
+    eye = np.eye(3)
+    r_prime = np.linalg.solve(eye - s, eye + s)
+    return r_prime @ _FLIPS[k], {"cayley_vector": u, "half_turn": ("none", "x", "y", "z")[k]}
+
+
+def three_point_indices(a_c: Array) -> tuple[int, int, int]:
+    """A well-spread triple of point indices, found in O(N).
+
+    The point farthest from the centroid, the point farthest from it, and the point farthest
+    from the line through those two.
+    """
+    i = int(np.argmax(np.sum(a_c * a_c, axis=1)))
+    dj = a_c - a_c[i]
+    j = int(np.argmax(np.sum(dj * dj, axis=1)))
+    e = a_c[j] - a_c[i]
+    e = e / np.linalg.norm(e)
+    perp = dj - np.outer(dj @ e, e)
+    k = int(np.argmax(np.sum(perp * perp, axis=1)))
+    return i, j, k
+
+
+def _frame(p: Array, name: str, tol: float) -> tuple[Array, Array]:
+    """Orthonormal frame of a triangle (x along p1->p2, z normal) and its centroid."""
+    x = p[1] - p[0]
+    y0 = p[2] - p[0]
+    lx = np.linalg.norm(x)
+    z = np.cross(x, y0)
+    lz = np.linalg.norm(z)
+    if not (lx > 0) or lz <= tol * max(lx, np.linalg.norm(y0)) ** 2:
+        raise DegenerateGeometryError(
+            f"three_point: the chosen {name} points are (nearly) collinear (|cross| / |edge|^2 = "
+            f"{lz / max(lx, 1e-300) ** 2:.3g}); choose a triple that spans a triangle "
+            "(option indices=(i, j, k))"
+        )
+    x = x / lx
+    z = z / lz
+    return np.stack([x, np.cross(z, x), z], axis=1), p.mean(axis=0)
+
+
+def three_point_frames(
+    a: Array, b: Array, a_c: Array, indices: tuple[int, int, int] | None = None,
+    *, tol: float = 1e-6,
+) -> tuple[Array, Array, dict[str, Any]]:
+    """The intermediate-frame method: one frame per point set from the same three points.
+
+    ``F = [x, z x x, z]`` with ``x = (p2 - p1)/|.|`` and ``z = x x (p3 - p1)/|.|``; then
+    ``R = F_t F_s^T`` and the translation maps the source triangle's centroid onto the target's.
+    Only three points are used, so the answer depends on which three (option ``indices``).
+    """
+    n = a.shape[0]
+    if indices is None:
+        idx = three_point_indices(a_c)
+    else:
+        try:
+            idx = tuple(int(i) for i in indices)
+        except (TypeError, ValueError):
+            raise ValueError(f"indices: expected three integers, got {indices!r}") from None
+        if len(idx) != 3 or len(set(idx)) != 3 or not all(-n <= i < n for i in idx):
+            raise ValueError(
+                f"indices: expected three distinct point indices in [0, {n}), got {indices!r}"
+            )
+    sel = list(idx)
+    fs, cs = _frame(a[sel] - a[sel].mean(axis=0), "source", tol)
+    ft, ct = _frame(b[sel] - b[sel].mean(axis=0), "target", tol)
+    r = ft @ fs.T
+    cs = a[sel].mean(axis=0)
+    ct = b[sel].mean(axis=0)
+    return r, ct - r @ cs, {"indices": idx}
