@@ -452,39 +452,64 @@ def solve(
         )
     if n == 6:
         ref = _signs(_indicators(model.frames(seeds[:1])), config_threshold)[0]
-        cfg = _signs(_indicators(model.frames(q)), config_threshold)
+        ind0 = _indicators(model.frames(q))
+        # Internally the raw signs are compared (a near-singular solution on the wrong side is
+        # retried too); only determined indicators count as flips in the result.
+        cfg = np.sign(ind0).astype(np.int64)
         conv = (perr <= tol) & (rerr <= tol)
-        ref = _fill_reference(ref, cfg, conv)
+        ref = _fill_reference(ref, _signs(ind0, config_threshold), conv)
     else:
         ref = np.zeros(3, dtype=np.int64)
         cfg = np.zeros((n_t, 3), dtype=np.int64)
     ok_cfg = _config_ok(cfg, ref)
     conv = (perr <= tol) & (rerr <= tol)
 
+    def _merge(
+        idx: NDArray[np.int64], qn: Array, pn: Array, rn: Array, itn: Array, cn: Array
+    ) -> None:
+        """Keep a new attempt where it ranks above the current one (see :func:`_accept`)."""
+        iters[idx] += itn
+        for m, k in enumerate(idx):
+            if _accept(pn[m], rn[m], cn[m], perr[k], rerr[k], ok_cfg[k], ref, tol, check_cfg):
+                q[k], perr[k], rerr[k], cfg[k] = qn[m], pn[m], rn[m], cn[m]
+                conv[k] = (pn[m] <= tol) & (rn[m] <= tol)
+                ok_cfg[k] = _config_ok(cn[m : m + 1], ref)[0]
+
     bad = ~conv | (~ok_cfg if check_cfg else False)
     if np.any(bad) and not chain:
-        # Retry 1: seed chaining from the nearest solved target in the reference configuration.
-        for k in np.flatnonzero(bad):
+        # Retry 1: seed chaining from the nearest solved target in the reference configuration
+        # (position distance plus 0.3 m per rad of orientation), batched, in rounds so that
+        # newly solved targets seed their neighbours.
+        tried = np.zeros((n_t, n_t), dtype=bool)
+        for _ in range(4):
             good = np.flatnonzero(conv & ok_cfg)
-            if good.size == 0:
+            idx = np.flatnonzero(bad)
+            if good.size == 0 or idx.size == 0:
                 break
-            j = good[np.argmin(np.linalg.norm(pos[good] - pos[k], axis=1))]
-            qk, pk, rk, ik, _ = _lm(
+            dist = np.linalg.norm(pos[idx, None] - pos[None, good], axis=2)
+            if rot is not None:
+                tr = np.einsum("kij,gij->kg", rot[idx], rot[good])
+                dist = dist + 0.3 * np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
+            dist[tried[idx][:, good]] = np.inf
+            pick = np.argmin(dist, axis=1)
+            fresh = np.isfinite(dist[np.arange(idx.size), pick])
+            if not np.any(fresh):
+                break
+            idx, src = idx[fresh], good[pick[fresh]]
+            tried[idx, src] = True
+            qn, pn, rn, itn, _ = _lm(
                 model,
-                q[j : j + 1],
+                q[src],
                 pf,
-                pos[k : k + 1],
-                None if rot is None else rot[k : k + 1],
+                pos[idx],
+                None if rot is None else rot[idx],
                 limits=limits,
                 tol=tol,
                 max_iter=max_iter,
             )
-            iters[k] += ik[0]
-            ck = _signs(_indicators(model.frames(qk)), config_threshold)
-            if _accept(pk[0], rk[0], ck[0], perr[k], rerr[k], ok_cfg[k], ref, tol, check_cfg):
-                q[k], perr[k], rerr[k], cfg[k] = qk[0], pk[0], rk[0], ck[0]
-                conv[k] = (pk[0] <= tol) & (rk[0] <= tol)
-                ok_cfg[k] = _config_ok(ck, ref)[0]
+            cn = np.sign(_indicators(model.frames(qn))).astype(np.int64)
+            _merge(idx, qn, pn, rn, itn, cn)
+            bad = ~conv | (~ok_cfg if check_cfg else False)
         bad = ~conv | (~ok_cfg if check_cfg else False)
     if np.any(bad) and not chain:
         # Retry 2: continuation from the reference seed along a straight line to each target.
@@ -499,40 +524,37 @@ def solve(
             tol,
             max_iter,
         )
-        cc = _signs(_indicators(model.frames(qc)), config_threshold) if n == 6 else cfg[idx]
-        for m, k in enumerate(idx):
-            iters[k] += ic[m]
-            if _accept(pc[m], rc[m], cc[m], perr[k], rerr[k], ok_cfg[k], ref, tol, check_cfg):
-                q[k], perr[k], rerr[k], cfg[k] = qc[m], pc[m], rc[m], cc[m]
-                conv[k] = (pc[m] <= tol) & (rc[m] <= tol)
-                ok_cfg[k] = _config_ok(cc[m : m + 1], ref)[0]
+        cc = np.sign(_indicators(model.frames(qc))).astype(np.int64) if n == 6 else cfg[idx]
+        _merge(idx, qc, pc, rc, ic, cc)
 
     bad = ~conv | (~ok_cfg if check_cfg else False)
     if np.any(bad) and not chain and n == 6:
-        # Retry 3: multi-start from the nearest poses of a fixed grid of configurations that
-        # share the reference configuration.
-        idx = np.flatnonzero(bad)
-        qg, pg, rg, ig, cg = _multistart(
-            model,
-            pf,
-            pos[idx],
-            None if rot is None else rot[idx],
-            ref,
-            limits,
-            tol,
-            max_iter,
-            config_threshold,
-            check_cfg,
-        )
-        for m, k in enumerate(idx):
-            iters[k] += ig[m]
-            if _accept(pg[m], rg[m], cg[m], perr[k], rerr[k], ok_cfg[k], ref, tol, check_cfg):
-                q[k], perr[k], rerr[k], cfg[k] = qg[m], pg[m], rg[m], cg[m]
-                conv[k] = (pg[m] <= tol) & (rg[m] <= tol)
-                ok_cfg[k] = _config_ok(cg[m : m + 1], ref)[0]
+        # Retry 3: multi-start from the grid configurations (in the reference configuration)
+        # whose poses are nearest each target; a wider second round for what is left.
+        for n_starts in (12, 48):
+            idx = np.flatnonzero(bad)
+            if idx.size == 0:
+                break
+            qg, pg, rg, ig, cg = _multistart(
+                model,
+                pf,
+                pos[idx],
+                None if rot is None else rot[idx],
+                ref,
+                limits,
+                tol,
+                max_iter,
+                check_cfg,
+                n_starts=n_starts,
+            )
+            _merge(idx, qg, pg, rg, ig, cg)
+            bad = ~conv | (~ok_cfg if check_cfg else False)
 
     if raise_unreachable and not np.all(conv):
         _raise_unreachable(pos, perr, rerr, conv, rot is not None)
+    if n == 6:
+        cfg = _signs(_indicators(model.frames(q)), config_threshold)
+        ok_cfg = _config_ok(cfg, ref)
     flipped = conv & ~ok_cfg
     if check_cfg and on_flip == "raise" and np.any(flipped):
         k = int(np.flatnonzero(flipped)[0])
@@ -649,9 +671,8 @@ def _multistart(
     limits: Array | None,
     tol: float,
     max_iter: int,
-    threshold: float,
     check_cfg: bool,
-    n_starts: int = 6,
+    n_starts: int = 12,
 ) -> tuple[Array, Array, Array, NDArray[np.int64], NDArray[np.int64]]:
     """LM from the ``n_starts`` grid configurations whose flange pose is nearest each target.
 
@@ -665,7 +686,7 @@ def _multistart(
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 6)
     frames = model.frames(grid)
     if check_cfg:
-        sig = _signs(_indicators(frames), threshold)
+        sig = np.sign(_indicators(frames)).astype(np.int64)
         grid, frames = grid[_config_ok(sig, ref)], frames[_config_ok(sig, ref)]
     flange = frames[:, -1] @ model.tool
     pts = np.einsum("nij,j->ni", flange[:, :3, :3], pf) + flange[:, :3, 3]
@@ -682,7 +703,7 @@ def _multistart(
     q, perr, rerr, it, _ = _lm(
         model, starts, pf, rep_pos, rep_rot, limits=limits, tol=tol, max_iter=max_iter
     )
-    cfg = _signs(_indicators(model.frames(q)), threshold)
+    cfg = np.sign(_indicators(model.frames(q))).astype(np.int64)
     ok = _config_ok(cfg, ref) | (not check_cfg)
     conv = (perr <= tol) & (rerr <= tol)
     score = np.where(conv & ok, 0.0, np.where(conv, 1.0, 2.0)) + np.minimum(perr + rerr, 0.5)
