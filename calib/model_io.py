@@ -1,0 +1,387 @@
+"""Identified models in and out: JSON, a D-H table in mm and degrees, MJCF and URDF text.
+
+JSON layout (``format: "robcal-identified-model"``, ``version: 1``)::
+
+    {"format": ..., "version": 1,
+     "model": {"name", "dh" [[theta, d, a, alpha] rad/m], "beta" rad, "hayati" [bool],
+               "base" 4x4, "tool" 4x4, "joint_limits" [[lo, hi]] rad},
+     "target_offset_m": [x, y, z],
+     "parameterisation": {"method", "parameters" [names], "units" [m|rad],
+                          "values", "initial_values", "std", "covariance"},
+     "fit": {"converged", "stop_reason", "iterations", "residual_rms_mm", "reduced_chi2",
+             "outliers" [pose indices], "n_poses", "frame", "estimate_base"},
+     "identifiability": {"rank", "n_candidates", "singular_values", "condition_number", ...,
+                         "unidentifiable", "groups" [...], "observability" {O1..O5}},
+     "provenance": {free-form: dataset path and SHA-256, sensor, seed, software ...}}
+
+Floats are written with ``repr`` precision (17 significant digits), so a round trip is exact.
+Files are written through a temporary file and ``os.replace`` (never half-written).
+
+The MJCF and URDF exports describe the calibrated kinematic chain with the standard library's
+``xml.etree.ElementTree`` only. D-H row ``i`` is ``A_i(q) = Rz(q_i) S_i`` with the constant
+``S_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i) Ry(beta_i)`` (``= A_i(0)``), so body/link ``i``
+carries joint ``i`` about its local z axis and its child is placed at ``S_i``; the flange is at
+``S_n tool`` in link ``n`` and a ``target`` site/link at the identified flange point. Link
+masses and inertias are placeholders (1 kg, 0.01 kg m^2): the files are kinematic models.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from calib import transforms as tf
+from calib.dataset import _atomic_write
+from calib.identifiability import is_angle
+from calib.kinematics import KinematicModel
+
+__all__ = [
+    "FORMAT",
+    "IdentifiedModel",
+    "dh_table_csv",
+    "dh_table_text",
+    "load_json",
+    "model_from_dict",
+    "model_to_dict",
+    "save_json",
+    "to_mjcf",
+    "to_urdf",
+]
+
+Array = NDArray[np.float64]
+
+#: The ``format`` tag of identified-model JSON files.
+FORMAT = "robcal-identified-model"
+
+
+def model_to_dict(model: KinematicModel) -> dict[str, Any]:
+    """A :class:`KinematicModel` as JSON-ready lists (rad, m)."""
+    return {
+        "name": model.name,
+        "dh": model.dh.tolist(),
+        "beta": model.beta.tolist(),
+        "hayati": list(model.hayati),
+        "base": model.base.tolist(),
+        "tool": model.tool.tolist(),
+        "joint_limits": model.joint_limits.tolist(),
+    }
+
+
+def model_from_dict(d: Mapping[str, Any]) -> KinematicModel:
+    """Inverse of :func:`model_to_dict` (validated by :class:`KinematicModel`)."""
+    missing = [k for k in ("dh", "base", "tool") if k not in d]
+    if missing:
+        raise ValueError(f"model entry lacks {missing}; it needs dh, beta, hayati, base, tool")
+    return KinematicModel(
+        dh=np.array(d["dh"], dtype=float),
+        beta=np.array(d.get("beta", np.zeros(len(d["dh"]))), dtype=float),
+        hayati=tuple(bool(h) for h in d.get("hayati", ())),
+        base=np.array(d["base"], dtype=float),
+        tool=np.array(d["tool"], dtype=float),
+        joint_limits=None if d.get("joint_limits") is None else np.array(d["joint_limits"]),
+        name=str(d.get("name", "robot")),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class IdentifiedModel:
+    """An identified model as read back from JSON.
+
+    Attributes:
+        model: the kinematic model.
+        target_offset: ``(3,)`` flange point, m.
+        method: identifier used.
+        parameter_names, values, initial_values, std: the estimated parameters (m, rad).
+        covariance: ``(p, p)``.
+        fit, identifiability, provenance: the recorded dictionaries.
+    """
+
+    model: KinematicModel
+    target_offset: Array
+    method: str
+    parameter_names: tuple[str, ...]
+    values: Array
+    initial_values: Array
+    std: Array
+    covariance: Array
+    fit: dict[str, Any] = field(default_factory=dict)
+    identifiability: dict[str, Any] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def predict(self, q: ArrayLike) -> Array:
+        """``(N, 3)`` predicted target positions, m."""
+        return self.model.point(q, self.target_offset)
+
+
+def _finite_or_str(x: float) -> float | str:
+    return float(x) if math.isfinite(x) else str(x)
+
+
+def _report_dict(ident: Any) -> dict[str, Any]:
+    r = ident.identifiability
+    return {
+        "rank": int(ident.rank),
+        "n_candidates": int(ident.n_candidates),
+        "candidates": list(r.parameter_names),
+        "singular_values": [float(s) for s in r.singular_values],
+        "condition_number": _finite_or_str(r.condition_number),
+        "condition_number_identifiable": _finite_or_str(r.condition_number_identifiable),
+        "unidentifiable": list(ident.unidentifiable),
+        "removed": [
+            {"name": x.name, "dependency": x.dependency, "explanation": x.explanation}
+            for x in ident.removed
+        ],
+        "groups": [
+            {
+                "parameters": list(g.parameters),
+                "n_independent": g.n_independent,
+                "dependencies": list(g.dependencies),
+                "identifiable_combinations": list(g.identifiable_combinations),
+                "explanation": g.explanation,
+            }
+            for g in r.groups
+        ],
+        "observability": {
+            k: getattr(r.observability, k)
+            for k in ("O1", "O2", "O3", "O4", "O5", "characteristic_length_m")
+        },
+        "summary": r.summary(),
+    }
+
+
+def save_json(
+    identification: Any,
+    path: str | os.PathLike[str],
+    *,
+    provenance: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write an :class:`~calib.identification.Identification` to JSON (atomically).
+
+    Args:
+        identification: the result of :func:`calib.identification.identify`.
+        path: destination.
+        provenance: what the data came from (dataset file and hash, sensor, seed, ...); must be
+            JSON-serialisable.
+    """
+    ident = identification
+    doc = {
+        "format": FORMAT,
+        "version": 1,
+        "model": model_to_dict(ident.model),
+        "target_offset_m": [float(v) for v in ident.target_offset],
+        "parameterisation": {
+            "method": ident.method,
+            "parameters": list(ident.parameter_names),
+            "units": ["rad" if is_angle(n) else "m" for n in ident.parameter_names],
+            "values": [float(v) for v in ident.values],
+            "initial_values": [float(v) for v in ident.initial_values],
+            "std": [float(v) for v in ident.std],
+            "covariance": np.asarray(ident.covariance).tolist(),
+        },
+        "fit": {
+            "converged": bool(ident.converged),
+            "stop_reason": ident.stop_reason,
+            "iterations": int(ident.iterations),
+            "residual_rms_mm": float(ident.residual_rms_m * 1e3),
+            "reduced_chi2": _finite_or_str(float(ident.reduced_chi2)),
+            "outliers": [int(k) for k in ident.outliers],
+            "n_poses": int(ident.residuals.shape[0]),
+            "frame": ident.frame,
+            "estimate_base": bool(ident.estimate_base),
+        },
+        "identifiability": _report_dict(ident),
+        "provenance": dict(provenance or {}),
+    }
+    try:
+        text = json.dumps(doc, indent=1, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"provenance is not JSON-serialisable: {exc}") from exc
+    return _atomic_write(Path(path), text + "\n")
+
+
+def load_json(path: str | os.PathLike[str]) -> IdentifiedModel:
+    """Read a file written by :func:`save_json`.
+
+    Raises:
+        ValueError: not such a file, or fields missing / malformed.
+    """
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"cannot read identified model {p}: {exc}") from exc
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ValueError(f"{p} is not a {FORMAT} JSON file (format tag missing or different)")
+    if doc.get("version") != 1:
+        raise ValueError(f"{p}: unsupported version {doc.get('version')!r}; this reads 1")
+    try:
+        par = doc["parameterisation"]
+        off = np.array(doc["target_offset_m"], dtype=float)
+        if off.shape != (3,):
+            raise ValueError(f"target_offset_m must have 3 values, got {off.shape}")
+        return IdentifiedModel(
+            model=model_from_dict(doc["model"]),
+            target_offset=off,
+            method=str(par["method"]),
+            parameter_names=tuple(par["parameters"]),
+            values=np.array(par["values"], dtype=float),
+            initial_values=np.array(par["initial_values"], dtype=float),
+            std=np.array(par["std"], dtype=float),
+            covariance=np.array(par["covariance"], dtype=float),
+            fit=dict(doc.get("fit", {})),
+            identifiability=dict(doc.get("identifiability", {})),
+            provenance=dict(doc.get("provenance", {})),
+        )
+    except KeyError as exc:
+        raise ValueError(f"{p}: missing field {exc}") from exc
+
+
+# ----------------------------------------------------------------------------- D-H table
+def dh_table_text(model: KinematicModel, target_offset: ArrayLike | None = None) -> str:
+    """The D-H table in mm and degrees (plus the flange point in mm), aligned text."""
+    text = model.format_dh_table()
+    if target_offset is not None:
+        t = np.asarray(target_offset, dtype=float) * 1e3
+        text += f"\ntarget offset on the flange [mm]: {t[0]:.4f}, {t[1]:.4f}, {t[2]:.4f}"
+    return text
+
+
+def dh_table_csv(model: KinematicModel, path: str | os.PathLike[str]) -> Path:
+    """Write the D-H table as CSV: ``joint,theta_deg,d_mm,a_mm,alpha_deg,beta_deg,row``."""
+    lines = ["joint,theta_deg,d_mm,a_mm,alpha_deg,beta_deg,row"]
+    for r, hay in zip(model.dh_table_mm_deg(), model.hayati, strict=True):
+        lines.append(
+            f"{r['joint']},{r['theta_deg']!r},{r['d_mm']!r},{r['a_mm']!r},"
+            f"{r['alpha_deg']!r},{r['beta_deg']!r},{'hayati' if hay else 'dh'}"
+        )
+    return _atomic_write(Path(path), "\n".join(lines) + "\n")
+
+
+# ----------------------------------------------------------------------------- MJCF / URDF
+def _static_parts(model: KinematicModel) -> Array:
+    """``(n, 4, 4)`` constant parts ``S_i = A_i(q_i = 0)``."""
+    return model.link_transforms(np.zeros((1, model.n_joints)))[0]
+
+
+def _num(values: ArrayLike) -> str:
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def _pose_attrs(t: Array) -> dict[str, str]:
+    return {"pos": _num(t[:3, 3]), "quat": _num(tf.matrix_to_quaternion(t[:3, :3]))}
+
+
+def _pretty(root: ET.Element) -> str:
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def to_mjcf(
+    model: KinematicModel,
+    target_offset: ArrayLike | None = None,
+    *,
+    name: str | None = None,
+) -> str:
+    """MJCF text of the calibrated kinematic chain (module docstring for the construction).
+
+    Bodies ``link1..linkn`` carry hinge joints ``joint1..jointn`` (axis local z, ranges from
+    ``joint_limits`` in radians), a body ``flange`` and, if given, a site ``target`` at the
+    flange point.
+    """
+    root = ET.Element("mujoco", model=name or model.name)
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    world = ET.SubElement(root, "worldbody")
+    base = ET.SubElement(world, "body", name="base", **_pose_attrs(model.base))
+    ET.SubElement(base, "geom", type="sphere", size="0.02", contype="0", conaffinity="0")
+    static = _static_parts(model)
+    parent = base
+    for i in range(model.n_joints):
+        attrs = {"name": f"link{i + 1}"}
+        if i > 0:
+            attrs.update(_pose_attrs(static[i - 1]))
+        body = ET.SubElement(parent, "body", **attrs)
+        ET.SubElement(body, "inertial", pos="0 0 0", mass="1", diaginertia="0.01 0.01 0.01")
+        lo, hi = model.joint_limits[i]
+        ET.SubElement(
+            body,
+            "joint",
+            name=f"joint{i + 1}",
+            type="hinge",
+            axis="0 0 1",
+            range=_num([lo, hi]),
+        )
+        ET.SubElement(body, "geom", type="sphere", size="0.015", contype="0", conaffinity="0")
+        parent = body
+    flange = ET.SubElement(parent, "body", name="flange", **_pose_attrs(static[-1] @ model.tool))
+    if target_offset is not None:
+        ET.SubElement(
+            flange,
+            "site",
+            name="target",
+            pos=_num(np.asarray(target_offset, dtype=float)),
+            size="0.005",
+        )
+    return _pretty(root)
+
+
+def _origin(parent: ET.Element, t: Array) -> None:
+    rpy = Rotation.from_matrix(t[:3, :3]).as_euler("xyz")  # extrinsic x-y-z = URDF rpy
+    ET.SubElement(parent, "origin", xyz=_num(t[:3, 3]), rpy=_num(rpy))
+
+
+def to_urdf(
+    model: KinematicModel,
+    target_offset: ArrayLike | None = None,
+    *,
+    name: str | None = None,
+) -> str:
+    """URDF text of the calibrated kinematic chain.
+
+    Links ``base_link, link1..linkn, flange`` (and ``target``), revolute joints
+    ``joint1..jointn`` about local z with the model's limits (rad); ``rpy`` is the fixed-axis
+    roll-pitch-yaw of each constant transform (``R = Rz(yaw) Ry(pitch) Rx(roll)``).
+    """
+    root = ET.Element("robot", name=(name or model.name).replace(" ", "_"))
+    names = ["base_link"] + [f"link{i + 1}" for i in range(model.n_joints)] + ["flange"]
+    if target_offset is not None:
+        names.append("target")
+    for k, ln in enumerate(names):
+        link = ET.SubElement(root, "link", name=ln)
+        if 1 <= k <= model.n_joints:
+            inertial = ET.SubElement(link, "inertial")
+            ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+            ET.SubElement(inertial, "mass", value="1")
+            ET.SubElement(
+                inertial, "inertia", ixx="0.01", ixy="0", ixz="0", iyy="0.01", iyz="0", izz="0.01"
+            )
+    static = _static_parts(model)
+    for i in range(model.n_joints):
+        j = ET.SubElement(root, "joint", name=f"joint{i + 1}", type="revolute")
+        ET.SubElement(j, "parent", link=names[i])
+        ET.SubElement(j, "child", link=names[i + 1])
+        _origin(j, model.base if i == 0 else static[i - 1])
+        ET.SubElement(j, "axis", xyz="0 0 1")
+        lo, hi = model.joint_limits[i]
+        ET.SubElement(
+            j, "limit", lower=repr(float(lo)), upper=repr(float(hi)), effort="100", velocity="3"
+        )
+    j = ET.SubElement(root, "joint", name="flange_joint", type="fixed")
+    ET.SubElement(j, "parent", link=f"link{model.n_joints}")
+    ET.SubElement(j, "child", link="flange")
+    _origin(j, static[-1] @ model.tool)
+    if target_offset is not None:
+        j = ET.SubElement(root, "joint", name="target_joint", type="fixed")
+        ET.SubElement(j, "parent", link="flange")
+        ET.SubElement(j, "child", link="target")
+        _origin(j, tf.homogeneous(None, np.asarray(target_offset, dtype=float)))
+    return '<?xml version="1.0"?>\n' + _pretty(root)
