@@ -25,11 +25,12 @@ together as ``(N, 6, 6)`` batched solves.
 
 Arm configuration. A 6R arm with a wrist reaches most poses in up to eight ways (shoulder
 front/back, elbow up/down, wrist flip/no flip). :func:`arm_configuration` measures three signed
-indicators from the D-H frames (sines of angles, so they do not depend on the D-H sign
-conventions of a particular arm):
+dimensionless indicators in [-1, 1] from the D-H frames (geometric, so they do not depend on
+the D-H sign conventions of a particular arm); each vanishes at the matching singularity:
 
-* shoulder: wrist centre (origin of D-H frame 4) in front of (+) or behind (-) axis 1, along the
-  x axis of frame 1 (the direction from axis 1 to axis 2);
+* shoulder: signed distance of the wrist centre (origin of D-H frame 4) from axis 1 along the
+  x axis of frame 1 (the direction from axis 1 to axis 2), divided by the arm length
+  ``|o_2 - o_1| + |o_w - o_2|``: in front (+) or behind (-); zero with the wrist centre on axis 1;
 * elbow: ``z_1 . ((o_2 - o_1) x (o_w - o_2)) / (|o_2 - o_1| |o_w - o_2|)``, the sine of the bend
   at the elbow about axis 2;
 * wrist: ``z_4 . (z_3 x z_5)``, the sine of the angle between axes 4 and 6 about axis 5 (``+-sin
@@ -40,12 +41,15 @@ judged. The reference configuration is the seed's; an indicator undetermined at 
 KR 5 arc's home has ``q_5 = 0``) is fixed by the first solved target whose indicator is
 determined. A solution whose signs differ from the reference is a *flip*.
 
-Seeding. Every target starts from its seed (``seed`` ``(N, 6)``, or one seed for all). Targets
-that do not converge or flip are re-solved, in order, from the solution of the nearest already
-solved target in the reference configuration (seed chaining), then by continuation from the
-reference seed along the straight line from the seed's pose to the target. With ``chain=True``
-targets are solved strictly one after the other, each seeded from the previous solution (slower;
-for paths where joint 4/6 must stay continuous beyond +-180 deg).
+Seeding. Every target starts from its seed (``seed`` ``(N, 6)``, or one seed for all), all
+targets in one batch. Targets that do not converge or flip are then re-solved, batched: (1) from
+the solution of the nearest solved target in the reference configuration (seed chaining, in
+rounds, so newly solved targets seed their neighbours); (2) by continuation from the seed along
+the straight line from the seed's pose to the target; (3) from the 12, then 48, nodes of a fixed
+regular grid of joint angles in the reference configuration whose poses are nearest the target.
+No randomness is involved: the same input gives the same output. With ``chain=True`` targets
+are solved strictly one after the other, each seeded from the previous solution (slower; for
+paths where joints 4 and 6 must stay continuous beyond +-180 deg).
 
 Unreachable targets. A target that no seed brings below the tolerance is reported by
 :class:`UnreachableTargetError`: its index, position in mm and how far outside the reach it
@@ -226,10 +230,13 @@ def _indicators(frames: Array) -> Array:
     v_perp = v - np.einsum("ni,ni->n", v, z0)[:, None] * z0
     x1 = frames[:, 1, :3, 0]
     x1_perp = x1 - np.einsum("ni,ni->n", x1, z0)[:, None] * z0
-    den = np.linalg.norm(v_perp, axis=1) * np.linalg.norm(x1_perp, axis=1)
-    shoulder = np.einsum("ni,ni->n", v_perp, x1_perp) / np.where(den > 0, den, 1.0)
     upper, fore = o2 - o1, ow - o2
-    den = np.linalg.norm(upper, axis=1) * np.linalg.norm(fore, axis=1)
+    n_up, n_fore = np.linalg.norm(upper, axis=1), np.linalg.norm(fore, axis=1)
+    # Signed distance of the wrist centre from axis 1 along x1, per metre of arm length: it
+    # vanishes at the shoulder singularity (wrist centre on axis 1).
+    den = np.linalg.norm(x1_perp, axis=1) * (n_up + n_fore)
+    shoulder = np.einsum("ni,ni->n", v_perp, x1_perp) / np.where(den > 0, den, 1.0)
+    den = n_up * n_fore
     elbow = np.einsum("ni,ni->n", z[:, 1], np.cross(upper, fore)) / np.where(den > 0, den, 1.0)
     wrist = np.einsum("ni,ni->n", z[:, 4], np.cross(z[:, 3], z[:, 5]))
     return np.stack([shoulder, elbow, wrist], axis=1)
