@@ -194,7 +194,8 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     frame (3 axes, 6 face diagonals, 4 space diagonals: for a cube these are its corners and
     edge/face extremes). Line A is the longest candidate pair (a diagonal of the cloud); line B
     the pair maximising ``|B x A_hat|``, the extent across A (another diagonal), so the two lines
-    are long and far from parallel, as the paper's cube diagonals are.
+    are long and far from parallel, as the paper's cube diagonals are. Ties (within 1e-9
+    relative) go to the longer pair, then to the lower point indices.
     """
     _, _, vt = np.linalg.svd(a_c, full_matrices=False)
     dirs = []
@@ -209,10 +210,18 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     p = a_c[cand]
     diff = p[None, :, :] - p[:, None, :]
     length2 = np.sum(diff * diff, axis=-1)
-    i, j = np.unravel_index(int(np.argmax(length2)), length2.shape)
+    # Near-ties (a cube has four equal diagonals) are broken by index order, then by length, so
+    # the choice does not depend on rounding and hence not on the unit.
+    upper = np.triu(np.ones_like(length2, dtype=bool), 1)
+    tie = 1e-9
+    first = np.flatnonzero(upper & (length2 >= (1 - tie) * length2.max()))[0]
+    i, j = np.unravel_index(int(first), length2.shape)
     ahat = diff[i, j] / np.sqrt(length2[i, j])
-    across = np.sum(np.cross(diff, ahat) ** 2, axis=-1)
-    k, m = np.unravel_index(int(np.argmax(across)), across.shape)
+    across = np.where(upper, np.sum(np.cross(diff, ahat) ** 2, axis=-1), -1.0)
+    near = upper & (across >= (1 - tie) * across.max())
+    score = np.where(near, length2, -1.0)
+    best = np.flatnonzero(score >= (1 - tie) * score.max())[0]
+    k, m = np.unravel_index(int(best), across.shape)
     ii, jj, kk, mm = (int(cand[x]) for x in (i, j, k, m))
     return (min(ii, jj), max(ii, jj)), (min(kk, mm), max(kk, mm))
 

@@ -36,6 +36,7 @@ _FLIPS = (
     np.diag([-1.0, 1.0, -1.0]),
     np.diag([-1.0, -1.0, 1.0]),
 )
+_FLIP_STACK = np.stack(_FLIPS)
 
 
 def svd_rotation(geo: Geometry) -> Array:
@@ -101,8 +102,9 @@ def rodrigues_rotation(
     ``|u| -> inf`` at 180 deg (the known singularity). It is avoided by solving for
     ``R' = R F^T`` with the source pre-rotated by a half-turn ``F`` from ``{I, Rx(pi), Ry(pi),
     Rz(pi)}``: these multiply the quaternion by ``1, i, j, k``, permuting its components, so one
-    of them leaves ``|w| >= 1/2`` (angle <= 120 deg, ``|u| <= sqrt(3)``); the one giving the
-    smallest ``|u|`` is used and ``R = R' F``.
+    of them leaves ``|w| >= 1/2`` (angle <= 120 deg, ``|u| <= sqrt(3)``). The start whose normal
+    matrix is best conditioned (largest ratio of smallest to largest eigenvalue) is used and
+    ``R = R' F``.
 
     The sums are formed from 3x3 moments: with ``S_a = A^T A``, ``S_b = B^T B`` and
     ``H = A^T B``, ``sum c c^T = S_a + S_b + H + H^T`` and ``sum c x d = 2 sum a x b =
@@ -111,30 +113,24 @@ def rodrigues_rotation(
     """
     if h is None:
         h = a_c.T @ b_c
-    sa0 = a_c.T @ a_c
-    sb = b_c.T @ b_c
-    best = None
-    for k, f in enumerate(_FLIPS):
-        hf = f @ h
-        sa = f @ sa0 @ f.T
-        cc = sa + sb + hf + hf.T
-        m = np.trace(cc) * np.eye(3) - cc
-        rhs = 2.0 * np.array([hf[1, 2] - hf[2, 1], hf[2, 0] - hf[0, 2], hf[0, 1] - hf[1, 0]])
-        try:
-            u = np.linalg.solve(m, rhs)
-        except np.linalg.LinAlgError:
-            continue
-        nu = float(u @ u)
-        if best is None or nu < best[0]:
-            best = (nu, k, u)
-        if nu <= 1.0:  # within 90 deg: well conditioned, keep it
-            break
-    if best is None:
+    f = _FLIP_STACK
+    hf = f @ h  # (4, 3, 3)
+    sa = f @ (a_c.T @ a_c) @ f  # half-turns are symmetric: F^T = F
+    cc = sa + b_c.T @ b_c + hf + np.swapaxes(hf, -1, -2)
+    m = np.trace(cc, axis1=-2, axis2=-1)[:, None, None] * np.eye(3) - cc
+    eig = np.linalg.eigvalsh(m)
+    # The best-conditioned start (smallest angle left for R'); at 180 deg the identity start is
+    # exactly singular (all a + R a are parallel to the axis).
+    ratio = eig[:, 0] / eig[:, 2]
+    k = int(np.flatnonzero(ratio >= (1 - 1e-9) * ratio.max())[0])  # ties: first, unit-free
+    if not eig[k, 0] > 1e-14 * eig[k, 2]:
         raise DegenerateGeometryError(
-            "rodrigues: the Cayley normal matrix is singular for every half-turn start; the points "
-            "do not determine a rotation (add non-collinear points)"
+            "rodrigues: the Cayley normal matrix is singular for every half-turn start "
+            f"(eigenvalues {eig[k].tolist()}); add non-collinear points"
         )
-    _, k, u = best
+    hk = hf[k]
+    rhs = 2.0 * np.array([hk[1, 2] - hk[2, 1], hk[2, 0] - hk[0, 2], hk[0, 1] - hk[1, 0]])
+    u = np.linalg.solve(m[k], rhs)
     s = tf.skew(u)
     eye = np.eye(3)
     r_prime = np.linalg.solve(eye - s, eye + s)
