@@ -366,7 +366,9 @@ def _as_rotations(value: ArrayLike, n_targets: int) -> Array:
             f"orientations[{k}] is not a proper rotation (|R^T R - I| = {ortho[k]:.2e}, "
             f"det = {det[k]:.4f}); give an orthonormal matrix with det +1"
         )
-    return np.ascontiguousarray(arr)
+    # Polar projection (nearest rotation, Higham 1986) removes round-off below 1e-6.
+    u, _, vt = np.linalg.svd(arr)
+    return u @ vt
 
 
 # ---------------------------------------------------------------------- public API
@@ -558,7 +560,7 @@ def solve(
             bad = ~conv | (~ok_cfg if check_cfg else False)
 
     if raise_unreachable and not np.all(conv):
-        _raise_unreachable(pos, perr, rerr, conv, rot is not None)
+        _raise_unreachable(pos, perr, rerr, conv, rot is not None, tol, iters)
     if n == 6:
         cfg = _signs(_indicators(model.frames(q)), config_threshold)
         ok_cfg = _config_ok(cfg, ref)
@@ -751,17 +753,35 @@ def _solve_chained(
     return q, perr, rerr, iters
 
 
-def _raise_unreachable(pos: Array, perr: Array, rerr: Array, conv: Array, oriented: bool) -> None:
+def _raise_unreachable(
+    pos: Array, perr: Array, rerr: Array, conv: Array, oriented: bool, tol: float, iters: Array
+) -> None:
     bad = np.flatnonzero(~conv)
     k = int(bad[0])
-    extra = f" and {np.degrees(rerr[k]):.4f} deg from the wanted orientation" if oriented else ""
     more = f"; {bad.size} of {conv.size} targets unreachable (indices {bad[:10].tolist()}" + (
         ", ...)" if bad.size > 10 else ")"
     )
+    if perr[k] < 1e-5 and rerr[k] < 1e-5:
+        # Almost there: slow (linear) convergence at a singular Jacobian, not out of reach.
+        what = (
+            f"was not reached to tol = {tol:.1e}: the residual stalled at "
+            f"{perr[k] * 1e6:.4f} um"
+            + (f" and {np.degrees(rerr[k]) * 1e3:.4f} mdeg" if oriented else "")
+            + f" after {int(iters[k])} iterations, so it lies at most {perr[k] * 1e3:.6f} mm "
+            "outside the reach (a kinematic singularity slows the convergence there)"
+        )
+        fix = "Move the target away from the singularity, or raise tol or max_iter"
+    else:
+        extra = (
+            f" and {np.degrees(rerr[k]):.4f} deg from the wanted orientation" if oriented else ""
+        )
+        what = (
+            f"is unreachable: it lies {perr[k] * 1e3:.3f} mm outside the reach of the arm within "
+            f"its joint limits{extra} (closest point found by least squares)"
+        )
+        fix = "Move the target inside the workspace or relax enforce_limits"
     raise UnreachableTargetError(
-        f"target {k} at {_mm(pos[k])} mm is unreachable: it lies {perr[k] * 1e3:.3f} mm outside "
-        f"the reach of the arm within its joint limits{extra} (closest point found by "
-        f"least squares){more}. Move the target inside the workspace or relax enforce_limits",
+        f"target {k} at {_mm(pos[k])} mm {what}{more}. {fix}",
         index=k,
         position_m=pos[k].copy(),
         distance_m=float(perr[k]),

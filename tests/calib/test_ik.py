@@ -234,3 +234,22 @@ def test_seed_outside_limits_is_rejected() -> None:
     seed[0] = model.joint_limits[0, 1] + 0.1
     with pytest.raises(JointLimitError, match="joint 1"):
         ik.solve(model, np.array([0.9, 0.0, 0.8]), SMR_OFFSET, seed=seed)
+
+
+def test_stalled_convergence_is_reported_as_not_reached_not_as_far_away() -> None:
+    """Too few iterations to reach tol near the target: the error says so, with the residual."""
+    model = nominal_model()
+    x = model.point(SEED, SMR_OFFSET) + [0.01, 0.02, -0.01]
+    with pytest.raises(ik.UnreachableTargetError, match="was not reached to tol") as info:
+        ik.solve(model, x, SMR_OFFSET, seed=SEED, max_iter=2)
+    assert 1e-9 < info.value.distance_m < 1e-6
+    assert "um" in str(info.value) and "iterations" in str(info.value)
+    assert ik.solve(model, x, SMR_OFFSET, seed=SEED).position_error_m[0] <= 1e-9
+
+
+def test_orientation_round_off_is_projected_out() -> None:
+    model = nominal_model()
+    q_true = axes_to_q([-30.0, -60.0, 80.0, -40.0, 60.0, 10.0])
+    rot = model.forward(q_true)[:3, :3] * (1.0 + 3e-7)  # not quite orthonormal
+    res = ik.solve(model, model.point(q_true, SMR_OFFSET), SMR_OFFSET, orientations=rot, seed=SEED)
+    np.testing.assert_allclose(res.q, q_true, atol=1e-8)
