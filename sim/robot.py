@@ -45,12 +45,23 @@ from models.kr5_arc.mjcf import (
 )
 from sim.perturbation import Perturbation
 
-__all__ = ["FIXTURE_GEOM_GROUP", "ROBOT_GEOM_GROUP", "TARGET_GEOM_GROUP", "SimRobot"]
+__all__ = [
+    "FIXTURE_GEOM_GROUP",
+    "HARD_STOP_MARGIN_RAD",
+    "ROBOT_GEOM_GROUP",
+    "TARGET_GEOM_GROUP",
+    "SimRobot",
+]
 
 Array = NDArray[np.float64]
 Frame = Literal["world", "base"]
 
 _N = 6
+
+#: How far the mechanical end stops of the physical robot lie beyond the software joint limits
+#: (rad): the MuJoCo joint ranges are widened by this, commands are still checked against
+#: the limits.
+HARD_STOP_MARGIN_RAD = float(np.radians(2.0))
 
 
 class SimRobot:
@@ -122,6 +133,7 @@ class SimRobot:
             gravity=self.gravity,
             scene=True,
             name="kr5_arc_physical",
+            hard_stop_margin=HARD_STOP_MARGIN_RAD,
         )
         for decorate in scene_decorators:
             if not callable(decorate):

@@ -133,6 +133,7 @@ def build_spec(
     gravity: bool = True,
     scene: bool = True,
     name: str = "kr5_arc",
+    hard_stop_margin: float = 0.0,
 ) -> mujoco.MjSpec:
     """The KR 5 arc as an uncompiled MuJoCo spec (see module docstring).
 
@@ -149,6 +150,10 @@ def build_spec(
         scene: add the floor (8 m x 8 m, room for the tracker and cameras around the robot),
             the lights and the visual settings of ``scene.xml``.
         name: the model name.
+        hard_stop_margin: widen every joint's MuJoCo range by this much (rad, >= 0) on both
+            sides: the mechanical end stops lie beyond the software limits, so a command at a
+            limit may sag a little past it without hitting a constraint. Zero writes exactly
+            :data:`models.kr5_arc.description.JOINT_LIMITS`.
 
     Returns:
         The spec, in radians (``compiler.degree = False``) and saving uncompiled values at
@@ -168,6 +173,10 @@ def build_spec(
         raise ValueError(f"stiffness must be > 0 N m/rad for every joint, got {k.tolist()}")
     if np.any(c < 0):
         raise ValueError(f"damping must be >= 0 N m s/rad for every joint, got {c.tolist()}")
+
+    margin = float(hard_stop_margin)
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"hard_stop_margin must be a finite angle >= 0 rad, got {margin!r}")
 
     spec = mujoco.MjSpec()
     spec.modelname = name
@@ -205,7 +214,7 @@ def build_spec(
         joint = body.add_joint(name=f"joint{i + 1}")
         joint.type = mujoco.mjtJoint.mjJNT_HINGE
         joint.axis = [0.0, 0.0, 1.0]
-        joint.range = [lo[i], hi[i]]
+        joint.range = [lo[i] - margin, hi[i] + margin]
         joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         _add_shapes(body, f"link{i + 1}", masses[f"link{i + 1}"], ROBOT_GEOM_GROUP)
         parent = body

@@ -183,7 +183,9 @@ def test_ceiling_mounted_robot_still_sags_down():
 
 
 def test_fixed_point_equals_stepped_rest_state(gravity_robot):
-    qs = np.vstack([STRETCHED, HOME_Q, random_q(4, seed=8)])
+    at_upper = np.array([0.0, LIMITS[1, 1], LIMITS[2, 1], 0.0, LIMITS[4, 1], 0.0])
+    at_lower = np.array([0.0, LIMITS[1, 0] + 1.2, LIMITS[2, 0], 0.0, LIMITS[4, 0], 0.0])
+    qs = np.vstack([STRETCHED, HOME_Q, at_upper, at_lower, random_q(4, seed=8)])
     for q in qs:
         rest = gravity_robot.settle(q)
         np.testing.assert_allclose(gravity_robot.deflected(q), rest, rtol=0, atol=1e-9)
@@ -274,3 +276,33 @@ def test_bad_input_names_the_argument(gravity_robot):
         SimRobot(perturbation=PerturbationConfig())
     with pytest.raises(ValueError, match="scene_decorators"):
         SimRobot(scene_decorators=("not callable",))
+
+
+def test_hard_stops_lie_beyond_the_software_limits(gravity_robot):
+    rng = gravity_robot.model.jnt_range
+    margin = np.radians(2.0)
+    np.testing.assert_allclose(rng, LIMITS + [-margin, margin], atol=1e-15)
+    np.testing.assert_allclose(gravity_robot.model.actuator_ctrlrange, LIMITS, atol=0)
+
+
+# ---------------------------------------------------------------- python -m sim
+def test_main_report_prints_tables_in_mm_and_deg(capsys):
+    from sim.__main__ import NAMED_POSES_DEG, main
+
+    assert main(["--seed", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "d [mm]" in text and "alpha [deg]" in text and "seed 3" in text
+    assert "joint offsets [deg]" in text and "fixture offset [mm]" in text
+    rows = {line.split("  ")[0].strip(): line for line in text.splitlines()}
+    pert = Perturbation.draw(PerturbationConfig(), np.random.default_rng(3))
+    robot = SimRobot(pert)
+    for name, axes in NAMED_POSES_DEG.items():
+        q = axes_to_q(axes)
+        err = np.linalg.norm(robot.flange_pose(q)[:3, 3] - NOMINAL.forward(q)[:3, 3]) * 1e3
+        smr = np.linalg.norm(robot.target_positions(q)["smr"] - NOMINAL.point(q, SMR_OFFSET))
+        fields = rows[name].split()
+        assert float(fields[-4]) == pytest.approx(err, abs=6e-4)
+        assert float(fields[-3]) == pytest.approx(smr * 1e3, abs=6e-4)
+    main(["--seed", "4", "--no-gravity"])
+    other = capsys.readouterr().out
+    assert "gravity off" in other and other != text
