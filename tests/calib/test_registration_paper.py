@@ -1,0 +1,164 @@
+"""The paper's data: Table 4 (tracker at two stations, five points) and the characteristic-line
+coincidence parameters (Table 1 style) with the singular cases of equations (1)-(11)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from calib import transforms as tf
+from calib.registration import (
+    METHODS,
+    DegenerateGeometryError,
+    coincidence_table,
+    register,
+)
+from calib.registration.characteristic_line import step_matrix
+
+TABLES = Path(__file__).resolve().parents[3] / "shared" / "reference" / "liu2016_tables.json"
+PAPER_KEY = {
+    "three_point": "three_point",
+    "rodrigues": "rodrigues_matrix",
+    "svd": "svd",
+    "quaternion": "quaternion",
+    "characteristic_line": "characteristic_line",
+}
+
+
+@pytest.fixture(scope="module")
+def table4():
+    if not TABLES.exists():
+        pytest.skip(f"reference data not found at {TABLES}")
+    return json.loads(TABLES.read_text())["table4_station_transfer"]
+
+
+def test_table4_every_method_runs_and_none_beats_svd(table4):
+    s1 = np.array(table4["station1"]) * 1e-3  # mm -> m
+    s2 = np.array(table4["station2"]) * 1e-3
+    regs = {m: register(s1, s2, m) for m in METHODS}
+    svd_sse = regs["svd"].sse
+    print("\nTable 4, transformation error per point (mm): ours | paper")
+    print(f"{'method':>20} " + " ".join(f"{'pt' + str(i + 1):>13}" for i in range(5))
+          + f" {'RMS':>13}")
+    for m, reg in regs.items():
+        ours = reg.point_errors * 1e3
+        paper = table4["per_point_error"].get(PAPER_KEY.get(m, ""), [np.nan] * 5)
+        prms = table4["rms_row"].get(PAPER_KEY.get(m, ""), np.nan)
+        cells = " ".join(f"{o:6.3f}|{p:6.3f}" for o, p in zip(ours, paper, strict=True))
+        print(f"{m:>20} {cells} {reg.rms * 1e3:6.3f}|{prms:6.3f}")
+        assert reg.rms < 0.1e-3  # every method lands within 0.1 mm on these points
+        # SVD is the least-squares optimum over proper rigid motions: nobody beats its SSE.
+        assert reg.sse >= svd_sse * (1 - 1e-9), m
+    assert regs["quaternion"].sse == pytest.approx(svd_sse, rel=1e-9)
+    assert regs["ml"].sse == pytest.approx(svd_sse, rel=1e-9)
+
+
+def test_table4_characteristic_line_parameters_report(table4):
+    s1 = np.array(table4["station1"]) * 1e-3
+    s2 = np.array(table4["station2"]) * 1e-3
+    reg = register(s1, s2, "characteristic_line")
+    steps = reg.details["steps"]
+    assert [s.index for s in steps] == [1, 2, 3]
+    text = coincidence_table(steps)
+    print("\n" + text)
+    assert "alpha (deg)" in text and len(text.splitlines()) == 5
+    composite = steps[2].matrix @ steps[1].matrix @ steps[0].matrix
+    assert np.allclose(composite[:3, :3], reg.rotation, atol=1e-12)
+    for s in steps:
+        assert np.all(np.isfinite(s.axis)) and np.isfinite([s.alpha, s.beta, s.theta]).all()
+        assert 0 <= s.theta <= np.pi
+
+
+def _cube_corners(size=0.2):
+    return np.array([[x, y, z] for x in (0, size) for y in (0, size) for z in (0, size)])
+
+
+def test_step_matrix_is_rotation_about_axis_through_center():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        c, axis, theta = rng.normal(size=3), rng.normal(size=3), rng.uniform(0, np.pi)
+        m, alpha, beta = step_matrix(c, axis, theta)
+        # The printed Rz turns by -theta about C: the same as the right-handed rotation -theta.
+        expect = tf.homogeneous(tf.axis_angle_matrix(axis, -theta), c - tf.axis_angle_matrix(
+            axis, -theta) @ c)
+        assert np.allclose(m, expect, atol=1e-12)
+        # Eq. (2)-(3): the decomposition brings the axis onto +Z.
+        v = tf.rot_y(-beta) @ tf.rot_x(alpha) @ axis
+        assert np.allclose(v / np.linalg.norm(v), [0, 0, 1], atol=1e-12)
+
+
+@pytest.mark.parametrize("axis", [[1, 0, 0], [-1, 0, 0], [0, 0, 1], [0, 0, -1], [0, 1, 0]])
+def test_step_matrix_singular_axes_no_nan(axis):
+    m, alpha, beta = step_matrix(np.zeros(3), np.array(axis, float), 0.7)
+    assert np.all(np.isfinite(m)) and np.isfinite(alpha) and np.isfinite(beta)
+    assert np.allclose(m[:3, :3], tf.axis_angle_matrix(axis, -0.7), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "rotation",
+    [
+        np.eye(3),  # lines already parallel in every step
+        tf.rot_z(np.pi),  # lines anti-parallel
+        tf.rot_x(np.pi),
+        tf.axis_angle_matrix([1, 1, 1], np.pi),  # A (a space diagonal) maps onto itself
+        tf.axis_angle_matrix([1, -1, 0], np.pi),
+        tf.rot_y(np.pi / 2),
+    ],
+)
+def test_characteristic_line_singular_configurations(rotation):
+    p = _cube_corners() - 0.1
+    q = p @ rotation.T + [0.5, 0.1, -0.2]
+    for lines in (None, ((0, 7), (3, 4)), ((0, 7), (1, 6)), ((0, 3), (1, 2))):
+        reg = register(p, q, "characteristic_line", lines=lines)
+        assert float(tf.rotation_angle(reg.rotation @ rotation.T)) < 1e-12
+        for s in reg.details["steps"]:
+            assert np.all(np.isfinite(s.matrix))
+
+
+def test_characteristic_line_fitted_lines_and_translation_options():
+    rng = np.random.default_rng(3)
+    g = np.stack(np.meshgrid(*[np.linspace(0, 0.2, 5)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    r = Rotation.random(random_state=5).as_matrix()
+    q = g @ r.T + [1.0, 2.0, 3.0] + rng.normal(0, 1e-5, g.shape)
+    # Lines fitted through many points: an edge of 5 points and a face diagonal of 5.
+    edge = [0, 1, 2, 3, 4]
+    diag = [i * 25 + i * 5 for i in range(5)]
+    fitted = register(g, q, "characteristic_line", lines=(edge, diag))
+    assert float(tf.rotation_angle(fitted.rotation @ r.T)) < 1e-3
+    for how in ("lines", "line_a", "centroid"):
+        reg = register(g, q, "characteristic_line", translation_from=how)
+        assert reg.rms < 1e-4
+    with pytest.raises(ValueError, match="translation_from"):
+        register(g, q, "characteristic_line", translation_from="middle")
+
+
+def test_characteristic_line_bad_lines():
+    p = _cube_corners()
+    q = p + 1
+    with pytest.raises(DegenerateGeometryError, match="parallel"):
+        register(p, q, "characteristic_line", lines=((0, 1), (2, 3)))
+    short = np.vstack([p, p[0] + 1e-9])
+    with pytest.raises(DegenerateGeometryError, match="too short"):
+        register(short, short + 1, "characteristic_line", lines=((0, 8), (1, 6)))
+    with pytest.raises(ValueError, match="lines"):
+        register(p, q, "characteristic_line", lines=((0, 0), (1, 2)))
+    with pytest.raises(ValueError, match="out of range"):
+        register(p, q, "characteristic_line", lines=((0, 9), (1, 2)))
+    with pytest.raises(ValueError, match="exactly two"):
+        register(p, q, "characteristic_line", lines=((0, 7),))
+
+
+def test_three_point_options():
+    p = _cube_corners()
+    r = tf.rot_z(0.3)
+    q = p @ r.T
+    reg = register(p, q, "three_point", indices=(0, 3, 5))
+    assert reg.details["indices"] == (0, 3, 5)
+    assert float(tf.rotation_angle(reg.rotation @ r.T)) < 1e-12
+    with pytest.raises(DegenerateGeometryError, match="collinear"):
+        register(np.vstack([p, [[0.4, 0, 0]]]), np.vstack([q, [[0.4, 0, 0]] @ r.T]),
+                 "three_point", indices=(0, 4, 8))
+    with pytest.raises(ValueError, match="indices"):
+        register(p, q, "three_point", indices=(0, 0, 1))
