@@ -473,6 +473,11 @@ def solve(
     ok_cfg = _config_ok(cfg, ref)
     conv = (perr <= tol) & (rerr <= tol)
 
+    def _cfg_of(qn: Array) -> NDArray[np.int64]:
+        if n != 6:
+            return np.zeros((qn.shape[0], 3), dtype=np.int64)
+        return np.sign(_indicators(model.frames(qn))).astype(np.int64)
+
     def _merge(
         idx: NDArray[np.int64], qn: Array, pn: Array, rn: Array, itn: Array, cn: Array
     ) -> None:
@@ -489,7 +494,7 @@ def solve(
         # Retry 1: seed chaining from the nearest solved target in the reference configuration
         # (position distance plus 0.3 m per rad of orientation), batched, in rounds so that
         # newly solved targets seed their neighbours.
-        tried = np.zeros((n_t, n_t), dtype=bool)
+        tried: dict[int, set[int]] = {}
         for _ in range(4):
             good = np.flatnonzero(conv & ok_cfg)
             idx = np.flatnonzero(bad)
@@ -499,13 +504,18 @@ def solve(
             if rot is not None:
                 tr = np.einsum("kij,gij->kg", rot[idx], rot[good])
                 dist = dist + 0.3 * np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
-            dist[tried[idx][:, good]] = np.inf
+            for row, k in enumerate(idx):
+                for j in tried.get(int(k), ()):
+                    at = np.searchsorted(good, j)
+                    if at < good.size and good[at] == j:
+                        dist[row, at] = np.inf
             pick = np.argmin(dist, axis=1)
             fresh = np.isfinite(dist[np.arange(idx.size), pick])
             if not np.any(fresh):
                 break
             idx, src = idx[fresh], good[pick[fresh]]
-            tried[idx, src] = True
+            for k, j in zip(idx, src, strict=True):
+                tried.setdefault(int(k), set()).add(int(j))
             qn, pn, rn, itn, _ = _lm(
                 model,
                 q[src],
@@ -516,8 +526,7 @@ def solve(
                 tol=tol,
                 max_iter=max_iter,
             )
-            cn = np.sign(_indicators(model.frames(qn))).astype(np.int64)
-            _merge(idx, qn, pn, rn, itn, cn)
+            _merge(idx, qn, pn, rn, itn, _cfg_of(qn))
             bad = ~conv | (~ok_cfg if check_cfg else False)
         bad = ~conv | (~ok_cfg if check_cfg else False)
     if np.any(bad) and not chain:
@@ -533,11 +542,10 @@ def solve(
             tol,
             max_iter,
         )
-        cc = np.sign(_indicators(model.frames(qc))).astype(np.int64) if n == 6 else cfg[idx]
-        _merge(idx, qc, pc, rc, ic, cc)
+        _merge(idx, qc, pc, rc, ic, _cfg_of(qc))
 
     bad = ~conv | (~ok_cfg if check_cfg else False)
-    if np.any(bad) and not chain and n == 6:
+    if np.any(bad) and not chain:
         # Retry 3: multi-start from the grid configurations (in the reference configuration)
         # whose poses are nearest each target; a wider second round for what is left.
         for n_starts in (12, 48):
@@ -685,14 +693,19 @@ def _multistart(
 ) -> tuple[Array, Array, Array, NDArray[np.int64], NDArray[np.int64]]:
     """LM from the ``n_starts`` grid configurations whose flange pose is nearest each target.
 
-    The grid is regular inside the joint limits (7 x 6 x 6 x 5 x 5 x 3 nodes, no randomness),
-    kept only where its configuration signs match ``ref``. Distance: position (m) plus 0.3 m per
+    The grid is regular inside the joint limits (7 x 6 x 6 x 5 x 5 x 3 nodes for six joints,
+    about 20000 nodes for other chains; no randomness), kept only where its configuration signs
+    match ``ref`` (6-joint arms). Distance: position (m) plus 0.3 m per
     rad of rotation when orientations are given. Returns the best attempt per target.
     """
     lo, hi = model.joint_limits[:, 0], model.joint_limits[:, 1]
-    counts = (7, 6, 6, 5, 5, 3)
+    n = model.n_joints
+    if n == 6:
+        counts: tuple[int, ...] = (7, 6, 6, 5, 5, 3)
+    else:
+        counts = (max(2, int(20000 ** (1.0 / n))),) * n
     axes = [lo[i] + (np.arange(c) + 0.5) / c * (hi[i] - lo[i]) for i, c in enumerate(counts)]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 6)
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
     frames = model.frames(grid)
     if check_cfg:
         sig = np.sign(_indicators(frames)).astype(np.int64)
@@ -706,13 +719,16 @@ def _multistart(
         dist = dist + 0.3 * np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
     k = min(n_starts, grid.shape[0])
     near = np.argsort(dist, axis=1)[:, :k]
-    starts = grid[near].reshape(-1, 6)
+    starts = grid[near].reshape(-1, n)
     rep_pos = np.repeat(pos, k, axis=0)
     rep_rot = None if rot is None else np.repeat(rot, k, axis=0)
     q, perr, rerr, it, _ = _lm(
         model, starts, pf, rep_pos, rep_rot, limits=limits, tol=tol, max_iter=max_iter
     )
-    cfg = np.sign(_indicators(model.frames(q))).astype(np.int64)
+    if n == 6:
+        cfg = np.sign(_indicators(model.frames(q))).astype(np.int64)
+    else:
+        cfg = np.zeros((q.shape[0], 3), dtype=np.int64)
     ok = _config_ok(cfg, ref) | (not check_cfg)
     conv = (perr <= tol) & (rerr <= tol)
     score = np.where(conv & ok, 0.0, np.where(conv, 1.0, 2.0)) + np.minimum(perr + rerr, 0.5)

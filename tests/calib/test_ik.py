@@ -253,3 +253,20 @@ def test_orientation_round_off_is_projected_out() -> None:
     rot = model.forward(q_true)[:3, :3] * (1.0 + 3e-7)  # not quite orthonormal
     res = ik.solve(model, model.point(q_true, SMR_OFFSET), SMR_OFFSET, orientations=rot, seed=SEED)
     np.testing.assert_allclose(res.q, q_true, atol=1e-8)
+
+
+def test_any_model_three_joint_arm_position_round_trip() -> None:
+    """No 6R assumption: a 3-joint arm (the KR 5 arc's first three rows) solves positions."""
+    kr5 = nominal_model()
+    model = KinematicModel(dh=kr5.dh[:3], joint_limits=kr5.joint_limits[:3], name="3R")
+    rng = np.random.default_rng(3)
+    lo, hi = model.joint_limits.T
+    q_true = rng.uniform(lo, hi, (200, 3))
+    p = np.array([0.05, 0.02, 0.1])
+    x = model.point(q_true, p)
+    res = ik.solve(model, x, p, seed=0.5 * (lo + hi))
+    assert np.all(res.converged)
+    assert np.linalg.norm(model.point(res.q, p) - x, axis=1).max() <= 1e-9
+    assert np.all(res.q >= lo) and np.all(res.q <= hi)
+    with pytest.raises(ValueError, match="6-joint"):
+        ik.arm_configuration(model, q_true)
