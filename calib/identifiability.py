@@ -349,7 +349,10 @@ def analyse(
     zero_cols = norms <= 1e-300
     safe = np.where(zero_cols, 1.0, norms)
     js = j / safe
-    sv = np.linalg.svd(js, compute_uv=False)
+    _, sv, vt = np.linalg.svd(js, full_matrices=False)
+    if vt.shape[0] < p:  # fewer rows than columns: complete the basis
+        vt = np.linalg.svd(js, full_matrices=True)[2]
+        sv = np.concatenate([sv, np.zeros(p - sv.size)])
     # Rank from pivoted QR (Businger-Golub), then the dependent columns chosen by QR with
     # pivoting restricted to the priority order: a column is kept when its part orthogonal to
     # the columns kept before it exceeds rank_rtol (unit-norm columns, two Gram-Schmidt passes).
@@ -432,7 +435,6 @@ def analyse(
                 explanation=_explain(model, gnames),
             )
         )
-    _, _, vt = np.linalg.svd(js, full_matrices=True)
     null = vt[rank:].T
     scale_l = np.array([characteristic_length_m if is_angle(nm) else 1.0 for nm in names])
     jl = j[:, kept_idx] / scale_l[kept_idx]
