@@ -130,7 +130,7 @@ class ConfigurationFlipError(ValueError):
 
 @dataclass(frozen=True, eq=False)
 class IKResult:
-    """Result of :func:`solve`; arrays are per target, unbatched when one target was given.
+    """Result of :func:`solve`; per-target arrays lose their leading axis for one ``(3,)`` target.
 
     Attributes:
         q: ``(N, n)`` (or ``(n,)``) joint angles, rad.
@@ -588,17 +588,20 @@ def solve(
             flipped=names,
             indices=tuple(int(i) for i in np.flatnonzero(flipped)),
         )
-    res = IKResult(
-        q=q[0] if single else q,
-        position_error_m=perr,
-        rotation_error_rad=rerr,
-        iterations=iters,
-        converged=conv,
-        configuration=cfg,
+
+    def _out(a: np.ndarray) -> np.ndarray:
+        return a[0] if single else a
+
+    return IKResult(
+        q=_out(q),
+        position_error_m=_out(perr),
+        rotation_error_rad=_out(rerr),
+        iterations=_out(iters),
+        converged=_out(conv),
+        configuration=_out(cfg),
         reference_configuration=ref,
-        configuration_ok=ok_cfg,
+        configuration_ok=_out(ok_cfg),
     )
-    return res
 
 
 def _mm(p: Array) -> str:

@@ -96,7 +96,8 @@ def test_single_target_shapes_and_determinism() -> None:
     x = model.point(q_true, SMR_OFFSET)
     a = ik.solve(model, x, SMR_OFFSET, orientations=model.forward(q_true)[:3, :3], seed=SEED)
     b = ik.solve(model, x, SMR_OFFSET, orientations=model.forward(q_true)[:3, :3], seed=SEED)
-    assert a.q.shape == (6,)
+    assert a.q.shape == (6,) and a.position_error_m.shape == () and a.configuration.shape == (3,)
+    assert bool(a.converged) and a.position_error_m <= 1e-9 and a.rotation_error_rad <= 1e-9
     np.testing.assert_allclose(a.q, q_true, atol=1e-8)  # unique in the seed's configuration
     assert np.array_equal(a.q, b.q)
     assert "converged" in a.summary()
@@ -139,8 +140,8 @@ def test_configuration_flip_is_raised_or_reported() -> None:
         ik.solve(model, x, SMR_OFFSET, orientations=rot, seed=seed)
     assert info.value.index == 0 and "wrist" in info.value.flipped
     res = ik.solve(model, x, SMR_OFFSET, orientations=rot, seed=seed, on_flip="report")
-    assert res.converged[0] and not res.configuration_ok[0]
-    assert res.configuration[0, 2] == -res.reference_configuration[2]
+    assert res.converged and not res.configuration_ok
+    assert res.configuration[2] == -res.reference_configuration[2]
 
 
 def _max_reach_from_shoulder(model: KinematicModel) -> float:
@@ -185,7 +186,7 @@ def test_target_reachable_only_outside_limits_raises_and_is_reached_without_limi
         ik.solve(model, x, SMR_OFFSET, seed=SEED)
     assert info.value.distance_m > 0.1
     res = ik.solve(model, x, SMR_OFFSET, seed=SEED, enforce_limits=False, raise_unreachable=False)
-    assert res.position_error_m[0] <= 1e-9
+    assert res.position_error_m <= 1e-9
 
 
 def test_iterates_respect_limits_when_target_is_near_a_limit() -> None:
@@ -197,7 +198,7 @@ def test_iterates_respect_limits_when_target_is_near_a_limit() -> None:
     x = model.point(q_true, SMR_OFFSET)
     rot = model.forward(q_true)[:3, :3]
     res = ik.solve(model, x, SMR_OFFSET, orientations=rot, seed=SEED)
-    assert res.position_error_m[0] <= 1e-9
+    assert res.position_error_m <= 1e-9
     assert np.all(res.q >= lo) and np.all(res.q <= hi)
 
 
@@ -244,7 +245,7 @@ def test_stalled_convergence_is_reported_as_not_reached_not_as_far_away() -> Non
         ik.solve(model, x, SMR_OFFSET, seed=SEED, max_iter=2)
     assert 1e-9 < info.value.distance_m < 1e-6
     assert "um" in str(info.value) and "iterations" in str(info.value)
-    assert ik.solve(model, x, SMR_OFFSET, seed=SEED).position_error_m[0] <= 1e-9
+    assert ik.solve(model, x, SMR_OFFSET, seed=SEED).position_error_m <= 1e-9
 
 
 def test_orientation_round_off_is_projected_out() -> None:
