@@ -109,6 +109,8 @@ class SimRobot:
                 f"perturbation must be a sim.perturbation.Perturbation or None, got "
                 f"{type(perturbation).__name__}"
             )
+        if not isinstance(gravity, bool | np.bool_):
+            raise ValueError(f"gravity must be True or False, got {gravity!r}")
         self.perturbation = perturbation
         self.gravity = bool(gravity)
         self.nominal: KinematicModel = nominal_model()
@@ -157,6 +159,20 @@ class SimRobot:
         self._qadr = np.array([self.model.joint(f"joint{i + 1}").qposadr[0] for i in range(_N)])
         self._dofadr = np.array([self.model.joint(f"joint{i + 1}").dofadr[0] for i in range(_N)])
         self._scratch = mujoco.MjData(self.model)
+
+    def __repr__(self) -> str:
+        moved = not np.array_equal(self.T_world_base, np.eye(4))
+        return (
+            f"SimRobot(gravity={self.gravity}, base_pose={'moved' if moved else 'identity'}, "
+            f"perturbation={'zero' if self._is_nominal() else 'drawn'}, "
+            f"bodies={self.model.nbody}, geoms={self.model.ngeom}, cameras={self.model.ncam})"
+        )
+
+    def _is_nominal(self) -> bool:
+        p = self.perturbation
+        return not any(
+            np.any(a) for a in (p.link_errors, p.joint_offsets, p.fixture_offset, p.dh_delta)
+        )
 
     # ------------------------------------------------------------------ lookup
     def target_geom_id(self, name: str) -> int:
@@ -212,6 +228,10 @@ class SimRobot:
         Raises:
             ValueError: bad shape, NaN, outside the limits, or no convergence.
         """
+        if not (np.isfinite(tol) and tol > 0):
+            raise ValueError(f"tol must be a positive angle in rad, got {tol!r}")
+        if int(max_iter) < 1:
+            raise ValueError(f"max_iter must be >= 1, got {max_iter!r}")
         qq, single = self.nominal.check_q(q_cmd, enforce_limits=enforce_limits)
         if not self.gravity:
             out = qq.copy()

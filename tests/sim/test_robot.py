@@ -274,6 +274,13 @@ def test_bad_input_names_the_argument(gravity_robot):
         SimRobot(base_pose=np.eye(3))
     with pytest.raises(ValueError, match="perturbation"):
         SimRobot(perturbation=PerturbationConfig())
+    with pytest.raises(ValueError, match="gravity"):
+        SimRobot(gravity="off")
+    with pytest.raises(ValueError, match="tol"):
+        gravity_robot.deflected(HOME_Q, tol=-1.0)
+    with pytest.raises(ValueError, match="max_iter"):
+        gravity_robot.deflected(HOME_Q, max_iter=1, tol=1e-300)
+    assert "gravity=True" in repr(gravity_robot)
     with pytest.raises(ValueError, match="scene_decorators"):
         SimRobot(scene_decorators=("not callable",))
 
