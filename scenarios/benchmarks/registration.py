@@ -1,0 +1,161 @@
+"""Time per call of every registration method (issue 3 benchmark).
+
+Data sets: the paper's 80-point cube (a 200 mm cube sampled on a grid, as in section 4.1), the
+five Table 4 points (tracker at two stations), and random clouds of 5, 80 and 1000 points. Each
+method is timed as the user calls it (``calib.registration.register``, validation and
+diagnostics included), beside ``scipy.spatial.transform.Rotation.align_vectors`` on the centred
+points measured in the same run, and beside the paper's execution times (Table 4: 21 to 203 ms).
+
+Timing: ``warmup`` untimed calls, then ``repeats`` single calls timed with
+``time.perf_counter_ns``; the median, min and max are reported in microseconds.
+
+Run ``python -m scenarios.benchmarks.registration [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from calib.registration import METHODS, register
+
+__all__ = ["PAPER_TIMES_MS", "TABLE4_STATION1_MM", "TABLE4_STATION2_MM", "datasets", "run"]
+
+# Liu et al. 2016, Table 4: the five common points at station 1 and station 2 (mm).
+TABLE4_STATION1_MM = np.array(
+    [
+        [3049.626, -188.668, -1403.555],
+        [4247.93, 991.939, -1401.334],
+        [1678.935, 1946.842, -1380.022],
+        [3688.375, 2777.637, -1403.824],
+        [3802.578, 1207.190, -1397.241],
+    ]
+)
+TABLE4_STATION2_MM = np.array(
+    [
+        [1484.68, 1639.268, -1401.164],
+        [1050.101, 3264.365, -1396.089],
+        [-1049.19, 1502.397, -1379.453],
+        [-778.88, 3659.965, -1398.95],
+        [642.931, 2983.472, -1392.788],
+    ]
+)
+# Table 4's execution times (ms); the paper has no ML method.
+PAPER_TIMES_MS = {
+    "three_point": 21.0,
+    "rodrigues": 203.0,
+    "svd": 31.0,
+    "quaternion": 23.0,
+    "characteristic_line": 29.0,
+}
+
+
+def _cube80() -> np.ndarray:
+    """80 points of a 200 mm cube: the 5x5x5 grid's first 80 nodes (m)."""
+    axis = np.linspace(0.0, 0.2, 5)
+    g = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
+    return g[:80] + np.array([0.9, -0.1, 0.4])
+
+
+def datasets(rng: np.random.Generator) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The benchmark's (source, target) pairs in metres, noisy at the 10 um level."""
+    r = Rotation.random(random_state=int(rng.integers(2**31))).as_matrix()
+    t = np.array([1.2, -0.4, 0.8])
+    out = {}
+    cube = _cube80()
+    out["cube80"] = (cube, cube @ r.T + t + rng.normal(0, 1e-5, cube.shape))
+    out["table4"] = (TABLE4_STATION1_MM * 1e-3, TABLE4_STATION2_MM * 1e-3)
+    for n in (5, 80, 1000):
+        p = rng.uniform(-1.0, 1.0, (n, 3))
+        out[f"random{n}"] = (p, p @ r.T + t + rng.normal(0, 1e-5, p.shape))
+    return out
+
+
+def _time(fn: Callable[[], object], repeats: int, warmup: int) -> dict[str, float]:
+    for _ in range(warmup):
+        fn()
+    ns = np.empty(repeats)
+    for i in range(repeats):
+        t0 = time.perf_counter_ns()
+        fn()
+        ns[i] = time.perf_counter_ns() - t0
+    us = ns * 1e-3
+    return {"median_us": float(np.median(us)), "min_us": float(us.min()), "max_us": float(us.max())}
+
+
+def run(quick: bool = False, *, seed: int = 0) -> dict[str, Any]:
+    """Time each method on each data set.
+
+    Args:
+        quick: fewer repeats (for CI smoke runs).
+        seed: seed of the synthetic data.
+
+    Returns:
+        ``{"timings": {dataset: {method: {"median_us", "min_us", "max_us"}}}, "paper_ms": ...,
+        "repeats": int, "warmup": int}``; ``method`` includes ``"align_vectors"`` (scipy,
+        rotation only, on pre-centred points).
+    """
+    repeats, warmup = (30, 5) if quick else (400, 40)
+    rng = np.random.default_rng(seed)
+    timings: dict[str, dict[str, dict[str, float]]] = {}
+    for name, (src, tgt) in datasets(rng).items():
+        n = src.shape[0]
+        row: dict[str, dict[str, float]] = {}
+        cov_s = np.broadcast_to((10e-6) ** 2 * np.eye(3), (n, 3, 3))
+        cov_t = np.broadcast_to((5e-6) ** 2 * np.eye(3), (n, 3, 3))
+        for method in METHODS:
+            kw = {"source_cov": cov_s, "target_cov": cov_t} if method == "ml" else {}
+            row[method] = _time(
+                lambda s=src, g=tgt, m=method, k=kw: register(s, g, m, **k), repeats, warmup
+            )
+        a_c = src - src.mean(axis=0)
+        b_c = tgt - tgt.mean(axis=0)
+        row["align_vectors"] = _time(
+            lambda a=a_c, b=b_c: Rotation.align_vectors(b, a), repeats, warmup
+        )
+        timings[name] = row
+    return {"timings": timings, "paper_ms": dict(PAPER_TIMES_MS), "repeats": repeats,
+            "warmup": warmup}
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The timing table: median (min-max) in microseconds, paper's times in ms."""
+    timings = result["timings"]
+    names = list(timings)
+    methods = [*METHODS, "align_vectors"]
+    head = f"{'method':>20} | " + " | ".join(f"{n:>22}" for n in names) + " | paper (ms)"
+    lines = [
+        f"Registration time per call, us: median (min-max) of {result['repeats']} calls after "
+        f"{result['warmup']} warm-up calls",
+        head,
+        "-" * len(head),
+    ]
+    for m in methods:
+        cells = []
+        for n in names:
+            t = timings[n][m]
+            cells.append(f"{t['median_us']:8.1f} ({t['min_us']:.0f}-{t['max_us']:.0f})".rjust(22))
+        paper = result["paper_ms"].get(m)
+        paper_txt = "" if paper is None else f"{paper:g}"
+        lines.append(f"{m:>20} | " + " | ".join(cells) + f" | {paper_txt:>9}")
+    lines.append("align_vectors: scipy Rotation.align_vectors, pre-centred points, rotation only")
+    lines.append("paper: Liu et al. 2016 Table 4 execution times on the 5 common points.")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry: print the timing table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic data")
+    args = parser.parse_args(argv)
+    print(format_table(run(quick=args.quick, seed=args.seed)))
+
+
+if __name__ == "__main__":
+    main()
