@@ -65,7 +65,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from calib.kinematics import KinematicModel
+from calib.kinematics import JointLimitError, KinematicModel
 
 __all__ = [
     "ConfigurationFlipError",
@@ -449,7 +449,13 @@ def solve(
             )
         if not np.all(np.isfinite(s)):
             raise ValueError("seed contains NaN or inf; give finite joint angles in rad")
-        model.check_q(s, enforce_limits=enforce_limits)
+        try:
+            model.check_q(s, enforce_limits=enforce_limits)
+        except JointLimitError as exc:
+            raise JointLimitError(
+                f"seed is outside the joint limits: {exc}; give a seed inside model.joint_limits "
+                "or pass enforce_limits=False"
+            ) from exc
         seeds = np.broadcast_to(s, (n_t, n)).copy()
     check_cfg = keep_configuration and n == 6
 

@@ -233,7 +233,7 @@ def test_seed_outside_limits_is_rejected() -> None:
     model = nominal_model()
     seed = SEED.copy()
     seed[0] = model.joint_limits[0, 1] + 0.1
-    with pytest.raises(JointLimitError, match="joint 1"):
+    with pytest.raises(JointLimitError, match=r"seed is outside the joint limits.*joint 1"):
         ik.solve(model, np.array([0.9, 0.0, 0.8]), SMR_OFFSET, seed=seed)
 
 
