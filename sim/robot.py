@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.kinematics import KinematicModel
-from models.kr5_arc import FIXTURE_TARGETS, nominal_model
+from models.kr5_arc import FIXTURE_TARGETS, HOME_Q, nominal_model
 from models.kr5_arc.mjcf import (
     DEFAULT_DAMPING,
     DEFAULT_STIFFNESS,
@@ -81,7 +81,7 @@ class SimRobot:
         spec: the :class:`mujoco.MjSpec` the model was compiled from.
         model: the compiled :class:`mujoco.MjModel`.
         data: its :class:`mujoco.MjData`, holding the state of the last
-            :meth:`set_configuration`.
+            :meth:`set_configuration` (the ``home`` pose after construction).
         nominal: the controller's nominal :class:`calib.kinematics.KinematicModel` (base frame).
         T_world_base: ``(4, 4)`` pose of the robot base frame in the world.
         perturbation: the :class:`sim.perturbation.Perturbation` of this robot.
@@ -159,6 +159,7 @@ class SimRobot:
         self._qadr = np.array([self.model.joint(f"joint{i + 1}").qposadr[0] for i in range(_N)])
         self._dofadr = np.array([self.model.joint(f"joint{i + 1}").dofadr[0] for i in range(_N)])
         self._scratch = mujoco.MjData(self.model)
+        self.set_configuration(HOME_Q)
 
     def __repr__(self) -> str:
         moved = not np.array_equal(self.T_world_base, np.eye(4))

@@ -219,6 +219,8 @@ def test_set_configuration_updates_scene_and_cameras():
 
     robot = SimRobot(scene_decorators=(add_flange_camera, add_block))
     assert robot.model.body("tracker_stand").id > 0
+    np.testing.assert_array_equal(robot.data.ctrl, HOME_Q)  # built at home, scene current
+    np.testing.assert_array_equal(robot.data.qpos, robot.deflected(HOME_Q))
     q = axes_to_q([20, -70, 110, 10, 40, 30])
     q_true = robot.set_configuration(q)
     np.testing.assert_array_equal(q_true, robot.deflected(q))
