@@ -1,0 +1,109 @@
+"""Tests of calib.model_io: JSON round trip, D-H table, MJCF and URDF exports."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from calib.dataset import Dataset
+from calib.identification import identify
+from calib.model_io import (
+    dh_table_csv,
+    dh_table_text,
+    load_json,
+    save_json,
+    to_mjcf,
+    to_urdf,
+)
+from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET, nominal_model
+
+LO, HI = JOINT_LIMITS.T
+
+
+@pytest.fixture(scope="module")
+def ident():
+    rng = np.random.default_rng(0)
+    nom = nominal_model()
+    delta = np.concatenate([rng.normal(0, 2e-4, 30), np.zeros(6)])
+    truth = nom.perturbed(delta)
+    q = LO + (HI - LO) * rng.uniform(0.15, 0.85, (40, 6))
+    pts = truth.point(q, SMR_OFFSET) + rng.normal(0, 1e-5, (40, 3))
+    cov = np.broadcast_to(np.eye(3) * 1e-10, (40, 3, 3))
+    return identify(Dataset(q=q, points=pts, cov=cov, target_offset=SMR_OFFSET), nom)
+
+
+def test_json_round_trip_exact(tmp_path, ident):
+    path = save_json(ident, tmp_path / "m.json", provenance={"dataset": "d.csv", "seed": 0})
+    back = load_json(path)
+    assert np.array_equal(back.model.dh, ident.model.dh)
+    assert np.array_equal(back.model.beta, ident.model.beta)
+    assert back.model.hayati == ident.model.hayati
+    assert np.array_equal(back.model.base, ident.model.base)
+    assert np.array_equal(back.target_offset, ident.target_offset)
+    assert back.parameter_names == ident.parameter_names
+    assert np.array_equal(back.values, ident.values) and np.array_equal(back.std, ident.std)
+    assert np.array_equal(back.covariance, ident.covariance)
+    assert back.provenance == {"dataset": "d.csv", "seed": 0}
+    assert back.identifiability["rank"] == ident.rank
+    assert set(back.identifiability["unidentifiable"]) == set(ident.unidentifiable)
+    assert back.fit["converged"] is True
+    q = np.random.default_rng(1).uniform(-1, 1, (5, 6))
+    assert np.array_equal(back.predict(q), ident.predict(q))
+    doc = json.loads(path.read_text())
+    assert doc["parameterisation"]["units"][0] == "rad"
+
+
+def test_load_json_rejects_other_files(tmp_path):
+    p = tmp_path / "x.json"
+    p.write_text('{"format": "something"}')
+    with pytest.raises(ValueError, match="not a robcal-identified-model"):
+        load_json(p)
+    p.write_text("{not json")
+    with pytest.raises(ValueError, match="cannot read"):
+        load_json(p)
+
+
+def test_save_json_rejects_unserialisable_provenance(tmp_path, ident):
+    with pytest.raises(ValueError, match="provenance"):
+        save_json(ident, tmp_path / "m.json", provenance={"x": object()})
+    assert not (tmp_path / "m.json").exists()
+
+
+def test_dh_table_exports(tmp_path, ident):
+    text = dh_table_text(ident.model, ident.target_offset)
+    assert "d [mm]" in text and "alpha [deg]" in text and "target offset" in text
+    path = dh_table_csv(ident.model, tmp_path / "dh.csv")
+    rows = path.read_text().splitlines()
+    assert rows[0] == "joint,theta_deg,d_mm,a_mm,alpha_deg,beta_deg,row"
+    r2 = rows[2].split(",")
+    assert r2[-1] == "hayati"
+    assert float(r2[3]) == pytest.approx(ident.model.dh[1, 2] * 1e3, abs=1e-12)
+
+
+def test_mjcf_matches_model(ident):
+    mujoco = pytest.importorskip("mujoco")
+    mm = mujoco.MjModel.from_xml_string(to_mjcf(ident.model, ident.target_offset))
+    data = mujoco.MjData(mm)
+    q = np.random.default_rng(2).uniform(LO, HI, (20, 6))
+    sid = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_SITE, "target")
+    for k in range(20):
+        data.qpos[:] = q[k]
+        mujoco.mj_kinematics(mm, data)
+        np.testing.assert_allclose(data.site_xpos[sid], ident.predict(q[k]), atol=1e-12)
+    np.testing.assert_allclose(mm.jnt_range, ident.model.joint_limits)
+
+
+def test_urdf_matches_model(tmp_path, ident):
+    yourdfpy = pytest.importorskip("yourdfpy")
+    path = tmp_path / "robot.urdf"
+    path.write_text(to_urdf(ident.model, ident.target_offset))
+    urdf = yourdfpy.URDF.load(str(path), load_meshes=False)
+    q = np.random.default_rng(3).uniform(LO, HI, (10, 6))
+    for k in range(10):
+        urdf.update_cfg(q[k])
+        t = urdf.get_transform("target", "base_link")
+        np.testing.assert_allclose(t[:3, 3], ident.predict(q[k]), atol=1e-12)
+        f = urdf.get_transform("flange", "base_link")
+        np.testing.assert_allclose(f, ident.model.forward(q[k]), atol=1e-12)
