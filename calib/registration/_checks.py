@@ -146,6 +146,11 @@ class Geometry:
     reflection: Array
 
 
+def _det3(m: Array) -> float:
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
 def _fmt(s: Array) -> str:
     return ", ".join(f"{v:.3g}" for v in s)
 
@@ -168,6 +173,19 @@ def geometry(
         raise ValueError(f"collinear_tol: must be in (0, 1), got {collinear_tol}")
     h = np.swapaxes(a_c, -1, -2) @ b_c
     u, s, vt = np.linalg.svd(h)
+    if a_c.ndim == 2:  # single registration: scalar arithmetic is several times faster
+        sa_f = float(np.vdot(a_c, a_c))
+        sb_f = float(np.vdot(b_c, b_c))
+        s1, s2, s3 = s.tolist()
+        ok = s1 > 1e-24 * max(sa_f, sb_f) and sa_f > 0 and sb_f > 0
+        if ok and s2 > collinear_tol * s1:
+            neg = (_det3(u) < 0) != (_det3(vt) < 0)
+            sse_ref = max(sa_f + sb_f - 2.0 * (s1 + s2 + s3), 0.0)
+            refl = neg and s3 > _MIRROR_REL * s1 and 4.0 * s3 > 9.0 * sse_ref
+            return Geometry(
+                u=u, s=s, vt=vt, d=np.array(-1.0 if neg else 1.0),
+                condition=np.array((s1 + s2) / (s2 + s3)), reflection=np.array(refl),
+            )
     where = f" ({label})" if label else ""
     sa = np.sum(a_c * a_c, axis=(-1, -2))
     sb = np.sum(b_c * b_c, axis=(-1, -2))

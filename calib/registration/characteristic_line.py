@@ -39,6 +39,7 @@ in its setting:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -47,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.registration._checks import DegenerateGeometryError
+from calib.registration._vec import cross3, norm3
 
 __all__ = [
     "CoincidenceStep",
@@ -58,6 +60,15 @@ __all__ = [
 Array = NDArray[np.float64]
 
 _TINY = 1e-13  # relative: |A x A'| below this times |A||A'| counts as (anti-)parallel
+
+# 13 directions of the principal frame: 3 axes, 6 face diagonals, 4 space diagonals (one sign).
+_DIRS = np.array(
+    [v for v in np.ndindex(3, 3, 3) if v > (1, 1, 1)], dtype=np.float64
+) - 1.0
+
+
+_cross = cross3
+_norm = norm3
 
 
 @dataclass(frozen=True)
@@ -119,16 +130,16 @@ def step_matrix(center: Array, axis: Array, theta: float) -> tuple[Array, float,
         ``(Trt (4, 4), alpha, beta)`` with the angles in rad.
     """
     a, b, c = (float(x) for x in axis)
-    rbc = float(np.hypot(b, c))
-    norm = float(np.sqrt(a * a + rbc * rbc))
+    rbc = math.hypot(b, c)
+    norm = math.sqrt(a * a + rbc * rbc)
     if rbc > _TINY * norm:
         ca, sa = c / rbc, b / rbc  # eq. (2)
     else:  # axis along +-X: the XOZ-plane rotation is the identity
         ca, sa = 1.0, 0.0
     cb, sb = rbc / norm, a / norm  # eq. (3)
-    alpha = float(np.arctan2(sa, ca))
-    beta = float(np.arctan2(sb, cb))
-    ct, st = float(np.cos(theta)), float(np.sin(theta))
+    alpha = math.atan2(sa, ca)
+    beta = math.atan2(sb, cb)
+    ct, st = math.cos(theta), math.sin(theta)
     t_in = _shift(-np.asarray(center, dtype=np.float64))  # eq. (1)
     t_out = _shift(np.asarray(center, dtype=np.float64))  # eq. (7)
     rx_pos = _rx(ca, sa)  # eq. (2)
@@ -141,26 +152,26 @@ def step_matrix(center: Array, axis: Array, theta: float) -> tuple[Array, float,
 
 def _perp_axis(u: Array, prefer: Array | None = None) -> Array:
     """A vector perpendicular to ``u``: ``prefer`` minus its component along ``u`` if usable."""
-    un = u / np.linalg.norm(u)
+    un = u / _norm(u)
     if prefer is not None:
         p = prefer - (prefer @ un) * un
-        if np.linalg.norm(p) > 1e-6 * np.linalg.norm(prefer):
+        if _norm(p) > 1e-6 * _norm(prefer):
             return p
     e = np.zeros(3)
     e[int(np.argmin(np.abs(un)))] = 1.0
-    return np.cross(un, e)
+    return _cross(un, e)
 
 
 def _align_step(
     u: Array, v: Array, center: Array, prefer: Array | None
 ) -> tuple[Array, Array, float]:
     """Axis ``C = v x u`` and angle so that the printed step turns ``u`` onto ``v``."""
-    cvec = np.cross(v, u)
-    nc = float(np.linalg.norm(cvec))
+    cvec = _cross(v, u)
+    nc = _norm(cvec)
     dot = float(u @ v)
-    scale = float(np.linalg.norm(u) * np.linalg.norm(v))
+    scale = _norm(u) * _norm(v)
     if nc > _TINY * scale:
-        return cvec, center, float(np.arctan2(nc, dot))
+        return cvec, center, math.atan2(nc, dot)
     if dot > 0:  # already parallel: identity step about Z
         return np.array([0.0, 0.0, 1.0]), center, 0.0
     return _perp_axis(u, prefer), center, float(np.pi)  # anti-parallel: half turn
@@ -176,7 +187,7 @@ def _line(points: Array, idx: Array) -> tuple[Array, Array, float]:
     p = points[idx]
     if len(idx) == 2:
         vec = p[1] - p[0]
-        return 0.5 * (p[0] + p[1]), vec, float(np.linalg.norm(vec))
+        return 0.5 * (p[0] + p[1]), vec, _norm(vec)
     c = p.mean(axis=0)
     _, _, vt = np.linalg.svd(p - c, full_matrices=False)
     d = vt[0]
@@ -198,14 +209,7 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     relative) go to the longer pair, then to the lower point indices.
     """
     _, _, vt = np.linalg.svd(a_c, full_matrices=False)
-    dirs = []
-    for i in range(3):
-        for j in range(3):
-            for k in range(3):
-                v = np.array([i - 1, j - 1, k - 1], dtype=np.float64)
-                if np.any(v) and tuple(-v) not in {tuple(d) for d in dirs}:
-                    dirs.append(v)
-    proj = a_c @ vt.T @ np.array(dirs).T
+    proj = a_c @ (vt.T @ _DIRS.T)
     cand = np.unique(np.concatenate([np.argmax(proj, axis=0), np.argmin(proj, axis=0)]))
     p = a_c[cand]
     diff = p[None, :, :] - p[:, None, :]
@@ -217,7 +221,8 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     first = np.flatnonzero(upper & (length2 >= (1 - tie) * length2.max()))[0]
     i, j = np.unravel_index(int(first), length2.shape)
     ahat = diff[i, j] / np.sqrt(length2[i, j])
-    across = np.where(upper, np.sum(np.cross(diff, ahat) ** 2, axis=-1), -1.0)
+    along = diff @ ahat
+    across = np.where(upper, length2 - along * along, -1.0)
     near = upper & (across >= (1 - tie) * across.max())
     score = np.where(near, length2, -1.0)
     best = np.flatnonzero(score >= (1 - tie) * score.max())[0]
@@ -302,7 +307,7 @@ def solve(
                     "farther apart"
                 )
         va, vb = ls[0][1], ls[1][1]
-        sine = np.linalg.norm(np.cross(va, vb)) / (np.linalg.norm(va) * np.linalg.norm(vb))
+        sine = _norm(_cross(va, vb)) / (_norm(va) * _norm(vb))
         if not sine > parallel_tol:
             raise DegenerateGeometryError(
                 f"characteristic_line: lines A {idx[0].tolist()} and B {idx[1].tolist()} are "
@@ -339,10 +344,10 @@ def solve(
     apply_step(2, "B", axis, center, theta)
     # Step 3: about line B of M2 by the angle between A and A' seen along B (eq. 11).
     va2 = pts[1] - pts[0]
-    bhat = (pts[3] - pts[2]) / np.linalg.norm(pts[3] - pts[2])
+    bhat = (pts[3] - pts[2]) / _norm(pts[3] - pts[2])
     pa = va2 - (va2 @ bhat) * bhat
     pt = va_t - (va_t @ bhat) * bhat
-    phi = float(np.arctan2(np.cross(pa, pt) @ bhat, pa @ pt))  # turn of pa onto pt about +B
+    phi = math.atan2(float(_cross(pa, pt) @ bhat), float(pa @ pt))  # turn of pa onto pt about +B
     axis3 = (pts[3] - pts[2]) * (-1.0 if phi > 0 else 1.0)
     apply_step(3, "A", axis3, pts[2].copy(), abs(phi))
 

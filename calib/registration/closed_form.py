@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration._checks import DegenerateGeometryError, Geometry
+from calib.registration._vec import cross3, norm3
 
 __all__ = [
     "quaternion_rotation",
@@ -87,6 +88,14 @@ def quaternion_rotation(a_c: Array, b_c: Array) -> tuple[Array, Array]:
     scale = np.max(np.abs(n), axis=(-1, -2), keepdims=True)
     w, v = np.linalg.eigh(n / scale)
     q = v[..., :, 3]
+    if q.ndim == 1:
+        qw, qx, qy, qz = q.tolist()
+        r = np.array([
+            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+            [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+            [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+        ])
+        return r, w * scale[..., 0]
     return tf.quaternion_to_matrix(q), w * scale[..., 0]
 
 
@@ -147,20 +156,20 @@ def three_point_indices(a_c: Array) -> tuple[int, int, int]:
     dj = a_c - a_c[i]
     j = int(np.argmax(np.sum(dj * dj, axis=1)))
     e = a_c[j] - a_c[i]
-    e = e / np.linalg.norm(e)
+    e = e / norm3(e)
     perp = dj - np.outer(dj @ e, e)
     k = int(np.argmax(np.sum(perp * perp, axis=1)))
     return i, j, k
 
 
-def _frame(p: Array, name: str, tol: float) -> tuple[Array, Array]:
-    """Orthonormal frame of a triangle (x along p1->p2, z normal) and its centroid."""
+def _frame(p: Array, name: str, tol: float) -> Array:
+    """Orthonormal frame (columns) of a triangle: x along p1->p2, z its normal."""
     x = p[1] - p[0]
     y0 = p[2] - p[0]
-    lx = np.linalg.norm(x)
-    z = np.cross(x, y0)
-    lz = np.linalg.norm(z)
-    if not (lx > 0) or lz <= tol * max(lx, np.linalg.norm(y0)) ** 2:
+    lx = norm3(x)
+    z = cross3(x, y0)
+    lz = norm3(z)
+    if not (lx > 0) or lz <= tol * max(lx, norm3(y0)) ** 2:
         raise DegenerateGeometryError(
             f"three_point: the chosen {name} points are (nearly) collinear (|cross| / |edge|^2 = "
             f"{lz / max(lx, 1e-300) ** 2:.3g}); choose a triple that spans a triangle "
@@ -168,7 +177,7 @@ def _frame(p: Array, name: str, tol: float) -> tuple[Array, Array]:
         )
     x = x / lx
     z = z / lz
-    return np.stack([x, np.cross(z, x), z], axis=1), p.mean(axis=0)
+    return np.array([x, cross3(z, x), z]).T
 
 
 def three_point_frames(
@@ -194,9 +203,10 @@ def three_point_frames(
                 f"indices: expected three distinct point indices in [0, {n}), got {indices!r}"
             )
     sel = list(idx)
-    fs, cs = _frame(a[sel] - a[sel].mean(axis=0), "source", tol)
-    ft, ct = _frame(b[sel] - b[sel].mean(axis=0), "target", tol)
+    pa, pb = a[sel], b[sel]
+    cs = (pa[0] + pa[1] + pa[2]) / 3.0
+    ct = (pb[0] + pb[1] + pb[2]) / 3.0
+    fs = _frame(pa - cs, "source", tol)
+    ft = _frame(pb - ct, "target", tol)
     r = ft @ fs.T
-    cs = a[sel].mean(axis=0)
-    ct = b[sel].mean(axis=0)
     return r, ct - r @ cs, {"indices": idx}
