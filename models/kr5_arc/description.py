@@ -116,7 +116,8 @@ def _unit(v: list[float]) -> Array:
 
 
 #: The fixture: the SMR on its front face (facing along the flange z axis, the tool direction),
-#: and four retro-reflective photogrammetry targets on the faces of a 40 mm block around it.
+#: and four retro-reflective photogrammetry targets on the four side faces (+x, +y, -x, -y) of
+#: a 40 mm block behind it, so that some face is in view of each camera and none shades the SMR.
 FIXTURE_TARGETS: tuple[FixtureTarget, ...] = (
     FixtureTarget("smr", "smr", SMR_OFFSET, _unit([0.0, 0.0, 1.0])),
     FixtureTarget(
@@ -129,7 +130,7 @@ FIXTURE_TARGETS: tuple[FixtureTarget, ...] = (
         "photo_2", "photogrammetry", SMR_OFFSET + [-0.020, 0.0, -0.020], _unit([-1.0, 0.0, 0.0])
     ),
     FixtureTarget(
-        "photo_3", "photogrammetry", SMR_OFFSET + [0.0, 0.0, 0.012], _unit([0.0, 0.0, 1.0])
+        "photo_3", "photogrammetry", SMR_OFFSET + [0.0, -0.020, -0.020], _unit([0.0, -1.0, 0.0])
     ),
 )
 

@@ -41,12 +41,12 @@
                       <geom name="photo_0" size="0.003 0.0002" pos="0.08 0.04 0.08" quat="0.7071067811865476 0 0.7071067811865475 0" type="cylinder" contype="0" conaffinity="0" group="1" rgba="1 1 1 1" mass="0.001"/>
                       <geom name="photo_1" size="0.003 0.0002" pos="0.06 0.06 0.08" quat="0.5 -0.5 -0.5 -0.5" type="cylinder" contype="0" conaffinity="0" group="1" rgba="1 1 1 1" mass="0.001"/>
                       <geom name="photo_2" size="0.003 0.0002" pos="0.039999999999999994 0.04 0.08" quat="0.7071067811865476 0 -0.7071067811865475 -0" type="cylinder" contype="0" conaffinity="0" group="1" rgba="1 1 1 1" mass="0.001"/>
-                      <geom name="photo_3" size="0.003 0.0002" pos="0.06 0.04 0.112" quat="0.7071067811865476 -0 0 -0.7071067811865475" type="cylinder" contype="0" conaffinity="0" group="1" rgba="1 1 1 1" mass="0.001"/>
+                      <geom name="photo_3" size="0.003 0.0002" pos="0.06 0.02 0.08" quat="0.5 0.5 0.5 -0.5" type="cylinder" contype="0" conaffinity="0" group="1" rgba="1 1 1 1" mass="0.001"/>
                       <site name="smr" size="0.002 0.002 0.002" pos="0.06 0.04 0.1" quat="0.7071067811865476 -0 0 -0.7071067811865475" group="4"/>
                       <site name="photo_0" size="0.002 0.002 0.002" pos="0.08 0.04 0.08" quat="0.7071067811865476 0 0.7071067811865475 0" group="4"/>
                       <site name="photo_1" size="0.002 0.002 0.002" pos="0.06 0.06 0.08" quat="0.5 -0.5 -0.5 -0.5" group="4"/>
                       <site name="photo_2" size="0.002 0.002 0.002" pos="0.039999999999999994 0.04 0.08" quat="0.7071067811865476 0 -0.7071067811865475 -0" group="4"/>
-                      <site name="photo_3" size="0.002 0.002 0.002" pos="0.06 0.04 0.112" quat="0.7071067811865476 -0 0 -0.7071067811865475" group="4"/>
+                      <site name="photo_3" size="0.002 0.002 0.002" pos="0.06 0.02 0.08" quat="0.5 0.5 0.5 -0.5" group="4"/>
                     </body>
                   </body>
                 </body>
