@@ -1,0 +1,365 @@
+"""A virtual laser tracker (FARO/Leica class) standing in the MuJoCo cell.
+
+Frame ``tracker``: origin at the head's gimbal centre (where the beam turns), ``z`` up (trackers
+level themselves), ``x`` the azimuth zero. ``T_world_tracker`` is the ground-truth station pose;
+a user never sees it (registration recovers it).
+
+Noise model (per reading). The tracker measures range ``r`` with its interferometer/ADM and two
+angles with its encoders; data sheets state maximum permissible errors (MPE, ISO 10360-10 /
+ASME B89.4.19) as ``a + b * r``; a typical instrument performs at about half its MPE, so each
+standard deviation is ``sigma = mpe_to_sigma * (a + b r)`` with ``mpe_to_sigma = 1/2``:
+
+* along the beam: ``sigma_r = (10 um + 1.1 um/m * r) / 2``, the FARO Xi ADM figure quoted by
+  Liu et al. (Sensors 2016, sec. 5);
+* across the beam (both transverse directions): ``sigma_t = (15 um + 6 um/m * r) / 2``,
+  typical of current trackers' data sheets (e.g. Leica AT500 "15 um + 6 um/m").
+
+A reading is ``(r + e_r, az + e_t1 / (r cos el), el + e_t2 / r)`` in spherical coordinates,
+converted exactly to Cartesian; its first-order covariance is
+:func:`calib.uncertainty.spherical_to_cartesian_cov` (several times wider across the beam than
+along it: at 2 m, 6.1 um along and 13.5 um across). Each point is read ``repeats`` times while
+the robot dwells (20 in the paper) and the mean is returned with covariance ``C / repeats``.
+
+Failure modes, reported as missing points with a reason: the SMR's acceptance cone (about
++-30 deg for a standard 1.5" SMR: the angle between the SMR's normal and the beam back to the
+head), a beam blocked by the arm (``mj_ray`` through the scene), a target beyond the range.
+
+Optional drift (off by default): a systematic range scale change (air temperature: about
+1 ppm/K in the refractive index; ``drift_range_ppm_per_hour``) and an azimuth creep
+(``drift_azimuth_urad_per_hour``), both growing linearly with the time stamp of each point
+(``start_time_s + i * seconds_per_point``). Drift is not in the returned covariance: like a real
+instrument's, it is unknown to the user.
+
+Units: SI inside; the config fields say their unit in their name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from calib import transforms as tf
+from calib.uncertainty import spherical_to_cartesian_cov
+from sim.measurement import Measurement
+from sim.sensors_common import SENSOR_GEOM_GROUP, check_pose, line_of_sight
+
+__all__ = [
+    "LaserTracker",
+    "TrackerConfig",
+    "default_tracker_pose",
+    "second_station_pose",
+]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Laser tracker specification (defaults: FARO Xi ADM range, current data-sheet angles).
+
+    Attributes:
+        distance_mpe_const_m: constant part of the range MPE, m (FARO Xi ADM: 10 um).
+        distance_mpe_per_m: range MPE growth, m per m of range (FARO Xi ADM: 1.1 um/m).
+        transverse_mpe_const_m: constant part of the transverse MPE, m (15 um, e.g. Leica AT500).
+        transverse_mpe_per_m: transverse MPE growth, m per m (6 um/m, same source).
+        mpe_to_sigma: sigma as a fraction of the MPE (1/2: trackers typically perform at half
+            their MPE).
+        acceptance_angle_deg: SMR acceptance half-angle, deg (standard 1.5" SMR: +-30 deg).
+        min_range_m: closest usable range, m.
+        max_range_m: farthest usable range with the ADM, m (FARO Xi: 35 m).
+        min_standoff_m: the station must be at least this far from the robot base origin
+            (outside the arm's 1.41 m reach plus clearance), m.
+        drift_range_ppm_per_hour: systematic range scale drift, ppm per hour (0: off).
+        drift_azimuth_urad_per_hour: systematic azimuth drift, urad per hour (0: off).
+        seconds_per_point: time stamp step between points for the drift, s.
+    """
+
+    distance_mpe_const_m: float = 10e-6
+    distance_mpe_per_m: float = 1.1e-6
+    transverse_mpe_const_m: float = 15e-6
+    transverse_mpe_per_m: float = 6e-6
+    mpe_to_sigma: float = 0.5
+    acceptance_angle_deg: float = 30.0
+    min_range_m: float = 0.5
+    max_range_m: float = 35.0
+    min_standoff_m: float = 1.6
+    drift_range_ppm_per_hour: float = 0.0
+    drift_azimuth_urad_per_hour: float = 0.0
+    seconds_per_point: float = 10.0
+
+    def __post_init__(self) -> None:
+        positive = (
+            "distance_mpe_const_m",
+            "transverse_mpe_const_m",
+            "mpe_to_sigma",
+            "acceptance_angle_deg",
+            "min_range_m",
+            "max_range_m",
+            "seconds_per_point",
+        )
+        for name in positive:
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v <= 0.0:
+                raise ValueError(
+                    f"TrackerConfig.{name} must be a finite value > 0, got {v!r}; a zero noise "
+                    "figure makes the covariance singular (use measure(..., noise=False) for "
+                    "noise-free readings)"
+                )
+        for name in ("distance_mpe_per_m", "transverse_mpe_per_m", "min_standoff_m"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v < 0.0:
+                raise ValueError(f"TrackerConfig.{name} must be finite and >= 0, got {v!r}")
+        for name in ("drift_range_ppm_per_hour", "drift_azimuth_urad_per_hour"):
+            if not np.isfinite(float(getattr(self, name))):
+                raise ValueError(f"TrackerConfig.{name} must be finite")
+        if self.acceptance_angle_deg > 90.0:
+            raise ValueError(
+                f"TrackerConfig.acceptance_angle_deg must be <= 90 deg, got "
+                f"{self.acceptance_angle_deg}"
+            )
+        if self.max_range_m <= self.min_range_m:
+            raise ValueError("TrackerConfig.max_range_m must exceed min_range_m")
+
+    def sigma_range(self, r: ArrayLike) -> Array:
+        """1-sigma range error at range ``r`` (m): ``mpe_to_sigma (a + b r)``, m."""
+        return self.mpe_to_sigma * (
+            self.distance_mpe_const_m + self.distance_mpe_per_m * np.asarray(r, dtype=np.float64)
+        )
+
+    def sigma_transverse(self, r: ArrayLike) -> Array:
+        """1-sigma transverse error at range ``r`` (m), each direction, m."""
+        return self.mpe_to_sigma * (
+            self.transverse_mpe_const_m
+            + self.transverse_mpe_per_m * np.asarray(r, dtype=np.float64)
+        )
+
+
+def _yaw_pose(position: ArrayLike, yaw_deg: float) -> Array:
+    return tf.homogeneous(tf.rot_z(np.radians(yaw_deg)), np.asarray(position, dtype=np.float64))
+
+
+def default_tracker_pose() -> Array:
+    """``T_world_tracker`` of the default station: on a floor stand in front of the robot.
+
+    Head at world (3.0, 0.3, 1.1) m, about 3.2 m from the base and 2.0 m from the paper's cube
+    centre (base frame (1.0, 0.1, 0.9) m); the tracker's x axis turned by -168 deg about the
+    vertical, roughly at the robot: a large rotation and translation from the base frame.
+    """
+    return _yaw_pose([3.0, 0.3, 1.1], -168.0)
+
+
+def second_station_pose() -> Array:
+    """``T_world_tracker`` of a second station (the paper's station-transfer experiment).
+
+    Head at world (2.3, -1.7, 1.3) m, to the robot's right front, x axis turned by 130 deg.
+    """
+    return _yaw_pose([2.3, -1.7, 1.3], 130.0)
+
+
+class LaserTracker:
+    """A laser tracker at a station in the cell.
+
+    Args:
+        config: the instrument specification.
+        T_world_tracker: ``(4, 4)`` ground-truth station pose; default
+            :func:`default_tracker_pose`.
+        name: sensor name (also the prefix of its MuJoCo bodies).
+
+    Attributes:
+        config, T_world_tracker, T_tracker_world, name.
+    """
+
+    frame = "tracker"
+
+    def __init__(
+        self,
+        config: TrackerConfig | None = None,
+        T_world_tracker: ArrayLike | None = None,
+        *,
+        name: str = "tracker",
+    ) -> None:
+        if config is None:
+            config = TrackerConfig()
+        if not isinstance(config, TrackerConfig):
+            raise ValueError(f"config must be a TrackerConfig, got {type(config).__name__}")
+        self.config = config
+        self.T_world_tracker = check_pose(
+            default_tracker_pose() if T_world_tracker is None else T_world_tracker,
+            "T_world_tracker",
+        )
+        self.T_tracker_world = tf.inverse(self.T_world_tracker)
+        self.name = str(name)
+
+    @property
+    def head_position(self) -> Array:
+        """``(3,)`` head (beam origin) in the world, m."""
+        return self.T_world_tracker[:3, 3].copy()
+
+    # ------------------------------------------------------------------ scene
+    def add_to_spec(self, spec: mujoco.MjSpec) -> None:
+        """Scene decorator: add the tracker head and its stand (display only, never ray-cast)."""
+        body = spec.worldbody.add_body(name=self.name)
+        body.pos = self.T_world_tracker[:3, 3]
+        body.quat = tf.matrix_to_quaternion(self.T_world_tracker[:3, :3])
+        head = body.add_geom(name=f"{self.name}_head")
+        head.type = mujoco.mjtGeom.mjGEOM_SPHERE
+        head.size = [0.09, 0.0, 0.0]
+        head.rgba = [0.15, 0.2, 0.7, 1.0]
+        body_geom = body.add_geom(name=f"{self.name}_body")
+        body_geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        body_geom.pos = [0.0, 0.0, -0.17]
+        body_geom.size = [0.12, 0.12, 0.07]
+        body_geom.rgba = [0.3, 0.3, 0.35, 1.0]
+        height = float(self.T_world_tracker[2, 3]) - 0.24
+        if height > 0.0:
+            stand = body.add_geom(name=f"{self.name}_stand")
+            stand.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+            stand.pos = [0.0, 0.0, -0.24 - height / 2]
+            stand.size = [0.03, height / 2, 0.0]
+            stand.rgba = [0.2, 0.2, 0.2, 1.0]
+        for g in body.geoms:
+            g.group = SENSOR_GEOM_GROUP
+            g.contype = 0
+            g.conaffinity = 0
+            g.mass = 0.0
+
+    # ------------------------------------------------------------------ checks
+    def check_station(self, robot: object) -> None:
+        """Raise ValueError if the station stands inside the robot's working envelope."""
+        t_world_base = np.asarray(robot.T_world_base)
+        d = float(np.linalg.norm(self.head_position - t_world_base[:3, 3]))
+        if d < self.config.min_standoff_m:
+            p = self.head_position * 1e3
+            raise ValueError(
+                f"T_world_tracker: station head at ({p[0]:.0f}, {p[1]:.0f}, {p[2]:.0f}) mm is "
+                f"{d * 1e3:.0f} mm from the robot base, inside the robot's envelope "
+                f"(min_standoff_m = {self.config.min_standoff_m} m): place the tracker 2 to 3 m "
+                "from the robot"
+            )
+
+    def sigmas_at(self, points_tracker: ArrayLike) -> tuple[Array, Array]:
+        """``(sigma_along, sigma_across)`` per reading at points in the tracker frame, m."""
+        r = np.linalg.norm(np.atleast_2d(np.asarray(points_tracker, dtype=np.float64)), axis=1)
+        return self.config.sigma_range(r), self.config.sigma_transverse(r)
+
+    def covariance_at(self, points_tracker: ArrayLike, repeats: int = 1) -> Array:
+        """Covariance of the mean of ``repeats`` readings at points (tracker frame), m^2."""
+        p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
+        s_r, s_t = self.sigmas_at(p)
+        return spherical_to_cartesian_cov(p, s_r, s_t) / float(repeats)
+
+    # ------------------------------------------------------------------ measure
+    def measure(
+        self,
+        robot: object,
+        q_cmd: ArrayLike,
+        rng: np.random.Generator | None,
+        *,
+        repeats: int = 20,
+        target: str = "smr",
+        return_raw: bool = False,
+        noise: bool = True,
+        start_time_s: float = 0.0,
+    ) -> Measurement:
+        """Measure a fixture target at each commanded pose.
+
+        Args:
+            robot: a :class:`sim.robot.SimRobot` (its scene is ray-cast, its truth is read).
+            q_cmd: ``(N, 6)`` or ``(6,)`` commanded joint angles, rad.
+            rng: random generator (required when ``noise`` is True).
+            repeats: readings averaged per point (the paper: 20).
+            target: fixture target to measure (the SMR).
+            return_raw: also return the ``(N, repeats, 3)`` individual readings.
+            noise: False gives exact readings (the covariance is still the model's).
+            start_time_s: time stamp of the first point, s (only matters with drift).
+
+        Returns:
+            A :class:`sim.measurement.Measurement` in frame ``"tracker"``.
+
+        Raises:
+            ValueError: bad shapes, unknown target, station inside the robot, missing rng.
+        """
+        q = np.asarray(q_cmd, dtype=np.float64)
+        if q.ndim == 1:
+            q = q[None]
+        if q.ndim != 2 or q.shape[1] != 6 or not np.all(np.isfinite(q)):
+            raise ValueError(
+                f"q_cmd: expected finite joint angles of shape (N, 6) or (6,) in rad, got "
+                f"{np.shape(q_cmd)}"
+            )
+        if not isinstance(repeats, int | np.integer) or repeats < 1:
+            raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+        if target not in robot.target_names:
+            raise ValueError(f"target must be one of {robot.target_names}, got {target!r}")
+        if noise and not isinstance(rng, np.random.Generator):
+            raise ValueError("rng: pass a numpy.random.Generator (or noise=False)")
+        self.check_station(robot)
+        cfg = self.config
+        n = q.shape[0]
+        pos_w = robot.target_positions(q, frame="world")[target]
+        nrm_w = robot.target_normals(q, frame="world")[target]
+        gid = robot.target_geom_id(target)
+        head = self.head_position
+        reasons = np.full(n, "", dtype=object)
+        for i in range(n):
+            to_head = head - pos_w[i]
+            dist = float(np.linalg.norm(to_head))
+            cos_a = float(np.dot(nrm_w[i], to_head) / dist)
+            angle = np.degrees(np.arccos(np.clip(cos_a, -1.0, 1.0)))
+            if angle > cfg.acceptance_angle_deg:
+                reasons[i] = (
+                    f"{target} faces away ({angle:.1f} deg > {cfg.acceptance_angle_deg:g} deg)"
+                )
+                continue
+            if not cfg.min_range_m <= dist <= cfg.max_range_m:
+                reasons[i] = (
+                    f"out of range ({dist:.2f} m, usable {cfg.min_range_m:g} to "
+                    f"{cfg.max_range_m:g} m)"
+                )
+                continue
+            robot.set_configuration(q[i])
+            blocker = line_of_sight(robot.model, robot.data, head, pos_w[i], gid)
+            if blocker:
+                reasons[i] = f"beam blocked by {blocker}"
+        valid = reasons == ""
+        p_true = tf.apply(self.T_tracker_world, pos_w)
+        # systematic drift (unknown to the user): range scale and azimuth creep
+        t_h = (start_time_s + cfg.seconds_per_point * np.arange(n)) / 3600.0
+        r = np.linalg.norm(p_true, axis=1)
+        az = np.arctan2(p_true[:, 1], p_true[:, 0])
+        el = np.arcsin(np.clip(p_true[:, 2] / r, -1.0, 1.0))
+        r = r * (1.0 + cfg.drift_range_ppm_per_hour * 1e-6 * t_h)
+        az = az + cfg.drift_azimuth_urad_per_hour * 1e-6 * t_h
+        s_r, s_t = cfg.sigma_range(r), cfg.sigma_transverse(r)
+        if noise:
+            e = rng.standard_normal((n, repeats, 3))
+        else:
+            e = np.zeros((n, repeats, 3))
+        rr = r[:, None] + s_r[:, None] * e[..., 0]
+        cos_el = np.maximum(np.cos(el), 1e-9)
+        aa = az[:, None] + s_t[:, None] * e[..., 1] / (r * cos_el)[:, None]
+        ee = el[:, None] + s_t[:, None] * e[..., 2] / r[:, None]
+        raw = np.stack(
+            [rr * np.cos(ee) * np.cos(aa), rr * np.cos(ee) * np.sin(aa), rr * np.sin(ee)], axis=-1
+        )
+        mean = raw.mean(axis=1)
+        cov = np.full((n, 3, 3), np.nan)
+        if np.any(valid):
+            cov[valid] = self.covariance_at(mean[valid], repeats)
+        mean[~valid] = np.nan
+        raw[~valid] = np.nan
+        return Measurement(
+            points=mean,
+            cov=cov,
+            valid=valid,
+            reasons=reasons.astype(str),
+            frame=self.frame,
+            sensor=self.name,
+            n_repeats=int(repeats),
+            raw=raw if return_raw else None,
+            n_sources=valid.astype(np.int64),
+            target=target,
+        )
