@@ -1,0 +1,108 @@
+"""Command line of the Monte Carlo studies (``python -m scenarios.monte_carlo --help``)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from scenarios.monte_carlo.study import STUDIES, get_study, run_study
+
+__all__ = ["build_parser", "main"]
+
+
+def _positive(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {v}")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"seed must be >= 0, got {v}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (all flags documented in ``--help``)."""
+    p = argparse.ArgumentParser(
+        prog="python -m scenarios.monte_carlo",
+        description="Monte Carlo studies over seeded virtual cells. 'registration': every "
+        "registration method with both sensors, true registration error and target "
+        "registration error distributions, ml covariance against the empirical spread. "
+        "'calibration': registration -> identification -> compensation per trial, region O..O5 "
+        "errors per method and identifier, delta_2/delta_1 against the paper's 45.8 %%. "
+        "Finished trials are kept in OUT/trials/ and a rerun continues where it stopped.",
+    )
+    p.add_argument("--study", required=True, choices=sorted(STUDIES),
+                   help="which study to run")
+    p.add_argument("--trials", type=_positive, default=None,
+                   help="number of trials the study should hold (default: 1000 for "
+                   "registration, 200 for calibration); a rerun with more trials runs only "
+                   "the new ones")
+    p.add_argument("--jobs", type=_positive, default=os.cpu_count() or 1,
+                   help=f"worker processes (default: the number of cores, {os.cpu_count()})")
+    p.add_argument("--seed", type=_seed, default=0,
+                   help="base seed; trial k uses numpy SeedSequence(seed, spawn_key=(k,)) "
+                   "(default 0)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: out/monte_carlo/<study>)")
+    p.add_argument("--noise", choices=("off", "low", "default", "high"), default=None,
+                   help="sensor noise preset for both sensors (default: default)")
+    p.add_argument("--repeats", type=_positive, default=None,
+                   help="measurements per point averaged by each sensor (default: the "
+                   "study's, see --help of the study options in the docs)")
+    p.add_argument("--restart", action="store_true",
+                   help="discard the finished trials in the output folder and start again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--no-recording", action="store_true", help="do not write the .rrd file")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run a study from the command line; exit code 0 done, 130 interrupted, 2 bad input."""
+    args = build_parser().parse_args(argv)
+    spec = get_study(args.study)
+    overrides: dict[str, object] = {}
+    if args.noise is not None:
+        overrides["noise"] = args.noise
+    if args.repeats is not None:
+        overrides["repeats"] = args.repeats
+    trials = args.trials or (1000 if args.study == "registration" else 200)
+    try:
+        run = run_study(
+            args.study, trials, seed=args.seed, jobs=args.jobs, out_dir=args.out,
+            options=overrides, restart=args.restart, progress=not args.no_progress,
+            recording=not args.no_recording,
+        )
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    t = run.results["timing"]
+    print(run.summary_text)
+    print()
+    rate = f"{t['trials_per_s']:.1f} trials/s" if t["trials_per_s"] else "-"
+    print(f"{spec.name}: {run.results['trials']} of {trials} trials "
+          f"({t['trials_run']} run now in {t['trials_wall_s']:.1f} s with {t['jobs']} jobs, "
+          f"{rate}; {t['trials_resumed']} resumed)")
+    for role, path in sorted(run.files.items()):
+        print(f"  {role:10s} {path}")
+    if run.outcome.interrupted:
+        print(f"interrupted: {run.results['trials']} finished trials are kept; run the same "
+              "command again to continue", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,189 @@
+"""One Monte Carlo study from trials to files: run, summarise, check, report, record.
+
+A study is described by a :class:`StudySpec` (its trial function and how to read its results);
+:func:`run_study` runs the missing trials with :func:`scenarios.monte_carlo.runner.run_trials`
+and writes, in the output folder:
+
+* ``results.json``: study, seed, trials, options, versions, the per-group distributions
+  (:func:`scenarios.monte_carlo.summary.summarise`), the study's own checks, and, under
+  ``"timing"`` only, the wall-clock figures. Everything outside ``"timing"`` depends on the study,
+  seed, number of trials and options only (not on ``--jobs``, not on resuming), so the same
+  seed gives the same bytes (canonical JSON of :mod:`scenarios.io`).
+* ``results.csv``: one line per trial and group, a column per metric (unit in the name).
+* ``summary.txt``: the printed tables.
+* ``monte_carlo_<study>.rrd``: histograms and box plots (:mod:`scenarios.monte_carlo.recording`).
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from scenarios import io as sio
+from scenarios.monte_carlo.recording import Panel, write_recording
+from scenarios.monte_carlo.runner import RunOutcome, TrialFunction, config_id, run_trials
+from scenarios.monte_carlo.summary import csv_table, summarise
+
+__all__ = ["STUDIES", "StudyRun", "StudySpec", "get_study", "run_study"]
+
+#: Study name -> module defining ``SPEC``.
+STUDIES: dict[str, str] = {
+    "registration": "scenarios.monte_carlo.registration_study",
+    "calibration": "scenarios.monte_carlo.calibration_study",
+}
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """What a study is.
+
+    Attributes:
+        name: the ``--study`` name.
+        description: one line for ``--help`` and the report.
+        trial: ``trial(options, k, seed_sequence) -> {"rows": [...], ...}`` (module level).
+        options: ``options(**overrides) -> dict``: validated, JSON-able options with defaults.
+        analyse: ``analyse(records, summary, options) -> dict``: the study's checks.
+        report: ``report(summary, checks, meta) -> str``: the printed tables.
+        panels: ``panels(records) -> list[Panel]``: what the recording draws.
+    """
+
+    name: str
+    description: str
+    trial: TrialFunction
+    options: Callable[..., dict[str, Any]]
+    analyse: Callable[[Sequence[dict], list[dict], Mapping[str, Any]], dict[str, Any]]
+    report: Callable[[list[dict], dict[str, Any], Mapping[str, Any]], str]
+    panels: Callable[[Sequence[dict]], list[Panel]]
+
+
+def get_study(name: str) -> StudySpec:
+    """The :class:`StudySpec` of study ``name`` (imported on demand)."""
+    if name not in STUDIES:
+        raise ValueError(f"study must be one of {sorted(STUDIES)}, got {name!r}")
+    return importlib.import_module(STUDIES[name]).SPEC
+
+
+@dataclass
+class StudyRun:
+    """What :func:`run_study` did and wrote.
+
+    Attributes:
+        results: the ``results.json`` content (with ``"timing"``).
+        summary_text: the printed tables.
+        outcome: the runner's account (trials run, resumed, interrupted).
+        files: paths written, by role.
+    """
+
+    results: dict[str, Any]
+    summary_text: str
+    outcome: RunOutcome
+    files: dict[str, Path] = field(default_factory=dict)
+
+
+def run_study(
+    study: str,
+    trials: int,
+    *,
+    seed: int = 0,
+    jobs: int | None = None,
+    out_dir: str | Path | None = None,
+    options: Mapping[str, Any] | None = None,
+    restart: bool = False,
+    progress: bool = True,
+    recording: bool = True,
+) -> StudyRun:
+    """Run (or resume) a study and write its files.
+
+    Args:
+        study: ``"registration"`` or ``"calibration"``.
+        trials: number of trials the study should hold.
+        seed: base seed; trial ``k`` uses ``SeedSequence(seed, spawn_key=(k,))``.
+        jobs: worker processes (default ``os.cpu_count()``).
+        out_dir: output folder (default ``out/monte_carlo/<study>``).
+        options: overrides of the study's default options.
+        restart: discard finished trials in the folder first.
+        progress: progress bar on stderr.
+        recording: write the ``.rrd``.
+
+    Returns:
+        :class:`StudyRun`. When interrupted (Ctrl-C) the summary covers the finished trials and
+        ``outcome.interrupted`` is set; rerun the same call to complete it.
+
+    Raises:
+        ValueError: bad study, trials, jobs, seed or options (named).
+        scenarios.io.OutputFolderError: the folder cannot be written (checked before any trial).
+        scenarios.monte_carlo.runner.ConfigMismatchError: the folder holds other trials.
+    """
+    spec = get_study(study)
+    opts = spec.options(**dict(options or {}))
+    folder = sio.ensure_writable_dir(
+        Path("out") / "monte_carlo" / study if out_dir is None else out_dir
+    )
+    t0 = time.perf_counter()
+    outcome = run_trials(
+        spec.trial, study=study, options=opts, trials=trials, seed=seed, out_dir=folder,
+        jobs=jobs, restart=restart, progress=progress,
+    )
+    records = outcome.records
+    summary = summarise(records) if records else []
+    meta = {"study": study, "seed": int(seed), "trials": len(records),
+            "trials_requested": int(trials), "options": opts}
+    checks = spec.analyse(records, summary, opts) if records else {}
+    text = spec.report(summary, checks, meta) if records else "no finished trials"
+    results: dict[str, Any] = {
+        "study": study,
+        "description": spec.description,
+        "seed": int(seed),
+        "trials": len(records),
+        "trials_requested": int(trials),
+        "complete": len(records) == int(trials),
+        "config_id": config_id(study, seed, opts),
+        "options": opts,
+        "versions": sio.versions(),
+        "seeding": "trial k: numpy.random.SeedSequence(seed, spawn_key=(k,))",
+        "summary": summary,
+        "checks": checks,
+    }
+    files: dict[str, Path] = {}
+    if records:
+        header, rows = csv_table(records)
+        files["csv"] = sio.atomic_write_csv(
+            folder / "results.csv", header, rows,
+            comments=[f"Monte Carlo study {study!r}, seed {seed}, {len(records)} trials; "
+                      f"one line per trial and group; units in the column names"],
+        )
+        files["summary"] = sio.atomic_write_text(folder / "summary.txt", text + "\n")
+        if recording:
+            files["recording"] = write_recording(
+                folder / f"monte_carlo_{study}.rrd", app_id=f"monte_carlo_{study}", seed=seed,
+                panels=spec.panels(records), summary_markdown=_markdown(text, meta),
+            )
+    per_trial = [r["timing"]["seconds"] for r in records if r["trial"] in set(outcome.ran)]
+    results["timing"] = {
+        "wall_s": time.perf_counter() - t0,
+        "trials_run": len(outcome.ran),
+        "trials_resumed": len(outcome.resumed),
+        "trials_wall_s": outcome.elapsed_s,
+        "trials_per_s": len(outcome.ran) / outcome.elapsed_s if outcome.elapsed_s > 0 else None,
+        "jobs": outcome.jobs,
+        "median_trial_s": (sorted(per_trial)[len(per_trial) // 2] if per_trial else None),
+        "interrupted": outcome.interrupted,
+        "note": "wall-clock figures vary between runs; everything outside 'timing' is "
+        "byte-identical for the same study, seed, trials and options",
+    }
+    files["results"] = sio.atomic_write_json(folder / "results.json", results)
+    return StudyRun(results=results, summary_text=text, outcome=outcome, files=files)
+
+
+def _markdown(text: str, meta: Mapping[str, Any]) -> str:
+    return (
+        f"# Monte Carlo study: {meta['study']}\n\n"
+        f"{meta['trials']} trials, base seed {meta['seed']} (trial k: "
+        f"`SeedSequence(seed, spawn_key=(k,))`).\n\n"
+        "Distributions as `mean +- std [p5 p50 p95]` over the trials.\n\n"
+        f"```\n{text}\n```\n"
+    )
