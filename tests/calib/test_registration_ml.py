@@ -130,3 +130,18 @@ def test_ml_bad_options():
         register(p, p, "ml", source_cov=1e-6, max_iter=0)
     with pytest.raises(ValueError, match="tol"):
         register(p, p, "ml", source_cov=1e-6, tol=-1.0)
+
+
+def test_ml_noise_free_exact_with_anisotropic_covariance_any_unit():
+    rng = np.random.default_rng(17)
+    for scale in (1e-6, 1.0, 1e6):
+        x, y, cov_a, cov_b, r, t = _tracker_cell(rng)
+        reg = register(x * scale, y * scale, "ml", source_cov=cov_a * scale**2,
+                       target_cov=cov_b * scale**2)
+        assert float(tf.rotation_angle(reg.rotation @ r.T)) < 1e-10
+        assert np.allclose(reg.translation, t * scale, rtol=0, atol=1e-9 * scale)
+        assert reg.chi2 < 1e-12
+        # The covariance scales with the unit squared in translation, not in rotation.
+        ref = register(x, y, "ml", source_cov=cov_a, target_cov=cov_b)
+        assert np.allclose(reg.covariance[:3, :3], ref.covariance[:3, :3], rtol=1e-8)
+        assert np.allclose(reg.covariance[3:, 3:], ref.covariance[3:, 3:] * scale**2, rtol=1e-8)
