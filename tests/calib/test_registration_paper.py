@@ -162,3 +162,30 @@ def test_three_point_options():
                  "three_point", indices=(0, 4, 8))
     with pytest.raises(ValueError, match="indices"):
         register(p, q, "three_point", indices=(0, 0, 1))
+
+
+# Table 1 of the paper (axis vector a, b, c and the printed alpha, beta in degrees), both
+# transformations. Transcribed from the extracted text (a stray accent is a minus sign).
+TABLE1 = [
+    # photogrammetry a, b, c, alpha, beta
+    (-2588.9, 81326, -62472, 127.53, 1.4461),
+    (-30491, -39586, 1397.2, 87.979, 37.588),
+    (210.37, -155.16, 194.69, 38.555, 40.198),
+    # laser tracker
+    (-3.0135, 11.132, -5.8921, 117.89, 13.456),
+    (-6.143, 0.26899, -5.9267, 177.4, 45.997),
+    (200.03, 159.99, -200.07, 141.35, 37.984),
+]
+
+
+@pytest.mark.parametrize(("a", "b", "c", "alpha_deg", "beta_deg"), TABLE1)
+def test_decomposition_reproduces_table1_angles(a, b, c, alpha_deg, beta_deg):
+    """Eqs. (2)-(3) as implemented give the paper's alpha and beta from its (a, b, c).
+
+    The paper prints magnitudes: beta is positive also where a < 0 (eq. (3), sin(beta) = a/|C|,
+    gives a negative angle) and alpha where b < 0 (eq. (2), sin(alpha) = b/sqrt(b^2 + c^2)).
+    """
+    _, alpha, beta = step_matrix(np.zeros(3), np.array([a, b, c], float), 0.1)
+    assert np.sign(alpha) == (np.sign(b) or 1.0)
+    assert abs(np.degrees(alpha)) == pytest.approx(alpha_deg, abs=0.01)
+    assert abs(np.degrees(beta)) == pytest.approx(beta_deg, abs=0.01)
