@@ -554,8 +554,30 @@ def _registration_rows(reg: dict[str, Any]) -> list[list[str]]:
 
 
 def _identification_rows(ident: dict[str, Any]) -> list[list[str]]:
-    """Rows from the identification benchmark module's dict (see its ``run``)."""
-    return [list(map(str, r)) for r in ident.get("table_rows", [])]
+    """Rows from :func:`scenarios.benchmarks.identification.run`: ms per identification.
+
+    The comparison column gives iterations (function evaluations for scipy), the number of
+    parameters and, for the two identifiers, the speed-up over scipy's finite-difference
+    ``least_squares`` on the same parameter set measured in the same run.
+    """
+    rows: list[list[str]] = []
+    t = ident.get("timings_ms", {})
+    pairs = {"paper": "scipy_lm_fd_27", "default": "scipy_lm_fd_23"}
+    labels = {
+        "paper": "identify paper (27 params, Gauss-Newton)",
+        "default": "identify default (minimal set, GLS LM)",
+        "scipy_lm_fd_27": "scipy least_squares FD, paper's 27",
+        "scipy_lm_fd_23": "scipy least_squares FD, default's set",
+    }
+    for name, r in t.items():
+        note = f"{r.get('iterations')} {'nfev' if name.startswith('scipy') else 'iterations'}, "
+        note += f"{r.get('n_parameters')} params"
+        ref = pairs.get(name)
+        if ref in t:
+            note += f"; {t[ref]['median'] / r['median']:.1f}x faster than scipy FD"
+        rows.append([f"{labels.get(name, name)}, 60 poses", f"{r['median']:,.2f}",
+                     f"{r['min']:,.2f}", f"{r['max']:,.2f}", "ms/call", note])
+    return rows
 
 
 # ---------------------------------------------------------------------------------- run
