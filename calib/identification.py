@@ -173,6 +173,8 @@ class Identification:
         weights: ``(N,)`` Huber weights (all 1 without the robust loss).
         outliers: pose indices with Huber weight < 1.
         reduced_chi2: ``sum r^T S^-1 r / (3N - p)`` (about 1 when the covariances are right).
+        condition_number: of the unit-column-norm scaled (whitened) Jacobian of the estimated
+            parameters at the solution (``inf`` for a rank-deficient set such as the paper's).
         frame: the dataset's frame name.
         estimate_base: whether the base frame was estimated with the kinematics.
     """
@@ -199,6 +201,7 @@ class Identification:
     weights: Array
     outliers: tuple[int, ...]
     reduced_chi2: float
+    condition_number: float = float("nan")
     frame: str = "base"
     estimate_base: bool = False
     initial_model: KinematicModel | None = field(default=None, repr=False)
@@ -223,6 +226,8 @@ class Identification:
             f"  residual RMS {self.residual_rms_m * 1e3:.4f} mm (3-D), max "
             f"{np.max(np.linalg.norm(self.residuals, axis=1)) * 1e3:.4f} mm, reduced chi^2 "
             f"{self.reduced_chi2:.3f}",
+            f"  condition number of the scaled Jacobian of the estimated parameters: "
+            f"{self.condition_number:.4g}",
         ]
         if self.outliers:
             lines.append(f"  outliers (Huber weight < 1), pose indices: {list(self.outliers)}")
@@ -682,6 +687,9 @@ def identify(
         # residual variance in the same whitened units (C = s^2 (J^T J)^-1).
         cov_p = cov_p * red
     cov_p = 0.5 * (cov_p + cov_p.T)
+    jn = jw / np.maximum(np.linalg.norm(jw, axis=0), 1e-300)
+    sv = np.linalg.svd(jn, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 1e-12 * sv[0] else float("inf")
     std = np.sqrt(np.maximum(np.diag(cov_p), 0.0))
     residuals = y - res.model.point(q, res.offset)
     outliers = tuple(int(k) for k in np.flatnonzero(res.weights < 1.0))
@@ -713,6 +721,7 @@ def identify(
         weights=res.weights,
         outliers=outliers,
         reduced_chi2=red,
+        condition_number=cond,
         frame=frame,
         estimate_base=estimate_base,
         initial_model=start,
