@@ -35,6 +35,10 @@ in its setting:
 * The translation uses the mean of the centres of all characteristic lines by default
   (``translation_from="lines"``); ``"line_a"`` is the paper's literal choice (centres of A, A').
 * The arithmetic runs on centred coordinates (the parameters are reported in the caller's frame).
+
+Check against the paper: eqs. (2)-(3) applied to the axis vectors printed in Table 1 give the
+printed alpha and beta; the paper prints their magnitudes (signed here, ``alpha = atan2(b, c)``,
+``beta = atan2(a, sqrt(b^2 + c^2))``).
 """
 
 from __future__ import annotations
