@@ -331,7 +331,8 @@ def solve(
         m, alpha, beta = step_matrix(center, axis, theta)
         total = m @ total
         pts = pts @ m[:3, :3].T + m[:3, 3]
-        m_user = _shift(ca) @ m @ _shift(-ca)
+        m_user = m.copy()  # T(ca) m T(-ca): the same step in the caller's coordinates
+        m_user[:3, 3] += ca - m[:3, :3] @ ca
         steps.append(
             CoincidenceStep(
                 index=k, line=line, center=center + ca, axis=axis.copy(), alpha=alpha,
