@@ -27,6 +27,7 @@ masses and inertias are placeholders (1 kg, 0.01 kg m^2): the files are kinemati
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -48,6 +49,7 @@ from calib.kinematics import KinematicModel
 __all__ = [
     "FORMAT",
     "IdentifiedModel",
+    "dataset_provenance",
     "dh_table_csv",
     "dh_table_text",
     "load_json",
@@ -159,10 +161,41 @@ def _report_dict(ident: Any) -> dict[str, Any]:
     }
 
 
+def dataset_provenance(
+    dataset: Any, dataset_path: str | os.PathLike[str] | None = None
+) -> dict[str, Any]:
+    """What an identification's data was: size, frame, sensors, header items and hashes.
+
+    ``content_sha256`` hashes the float64 bytes of ``q``, ``points`` (and ``cov``), so it
+    identifies the numbers whatever the file's units; ``file_sha256`` hashes the file itself.
+    """
+    h = hashlib.sha256()
+    for arr in (dataset.q, dataset.points, dataset.cov):
+        if arr is not None:
+            h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+    out: dict[str, Any] = {
+        "n_poses": int(dataset.q.shape[0]),
+        "frame": dataset.frame,
+        "has_covariance": dataset.cov is not None,
+        "sensors": sorted(set(dataset.sensor)) if dataset.sensor else [],
+        "metadata": dict(dataset.metadata),
+        "content_sha256": h.hexdigest(),
+    }
+    if dataset.target_offset is not None:
+        out["nominal_target_offset_m"] = [float(v) for v in dataset.target_offset]
+    if dataset_path is not None:
+        p = Path(dataset_path)
+        out["file"] = str(p)
+        out["file_sha256"] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
 def save_json(
     identification: Any,
     path: str | os.PathLike[str],
     *,
+    dataset: Any | None = None,
+    dataset_path: str | os.PathLike[str] | None = None,
     provenance: Mapping[str, Any] | None = None,
 ) -> Path:
     """Write an :class:`~calib.identification.Identification` to JSON (atomically).
@@ -170,10 +203,15 @@ def save_json(
     Args:
         identification: the result of :func:`calib.identification.identify`.
         path: destination.
-        provenance: what the data came from (dataset file and hash, sensor, seed, ...); must be
-            JSON-serialisable.
+        dataset: the :class:`calib.dataset.Dataset` it came from (recorded by
+            :func:`dataset_provenance` under ``provenance["dataset"]``).
+        dataset_path: the dataset's CSV file, hashed into the provenance.
+        provenance: anything else (sensor, seed, scenario, ...); must be JSON-serialisable.
     """
     ident = identification
+    prov = dict(provenance or {})
+    if dataset is not None:
+        prov["dataset"] = dataset_provenance(dataset, dataset_path)
     doc = {
         "format": FORMAT,
         "version": 1,
@@ -200,7 +238,7 @@ def save_json(
             "estimate_base": bool(ident.estimate_base),
         },
         "identifiability": _report_dict(ident),
-        "provenance": dict(provenance or {}),
+        "provenance": prov,
     }
     try:
         text = json.dumps(doc, indent=1, allow_nan=False)

@@ -55,6 +55,32 @@ def test_json_round_trip_exact(tmp_path, ident):
     assert doc["parameterisation"]["units"][0] == "rad"
 
 
+def test_provenance_records_dataset(tmp_path, ident):
+    rng = np.random.default_rng(5)
+    ds = Dataset(
+        q=rng.uniform(-1, 1, (4, 6)),
+        points=rng.uniform(-1, 1, (4, 3)),
+        target_offset=SMR_OFFSET,
+        sensor=("laser_tracker",) * 4,
+        metadata={"seed": "5"},
+    )
+    csv_path = ds.to_csv(tmp_path / "d.csv")
+    back = load_json(
+        save_json(
+            ident,
+            tmp_path / "m.json",
+            dataset=ds,
+            dataset_path=csv_path,
+            provenance={"scenario": "test"},
+        )
+    )
+    prov = back.provenance
+    assert prov["scenario"] == "test" and prov["dataset"]["n_poses"] == 4
+    assert prov["dataset"]["sensors"] == ["laser_tracker"]
+    assert len(prov["dataset"]["file_sha256"]) == 64
+    assert prov["dataset"]["content_sha256"] != prov["dataset"]["file_sha256"]
+
+
 def test_load_json_rejects_other_files(tmp_path):
     p = tmp_path / "x.json"
     p.write_text('{"format": "something"}')

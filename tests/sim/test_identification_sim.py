@@ -108,3 +108,15 @@ def test_gravity_residual_floor_reported():
     assert res.converged
     assert after.rms_mm > 1e-4
     assert after.rms_mm < 0.5 * before.rms_mm
+
+
+def test_benchmark_quick_run_side_by_side():
+    from scenarios.benchmarks.identification import run
+
+    out = run(quick=True)
+    rows = {r["method"]: r for r in out["side_by_side"]}
+    assert rows["paper"]["rank"] == 22 and rows["paper"]["n_candidates"] == 27
+    assert rows["default"]["held_out_rms_mm"] <= rows["paper"]["held_out_rms_mm"]
+    assert rows["default"]["held_out_rms_mm"] < 0.05 * rows["default"]["nominal_held_out_rms_mm"]
+    assert set(out["timings_ms"]) == {"paper", "default", "scipy_lm_fd_27", "scipy_lm_fd_23"}
+    assert all(t["median"] > 0 for t in out["timings_ms"].values())
