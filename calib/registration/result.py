@@ -93,6 +93,37 @@ class Registration:
         """``(N,)`` residual norms ``|r_i|`` (length unit)."""
         return np.linalg.norm(self.residuals, axis=-1)
 
+    def summary(self, *, length_scale: float = 1e3, unit: str = "mm") -> str:
+        """A human-readable report: errors in ``unit`` (input metres times ``length_scale``), deg.
+
+        Args:
+            length_scale: factor from the input's length unit to ``unit`` (1e3: m -> mm).
+            unit: label of the printed length unit.
+        """
+        err = self.point_errors * length_scale
+        angle = float(np.degrees(tf.rotation_angle(self.rotation)))
+        t = self.translation * length_scale
+        lines = [
+            f"registration ({self.method}), {err.size} points",
+            f"  rotation angle {angle:.6f} deg, translation ({t[0]:.4f}, {t[1]:.4f}, "
+            f"{t[2]:.4f}) {unit}",
+            f"  residual RMS {self.rms * length_scale:.4f} {unit}, max {err.max():.4f} {unit}",
+            "  cross-covariance singular values "
+            + ", ".join(f"{v:.3g}" for v in self.singular_values)
+            + f" (input units^2), rotation conditioning {self.condition:.3g}",
+        ]
+        if self.chi2 is not None:
+            lines.append(f"  chi2 {self.chi2:.3f} with {self.dof} dof")
+        if self.covariance is not None:
+            sd = np.sqrt(np.diag(self.covariance))
+            lines.append(
+                "  1-sigma rotation (" + ", ".join(f"{np.degrees(v) * 3600:.3g}" for v in sd[:3])
+                + ") arcsec, translation ("
+                + ", ".join(f"{v * length_scale:.3g}" for v in sd[3:]) + f") {unit}"
+            )
+        lines.extend(f"  WARNING: {w}" for w in self.warnings)
+        return "\n".join(lines)
+
     def apply(self, points: ArrayLike) -> Array:
         """Map ``(3,)`` or ``(N, 3)`` source-frame points into the target frame: ``R p + t``."""
         p = np.asarray(points, dtype=np.float64)

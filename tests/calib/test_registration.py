@@ -326,3 +326,14 @@ def test_property_invariances(seed, n, log_scale, quat, method):
         back = register(q, p, method)
         assert np.allclose(back.rotation, reg.rotation.T, atol=1e-9)
         assert np.allclose(back.translation, reg.inverse().translation, atol=1e-8 * scale)
+
+
+def test_summary_reports_units_and_warnings():
+    rng = np.random.default_rng(2)
+    p = rng.normal(size=(6, 3))
+    q = p @ tf.rot_z(0.5).T + rng.normal(0, 1e-5, p.shape)
+    text = register(p, q, "ml", source_cov=1e-10, target_cov=1e-10).summary()
+    assert "rotation angle 28.6" in text and "mm" in text and "chi2" in text and "arcsec" in text
+    with pytest.warns(MirroredDataWarning):
+        mirrored = register(p, p * [1, 1, -1])
+    assert "WARNING: mirrored" in mirrored.summary()
