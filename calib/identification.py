@@ -172,7 +172,9 @@ class Identification:
         residuals: ``(N, 3)`` measured minus predicted at the solution, m.
         weights: ``(N,)`` Huber weights (all 1 without the robust loss).
         outliers: pose indices with Huber weight < 1.
-        reduced_chi2: ``sum r^T S^-1 r / (3N - p)`` (about 1 when the covariances are right).
+        reduced_chi2: ``sum r^T S^-1 r / (3N - p)`` (about 1 when the covariances are right);
+            without covariances (``weighted`` False) the residual variance ``s^2`` in m^2.
+        weighted: whether the measurement covariances weighted the fit (GLS).
         condition_number: of the unit-column-norm scaled (whitened) Jacobian of the estimated
             parameters at the solution (``inf`` for a rank-deficient set such as the paper's).
         frame: the dataset's frame name.
@@ -202,6 +204,7 @@ class Identification:
     outliers: tuple[int, ...]
     reduced_chi2: float
     condition_number: float = float("nan")
+    weighted: bool = False
     frame: str = "base"
     estimate_base: bool = False
     initial_model: KinematicModel | None = field(default=None, repr=False)
@@ -224,8 +227,13 @@ class Identification:
             f"  {'converged' if self.converged else 'NOT CONVERGED'} after {self.iterations} "
             f"iterations: {self.stop_reason}",
             f"  residual RMS {self.residual_rms_m * 1e3:.4f} mm (3-D), max "
-            f"{np.max(np.linalg.norm(self.residuals, axis=1)) * 1e3:.4f} mm, reduced chi^2 "
-            f"{self.reduced_chi2:.3f}",
+            f"{np.max(np.linalg.norm(self.residuals, axis=1)) * 1e3:.4f} mm, "
+            + (
+                f"reduced chi^2 {self.reduced_chi2:.3f} (GLS with the measurement covariances)"
+                if self.weighted
+                else f"unweighted: residual sigma {np.sqrt(self.reduced_chi2) * 1e6:.2f} um "
+                "per coordinate"
+            ),
             f"  condition number of the scaled Jacobian of the estimated parameters: "
             f"{self.condition_number:.4g}",
         ]
@@ -236,7 +244,9 @@ class Identification:
                 f"  WARNING: the paper's {self.n_candidates} parameters have rank {self.rank}: "
                 f"{self.n_candidates - self.rank} combinations are not identifiable and the "
                 "pseudo-inverse picks a minimum-norm split of them (values below are not "
-                "individually meaningful for: " + ", ".join(self.unidentifiable) + ")"
+                "individually meaningful for: "
+                + ", ".join(n for g in self.identifiability.groups for n in g.parameters)
+                + ")"
             )
         lines.append(
             f"  {'parameter':<10} {'initial':>14} {'identified':>14} {'change':>12} "
@@ -646,6 +656,7 @@ def identify(
             rcond=float(options.get("pinv_rcond", 1e-10)),
         )
         huber_c = None
+        robust_scale = 1.0
     else:
         lm_opts = {
             "max_iter": max_iter,
@@ -656,6 +667,7 @@ def identify(
         res = _lm(prob, start, off0, huber=None, **lm_opts)
         robust = options.get("robust")
         huber_c = None
+        robust_scale = 1.0
         if robust not in (None, "huber"):
             raise IdentificationError(f"robust={robust!r} is unknown; use None or 'huber'")
         if robust == "huber":
@@ -666,7 +678,8 @@ def identify(
                 # No covariance: whiten by a robust scale (MAD of the per-pose norms).
                 e = np.linalg.norm(prob.residual(res.model, res.offset), axis=1)
                 scale = float(np.median(e) / np.sqrt(scipy.stats.chi2.ppf(0.5, 3)))
-                prob.winv = np.broadcast_to(np.eye(3) / max(scale, 1e-15), (q.shape[0], 3, 3))
+                robust_scale = max(scale, 1e-15)
+                prob.winv = np.broadcast_to(np.eye(3) / robust_scale, (q.shape[0], 3, 3))
             first = res
             res = _lm(prob, res.model, res.offset, huber=huber_c, **lm_opts)
             res.iterations += first.iterations
@@ -720,8 +733,9 @@ def identify(
         residuals=residuals,
         weights=res.weights,
         outliers=outliers,
-        reduced_chi2=red,
+        reduced_chi2=red if winv is not None else red * robust_scale**2,
         condition_number=cond,
+        weighted=winv is not None,
         frame=frame,
         estimate_base=estimate_base,
         initial_model=start,

@@ -261,7 +261,11 @@ def test_unweighted_covariance_scaled_by_residual_variance(nominal):
     np.testing.assert_allclose(res.values, res_cov.values, atol=1e-9, rtol=0)
     ratio = res.std / res_cov.std
     assert np.allclose(ratio, ratio[0]) and 0.7 < ratio[0] < 1.3
-    assert 0.7 < res_cov.reduced_chi2 < 1.3
+    assert 0.7 < res_cov.reduced_chi2 < 1.3 and res_cov.weighted and not res.weighted
+    assert 0.7 < res.reduced_chi2 / sigma**2 < 1.3  # unweighted: residual variance, m^2
+    assert "residual sigma" in res.report() and "reduced chi^2" in res_cov.report()
+    rob = identify(ds, nominal, robust="huber")
+    assert 0.6 < rob.reduced_chi2 / sigma**2 < 1.4
 
 
 def test_deterministic(nominal):
