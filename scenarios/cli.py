@@ -1,0 +1,208 @@
+"""Common command line of the scenarios: seed, output folder, noise presets, error switches, Rerun.
+
+Every scenario's ``main(argv)`` builds its parser with :func:`scenario_parser`, which adds
+
+* ``--seed N``: the run's seed (everything random derives from it, see :mod:`scenarios.cell`);
+* ``--out DIR``: the output folder (checked writable before any work);
+* ``--noise PRESET`` for both sensors, ``--tracker-noise`` / ``--camera-noise`` per sensor,
+  presets ``off``, ``low``, ``default``, ``high`` (:data:`scenarios.cell.NOISE_PRESETS`);
+* ``--repeats R``: measurements per point and sensor (the paper: 20);
+* ``--json PATH``: also write the machine-readable results there (``-`` for standard output);
+* switches per error source: ``--no-gravity``, ``--no-link-errors``, ``--no-joint-offsets``,
+  ``--no-fixture-error``, ``--no-perturbation`` (all three geometric ones), ``--ideal`` (every
+  error source and all sensor noise off: the chain must then close exactly);
+* Rerun's own flags from :func:`rerun.script_add_args` (``--save``, ``--connect``, ``--url``,
+  ``--serve``, ``--headless``, ``--stdout``) plus ``--spawn``. A recording file is always written:
+  ``--save PATH`` or ``<out>/<scenario>.rrd``; no viewer opens unless ``--spawn``,
+  ``--connect`` or ``--serve`` asks for one (``--headless`` is accepted and is the default).
+
+:func:`cell_config_from_args` turns the parsed flags into a :class:`scenarios.cell.CellConfig`,
+:func:`viewer_from_args` into :class:`scenarios.recording.ViewerSinks`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import rerun as rr
+
+from scenarios.cell import NOISE_PRESETS, CellConfig
+from scenarios.recording import ViewerSinks
+
+__all__ = [
+    "cell_config_from_args",
+    "positive_int",
+    "recording_path_from_args",
+    "scenario_parser",
+    "viewer_from_args",
+]
+
+
+def positive_int(text: str) -> int:
+    """Parse an integer >= 1 (an argparse ``type``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (numpy SeedSequence entropy), got {value}")
+    return value
+
+
+def scenario_parser(
+    prog: str,
+    description: str,
+    *,
+    default_out: str,
+    default_seed: int = 0,
+    default_repeats: int = 20,
+    epilog: str | None = None,
+) -> argparse.ArgumentParser:
+    """The parser with every common flag (module docstring); add scenario flags to it.
+
+    Args:
+        prog: program name shown in ``--help`` (``python -m scenarios.cube_registration``).
+        description: what the scenario does, for ``--help``.
+        default_out: default ``--out`` folder.
+        default_seed: default ``--seed``.
+        default_repeats: default ``--repeats``.
+        epilog: text after the flags in ``--help`` (e.g. the output files).
+
+    Returns:
+        An :class:`argparse.ArgumentParser`.
+    """
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description=description,
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run = parser.add_argument_group("run")
+    run.add_argument(
+        "--seed",
+        type=_seed,
+        default=default_seed,
+        help=f"seed of every random draw (robot errors, sensor noise); default {default_seed}",
+    )
+    run.add_argument(
+        "--out",
+        type=Path,
+        default=Path(default_out),
+        metavar="DIR",
+        help=f"output folder for results, dataset and recording; default {default_out}",
+    )
+    run.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=default_repeats,
+        help=f"measurements of each point by each sensor, averaged; default {default_repeats}",
+    )
+    run.add_argument(
+        "--json",
+        type=str,
+        default=None,
+        metavar="PATH",
+        help="also write the machine-readable results to PATH ('-' prints them)",
+    )
+    noise = parser.add_argument_group("sensor noise (presets: " + ", ".join(NOISE_PRESETS) + ")")
+    noise.add_argument(
+        "--noise",
+        choices=NOISE_PRESETS,
+        default="default",
+        help="noise preset of both sensors: tracker MPE x0.4/x1/x2 and camera centroid noise "
+        "0.02/0.05/0.1 px for low/default/high; 'off' = noise-free sensors; default 'default'",
+    )
+    noise.add_argument(
+        "--tracker-noise",
+        choices=NOISE_PRESETS,
+        default=None,
+        help="laser-tracker preset, overrides --noise",
+    )
+    noise.add_argument(
+        "--camera-noise",
+        choices=NOISE_PRESETS,
+        default=None,
+        help="camera-rig preset, overrides --noise",
+    )
+    errors = parser.add_argument_group("error sources of the virtual robot (all on by default)")
+    errors.add_argument(
+        "--no-gravity", action="store_true", help="no gravity deflection of the joints"
+    )
+    errors.add_argument(
+        "--no-link-errors", action="store_true", help="no 6-DOF geometric errors of the links"
+    )
+    errors.add_argument(
+        "--no-joint-offsets", action="store_true", help="no joint zero-offset errors"
+    )
+    errors.add_argument(
+        "--no-fixture-error", action="store_true", help="no fixture mounting error"
+    )
+    errors.add_argument(
+        "--no-perturbation",
+        action="store_true",
+        help="no geometric error at all (links, joint offsets, fixture)",
+    )
+    errors.add_argument(
+        "--ideal",
+        action="store_true",
+        help="everything off: no robot errors, no gravity, noise-free sensors",
+    )
+    viewer = parser.add_argument_group(
+        "Rerun (a .rrd file is always written: --save PATH or <out>/<scenario>.rrd)"
+    )
+    rr.script_add_args(viewer)
+    viewer.add_argument(
+        "--spawn", action="store_true", help="also open a local Rerun viewer on the recording"
+    )
+    return parser
+
+
+def cell_config_from_args(args: argparse.Namespace) -> CellConfig:
+    """The :class:`CellConfig` the common flags describe."""
+    if args.ideal:
+        return CellConfig.ideal()
+    geometric = not args.no_perturbation
+    return CellConfig(
+        tracker_noise=args.tracker_noise or args.noise,
+        camera_noise=args.camera_noise or args.noise,
+        gravity=not args.no_gravity,
+        link_errors=geometric and not args.no_link_errors,
+        joint_offsets=geometric and not args.no_joint_offsets,
+        fixture_error=geometric and not args.no_fixture_error,
+    )
+
+
+def viewer_from_args(args: argparse.Namespace) -> ViewerSinks:
+    """Extra viewer sinks asked for by ``--spawn``, ``--connect [--url]``, ``--serve``.
+
+    Raises:
+        ValueError: ``--stdout`` (the printed report owns standard output; use ``--save``).
+    """
+    if getattr(args, "stdout", False):
+        raise ValueError(
+            "--stdout: this scenario prints its report on standard output; write the "
+            "recording with --save PATH instead"
+        )
+    return ViewerSinks(
+        spawn=bool(getattr(args, "spawn", False)) and not getattr(args, "headless", False),
+        connect=bool(getattr(args, "connect", False)),
+        url=getattr(args, "url", None),
+        serve=bool(getattr(args, "serve", False)),
+    )
+
+
+def recording_path_from_args(args: argparse.Namespace, out_dir: Path, scenario: str) -> Path:
+    """``--save`` if given, else ``<out_dir>/<scenario>.rrd``."""
+    return Path(args.save).expanduser().absolute() if args.save else out_dir / f"{scenario}.rrd"
+
