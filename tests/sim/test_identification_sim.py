@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from calib.dataset import Dataset
-from calib.identification import identify
+from calib.identifiability import full_jacobian, full_parameter_names
+from calib.identification import identify, parameter_values
 from calib.validation import prediction_errors
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET
 from sim.perturbation import Perturbation, PerturbationConfig
@@ -69,6 +70,19 @@ def test_dh_expressible_sim_robot_below_1um(full_robot):
     res = identify(ds, robot.nominal)
     err = prediction_errors(res.predict(q_held), smr(robot, q_held))
     assert res.converged and err.rms_mm < 1e-3  # < 1 um anywhere in the range
+    # Identifiable combinations equal the truth: in the paper's (the truth's own) D-H
+    # parameterisation the parameter error has no first-order effect on any measurement.
+    truth = robot.perturbation.true_dh_model(robot.nominal)
+    toff = robot.perturbation.true_target_offset(SMR_OFFSET)
+    np.testing.assert_allclose(truth.point(q, toff), ds.points, atol=1e-9)
+    paper = identify(ds, robot.nominal, "paper")
+    e = paper.values - parameter_values(truth, toff, paper.parameter_names)
+    names = full_parameter_names(truth)
+    j = full_jacobian(truth, q_held, toff)[:, :, [names.index(n) for n in paper.parameter_names]]
+    e_nom = parameter_values(robot.nominal, SMR_OFFSET, paper.parameter_names) - (
+        parameter_values(truth, toff, paper.parameter_names)
+    )
+    assert np.max(np.abs(j @ e)) < 1e-6 < 1e-3 * np.max(np.abs(j @ e_nom))
 
 
 def test_tracker_noise_paper_vs_default_on_physical_robot(full_robot):
