@@ -2,10 +2,11 @@
 
 Line of sight: a ray from the sensor (tracker head, camera centre) to the target's centre is cast
 with ``mujoco.mj_ray`` through the geoms of the robot, the fixture and the floor (geom groups
-0 and 2). The targets themselves (group 1, a few mm across) are not cast against: in
-``models.kr5_arc`` target ``photo_3`` floats 12 mm in front of the SMR centre on the SMR's own
-normal and would block every tracker beam. The sensors' own display geoms sit in
-:data:`SENSOR_GEOM_GROUP` and are not cast against either. The target is visible if nothing
+0 and 2). The targets themselves (group 1, a few mm across) are not cast against: mutual
+shading of the small targets on the fixture is not modelled (an earlier fixture layout put
+``photo_3`` on the SMR's own normal, where it blocked every tracker beam).
+The sensors' own display geoms sit in :data:`SENSOR_GEOM_GROUP` and are not cast against
+either. The target is visible if nothing
 is hit, or the first hit lies no more than ``mount_tolerance_m`` before the target centre (the
 fixture face the target sits on).
 """
