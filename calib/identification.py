@@ -582,6 +582,11 @@ def identify(
     frame = getattr(dataset, "frame", "base") or "base"
     estimate_base = bool(options.get("estimate_base", frame != "base"))
     if method == "paper":
+        if options.get("estimate_base"):
+            raise IdentificationError(
+                "estimate_base=True is not part of the paper's method (its base is the "
+                "registered one, held fixed); use method='default' to estimate the base"
+            )
         estimate_base = False
     if frame != "base" and not estimate_base:
         raise IdentificationError(

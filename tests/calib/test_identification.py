@@ -291,6 +291,10 @@ def test_bad_input(nominal):
         identify(Dataset(q=q, points=y), nominal)
     with pytest.raises(IdentificationError, match="method"):
         identify(Dataset(q=q, points=y, target_offset=SMR_OFFSET), nominal, "magic")
+    with pytest.raises(IdentificationError, match="estimate_base"):
+        identify(
+            Dataset(q=q, points=y, target_offset=SMR_OFFSET), nominal, "paper", estimate_base=True
+        )
     with pytest.raises(IdentificationError, match="unknown options"):
         identify(Dataset(q=q, points=y, target_offset=SMR_OFFSET), nominal, tolerance=1)
     q_out = q.copy()
