@@ -257,7 +257,7 @@ def _main() -> None:
         g = out["gravity_floor"]
         print("\nMuJoCo robot, 6-DOF errors, noise-free, default identifier, held-out RMS [mm]:")
         for k, v in g.items():
-            print(f"  {k:<32} {v:.5f}")
+            print(f"  {k:<32} {v:.4g}")
 
 
 if __name__ == "__main__":
