@@ -59,6 +59,7 @@ import numpy as np
 
 from calib import transforms as tf
 from calib.registration import METHODS
+from models.kr5_arc import FIXTURE_TARGETS
 from scenarios.monte_carlo.recording import Panel
 from scenarios.monte_carlo.stats import nees, nees_summary, spread_ratio
 from scenarios.monte_carlo.summary import format_distribution_table
@@ -137,10 +138,13 @@ def working_volume_grid(levels: int = 5) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=4)
-def _cube_program(noise: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The cube, its tool orientation at the default stations and the nominal-IK commands.
+def _cube_program(noise: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """The cube, its tool orientation and nominal-IK commands, and the camera target.
 
-    The same in every trial (nominal model, default stations), so solved once per process.
+    All for the default stations and the nominal model, so the same in every trial: solved once
+    per process. The camera target is the one the cube scenario's ``auto`` choice
+    (:func:`scenarios.cube_registration.choose_camera_target`) picks in the default cell; the
+    trials then measure only that one (a quarter of the imaging work).
     """
     from scenarios import cube_registration as cube
     from scenarios.cell import CellConfig, build_cell
@@ -150,9 +154,11 @@ def _cube_program(noise: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     pts = cube.cube_points(np.asarray(cfg.corner_mm) * 1e-3, cfg.edge_mm * 1e-3, cfg.grid)
     orientation = cube.tool_orientation(cell, pts)
     q = cube.plan_cube(cell, pts, orientation).q
+    photo = tuple(t.name for t in FIXTURE_TARGETS if t.name != "smr")
+    target = cube.choose_camera_target(cell.measure_camera(q, repeats=1, targets=photo))
     for a in (pts, orientation, q):
         a.setflags(write=False)
-    return pts, orientation, q
+    return pts, orientation, q, target
 
 
 def _station_poses(opts: Mapping[str, Any], rng: np.random.Generator,
@@ -191,7 +197,7 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
     cell_seed = int(np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, 0))
                     .generate_state(1, np.uint64)[0])
     rng = np.random.default_rng(np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, 1)))
-    pts, _orientation, q_cmd = _cube_program(opts["noise"])
+    pts, _orientation, q_cmd, camera_target = _cube_program(opts["noise"])
     t_trk, t_rig = _station_poses(opts, rng, pts.mean(axis=0))
     cfg = CellConfig(
         tracker_noise=opts["noise"], camera_noise=opts["noise"],
@@ -199,7 +205,7 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
     )
     cell = build_cell(cfg, cell_seed)
     cube_cfg = cube.CubeConfig(repeats=opts["repeats"], timing_calls=1, recording=False,
-                               quiet=True)
+                               quiet=True, camera_target=camera_target)
     sensors = cube._measure_cube(cell, cube_cfg, np.asarray(q_cmd), time.perf_counter)
     grid = working_volume_grid(opts["grid"])
     rows: list[dict[str, Any]] = []
@@ -249,6 +255,7 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
             "seed": cell_seed,
             "tracker_station_world_m": t_trk[:3, 3].tolist(),
             "rig_origin_world_m": t_rig[:3, 3].tolist(),
+            "camera_target": camera_target,
         },
     }
 
@@ -310,10 +317,10 @@ def analyse(records: Sequence[Mapping[str, Any]], summary: list[dict],
         trk = _group(summary, "tracker", "svd")
         cam = _group(summary, "camera_rig", "svd")
         if trk and cam:
-            out["camera_over_tracker_tre_volume_svd"] = (
-                cam["metrics"]["tre_volume_rms_mm"]["mean"]
-                / trk["metrics"]["tre_volume_rms_mm"]["mean"]
-            )
+            for metric in ("tre_volume_rms_mm", "sensor_tre_volume_rms_mm"):
+                out[f"camera_over_tracker_{metric}_svd"] = (
+                    cam["metrics"][metric]["mean"] / trk["metrics"][metric]["mean"]
+                )
     return out
 
 
@@ -375,12 +382,12 @@ def report(summary: list[dict], checks: Mapping[str, Any], meta: Mapping[str, An
                 rot = np.mean([sp[c]["ratio"] for c in _COMPONENTS[:3]])
                 tr = np.mean([sp[c]["ratio"] for c in _COMPONENTS[3:]])
                 lines.append(
-                    f"  {sensor:10s} {title:18s}: NEES mean {n['mean']:8.2f} (95 % band "
+                    f"  {sensor:10s} {title:18s}: NEES mean {n['mean']:9.4g} (95 % band "
                     f"{n['band_low']:.2f}..{n['band_high']:.2f}, "
                     f"{'consistent' if n['consistent'] else 'NOT consistent'}), "
                     f"{100 * n['fraction_within_95']:5.1f} % under the chi2(6) 95 % quantile; "
-                    f"spread ratio rotation {rot:.2f}, translation {tr:.2f}; TRE ratio "
-                    f"{e[label].get('tre_volume_rms_ratio', float('nan')):.2f}"
+                    f"spread ratio rotation {rot:.3g}, translation {tr:.3g}; TRE ratio "
+                    f"{e[label].get('tre_volume_rms_ratio', float('nan')):.3g}"
                 )
         lines.append("  (ml models the sensor's random noise only: the robot's own errors, "
                      "carried in by the nominal positions, and the rig's systematic "
@@ -396,9 +403,13 @@ def report(summary: list[dict], checks: Mapping[str, Any], meta: Mapping[str, An
             f"lowest mean translation error: "
             f"{t['best']} ({t['best_mean']:.4f} mm)"
         )
-    if "camera_over_tracker_tre_volume_svd" in checks:
-        lines.append(f"camera rig / tracker mean TRE over the volume (svd): "
-                     f"{checks['camera_over_tracker_tre_volume_svd']:.1f}x")
+    if "camera_over_tracker_tre_volume_rms_mm_svd" in checks:
+        lines.append(
+            f"camera rig / tracker, mean over the trials (svd): true TRE over the volume "
+            f"x{checks['camera_over_tracker_tre_volume_rms_mm_svd']:.2f} (both dominated by the "
+            f"robot's own errors, which the nominal positions carry into the registration), the "
+            f"sensor's part of it x{checks['camera_over_tracker_sensor_tre_volume_rms_mm_svd']:.0f}"
+        )
     return "\n".join(lines).rstrip()
 
 

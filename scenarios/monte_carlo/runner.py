@@ -131,7 +131,8 @@ class RunOutcome:
 
 
 def _dumps(obj: Any) -> str:
-    return json.dumps(obj, sort_keys=True, indent=1, allow_nan=True) + "\n"
+    # insertion order kept (it is deterministic, and labels keep their reading order)
+    return json.dumps(obj, indent=1, allow_nan=True) + "\n"
 
 
 def _read_record(path: Path) -> dict | None:
@@ -211,8 +212,9 @@ def _run_one(
         "result": result,
         "timing": {"seconds": seconds, "pid": os.getpid()},
     }
-    atomic_write_text(trial_path(Path(out_dir), k), _dumps(record))
-    return record
+    text = _dumps(record)
+    atomic_write_text(trial_path(Path(out_dir), k), text)
+    return json.loads(text)  # exactly what a resumed run reads back
 
 
 def _pool_context() -> multiprocessing.context.BaseContext:

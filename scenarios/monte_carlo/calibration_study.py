@@ -1,0 +1,314 @@
+"""Monte Carlo study ``calibration``: registration -> identification -> compensation, N cells.
+
+One trial is one run of the regional-accuracy scenario (:func:`scenarios.regional_accuracy.run`)
+on a new seeded cell (new robot perturbation, gravity deflection, tracker noise), with lean
+options (fewer test points per region and pose candidates, no recording, no report printed; its
+files go to a temporary folder that is removed). The cell's seed is the first 64 bits of
+``SeedSequence(seed, spawn_key=(k, 0))``. Everything else (the cube registrations with every
+method of :data:`calib.registration.METHODS`, the paper's method [19] by axis rotation, the
+simultaneous base-and-kinematics estimate, both identifiers, compensation, the regions O and
+O1..O5) is the scenario's own code.
+
+Rows per trial, labelled ``method`` (how the base frame was found) and ``identifier``
+(``paper`` or ``default``), plus one ``uncalibrated`` row (nominal model, characteristic-line
+registration). Metrics, all mm unless named otherwise:
+
+* ``<R>_rms_mm`` for each region ``R`` in O, O1..O5: RMS of the position error of the test
+  points as the tracker sees it (measured point carried into the base frame by the method's
+  registration, minus the target), the paper's Table 3 quantity; ``<R>_true_rms_mm``: the
+  simulator's truth (true position in the true base frame);
+* ``delta_mm`` (and ``true_delta_mm``): mean position error of the 60 compensated calibration
+  targets, the paper's delta (its Figure 8);
+* ``delta_over_axis_rotation``: ``delta / delta_1`` with ``delta_1`` the same identifier after
+  the paper's method [19]; for ``characteristic_line`` with the ``paper`` identifier this is
+  the paper's ``delta_2 / delta_1`` = 0.200 / 0.436 = 0.459 (45.8 % improvement);
+* ``registration_rotation_error_arcsec``, ``registration_translation_error_mm``: the true error
+  of the base frame the method found.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scenarios.monte_carlo.recording import Panel
+from scenarios.monte_carlo.stats import describe
+from scenarios.monte_carlo.summary import collect, format_distribution_table
+
+__all__ = ["PAPER_RATIO", "REGION_NAMES", "SPEC", "analyse", "options", "panels", "report",
+           "trial"]
+
+#: The paper's single figure: delta_2 / delta_1 = 0.200 mm / 0.436 mm (45.8 % improvement).
+PAPER_RATIO: float = 0.200 / 0.436
+#: The regions of the paper's Table 3.
+REGION_NAMES: tuple[str, ...] = ("O", "O1", "O2", "O3", "O4", "O5")
+PAPER_TABLE3_MM: dict[str, float] = {"O": 0.200, "O1": 0.330, "O2": 0.360, "O3": 0.271,
+                                     "O4": 0.335, "O5": 0.319}
+
+_DEFAULTS: dict[str, Any] = {
+    "noise": "default",
+    "repeats": 20,
+    "n_test": 20,
+    "n_candidates": 60,
+    "planner": False,
+    "truth_poses": 30,
+}
+
+
+def options(**overrides: Any) -> dict[str, Any]:
+    """Validated options with defaults.
+
+    Keys: ``noise`` (sensor noise preset, ``default``), ``repeats`` (tracker readings per point,
+    20 as in the paper), ``n_test`` (test points per region, 20; the scenario's default is 60),
+    ``n_candidates`` (feasible calibration candidates drawn, 60), ``planner`` (D-optimal choice
+    of the 60 calibration poses among the candidates; off: the random draw), ``truth_poses``
+    (poses of the scenario's noise-free reference fit, 30).
+
+    Raises:
+        ValueError: unknown key or value out of range (named).
+    """
+    unknown = set(overrides) - set(_DEFAULTS)
+    if unknown:
+        raise ValueError(
+            f"options: {sorted(unknown)} not understood; the calibration study takes "
+            f"{sorted(_DEFAULTS)}"
+        )
+    out = {**_DEFAULTS, **overrides}
+    from scenarios.cell import NOISE_PRESETS
+
+    if out["noise"] not in NOISE_PRESETS:
+        raise ValueError(f"noise must be one of {NOISE_PRESETS}, got {out['noise']!r}")
+    for key, least in (("repeats", 1), ("n_test", 3), ("n_candidates", 60), ("truth_poses", 10)):
+        v = out[key]
+        if int(v) != v or v < least:
+            raise ValueError(f"{key} must be a whole number >= {least}, got {v!r}")
+        out[key] = int(v)
+    if not isinstance(out["planner"], bool):
+        raise ValueError(f"planner must be True or False, got {out['planner']!r}")
+    return out
+
+
+def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[str, Any]:
+    """Trial ``k``: the regional-accuracy scenario on a new cell (module docstring)."""
+    from scenarios import regional_accuracy as regional
+    from scenarios.cell import CellConfig
+
+    del k
+    cell_seed = int(np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, 0))
+                    .generate_state(1, np.uint64)[0])
+    with tempfile.TemporaryDirectory(prefix="mc_calibration_") as tmp:
+        cfg = regional.RegionalConfig(
+            seed=cell_seed,
+            cell=CellConfig(tracker_noise=opts["noise"], camera_noise=opts["noise"]),
+            repeats=opts["repeats"],
+            n_test=opts["n_test"],
+            n_candidates=opts["n_candidates"],
+            planner=opts["planner"],
+            truth_poses=opts["truth_poses"],
+            out_dir=Path(tmp),
+            recording=False,
+            quiet=True,
+        )
+        res = regional.run(cfg).results
+    return {"rows": _rows(res), "cell": {"seed": cell_seed},
+            "headline": {k: res["headline"][k] for k in
+                         ("delta_1_mm", "delta_2_mm", "improvement_percent",
+                          "true_delta_1_mm", "true_delta_2_mm", "true_improvement_percent")}}
+
+
+def _rows(res: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The trial's rows from the scenario's ``results.json`` content."""
+    regions = res["regions"]
+    methods = res["methods"]
+    rows = []
+    axis = methods.get("axis_rotation", {}).get("identifiers", {})
+    keys = [(m, i) for m, e in methods.items() for i in e["identifiers"]]
+    for m, ident in keys:
+        comp = methods[m]["identifiers"][ident]
+        metrics: dict[str, Any] = {}
+        for r in REGION_NAMES:
+            if r not in regions:
+                continue
+            s = regions[r]["models"].get(f"{m}/{ident}")
+            if s is None:
+                continue
+            metrics[f"{r}_rms_mm"] = s["rms_mm"]
+            metrics[f"{r}_true_rms_mm"] = s["true_rms_mm"]
+        metrics["delta_mm"] = comp["mean_error_mm"]
+        metrics["true_delta_mm"] = comp["true_mean_error_mm"]
+        d1 = axis.get(ident, {}).get("mean_error_mm")
+        metrics["delta_over_axis_rotation"] = (
+            comp["mean_error_mm"] / d1 if d1 and comp["mean_error_mm"] is not None else None
+        )
+        reg = methods[m]["registration"]
+        metrics["registration_rotation_error_arcsec"] = reg["true_rotation_error_arcsec"]
+        metrics["registration_translation_error_mm"] = reg["true_translation_error_mm"]
+        rows.append({"labels": {"method": m, "identifier": ident}, "metrics": metrics})
+    unc: dict[str, Any] = {}
+    for r in REGION_NAMES:
+        if r in regions:
+            unc[f"{r}_rms_mm"] = regions[r]["uncalibrated_rms_mm"]
+            unc[f"{r}_true_rms_mm"] = regions[r]["uncalibrated_true_rms_mm"]
+    rows.append({"labels": {"method": "uncalibrated", "identifier": "-"}, "metrics": unc})
+    return rows
+
+
+# ----------------------------------------------------------------------------- analysis
+def analyse(records: Sequence[Mapping[str, Any]], summary: list[dict],
+            opts: Mapping[str, Any]) -> dict[str, Any]:
+    """delta_2 / delta_1 against the paper's single figure; region growth; rankings.
+
+    Returns:
+        ``{"delta_ratio": {...}, "regions_worse_than_O": {...}, "best_method_region_O": ...}``:
+        the distribution of the characteristic line's ``delta_2 / delta_1`` (paper identifier;
+        also with the default identifier), the share of trials where it beats method [19]
+        (ratio < 1) and where it is at least as good as the paper's 0.459, and per region the
+        share of trials where the calibrated error there exceeds region O's.
+    """
+    del opts
+    data = collect(records)
+    out: dict[str, Any] = {"paper_delta_ratio": PAPER_RATIO, "delta_ratio": {}}
+    for ident in ("paper", "default"):
+        key = (("method", "characteristic_line"), ("identifier", ident))
+        if key not in data:
+            continue
+        v = data[key]["delta_over_axis_rotation"]
+        f = v[np.isfinite(v)]
+        out["delta_ratio"][ident] = {
+            **describe(f),
+            "share_below_1": float(np.mean(f < 1.0)) if f.size else None,
+            "share_at_or_below_paper": float(np.mean(f <= PAPER_RATIO)) if f.size else None,
+            "improvement_percent_median": float(100 * (1 - np.median(f))) if f.size else None,
+        }
+    growth: dict[str, Any] = {}
+    for ident in ("paper", "default"):
+        key = (("method", "characteristic_line"), ("identifier", ident))
+        if key not in data or "O_true_rms_mm" not in data[key]:
+            continue
+        o = data[key]["O_true_rms_mm"]
+        growth[ident] = {
+            r: {
+                "share_worse_than_O": float(np.nanmean(data[key][f"{r}_true_rms_mm"] > o)),
+                "median_ratio_to_O": float(np.nanmedian(data[key][f"{r}_true_rms_mm"] / o)),
+            }
+            for r in REGION_NAMES[1:] if f"{r}_true_rms_mm" in data[key]
+        }
+    out["regions_worse_than_O"] = growth
+    ranking = sorted(
+        (g for g in summary if g["labels"]["method"] != "uncalibrated"
+         and "O_rms_mm" in g["metrics"]),
+        key=lambda g: g["metrics"]["O_true_rms_mm"]["mean"],
+    )
+    out["ranking_region_O_true"] = [
+        {"method": g["labels"]["method"], "identifier": g["labels"]["identifier"],
+         "mean_mm": g["metrics"]["O_true_rms_mm"]["mean"]}
+        for g in ranking
+    ]
+    unc = next((g for g in summary if g["labels"]["method"] == "uncalibrated"), None)
+    if unc and ranking:
+        out["uncalibrated_over_best_region_O_true"] = (
+            unc["metrics"]["O_true_rms_mm"]["mean"] / ranking[0]["metrics"]["O_true_rms_mm"]["mean"]
+        )
+    return out
+
+
+# ----------------------------------------------------------------------------- report
+def report(summary: list[dict], checks: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
+    """Distributions of the region errors per method and identifier; delta_2 / delta_1."""
+    o = meta["options"]
+    lines = [
+        f"Monte Carlo calibration study: {meta['trials']} seeded cells (base seed {meta['seed']}),"
+        f" noise {o['noise']!r}, {o['repeats']} tracker repeats, 60 calibration poses in O "
+        f"({'D-optimal of ' + str(o['n_candidates']) if o['planner'] else 'random'}), "
+        f"{o['n_test']} test points per region",
+        "Position error RMS per region as the tracker sees it (mm), mean +- std [p5 p50 p95]; "
+        "the paper's Table 3 (characteristic line): "
+        + ", ".join(f"{r} {v:.3f}" for r, v in PAPER_TABLE3_MM.items()),
+        "",
+    ]
+    for ident in ("paper", "default"):
+        sel = [g for g in summary if g["labels"]["identifier"] in (ident, "-")]
+        for chunk in (REGION_NAMES[:3], REGION_NAMES[3:]):
+            lines.append(format_distribution_table(
+                sel, [(f"{r}_rms_mm", f"{r}", 3) for r in chunk],
+                title=f"identifier {ident!r}: regions {', '.join(chunk)} (sensor view, mm)",
+            ))
+            lines.append("")
+    lines.append(format_distribution_table(
+        summary, [("O_true_rms_mm", "O true", 3), ("O5_true_rms_mm", "O5 true", 3),
+                  ("delta_mm", "delta", 3)],
+        title="simulator truth in O and O5, and delta (mean error of the 60 compensated "
+        "calibration targets), mm",
+    ))
+    lines.append("")
+    lines.append(format_distribution_table(
+        [g for g in summary if g["labels"]["method"] != "uncalibrated"],
+        [("delta_over_axis_rotation", "delta / delta_1", 3)],
+        title="delta / delta_1 (delta_1: method [19], the same identifier)",
+    ))
+    lines.append("")
+    for ident, d in checks.get("delta_ratio", {}).items():
+        lines.append(
+            f"characteristic line, identifier {ident!r}: delta_2/delta_1 median {d['p50']:.3f} "
+            f"[p5 {d['p5']:.3f}, p95 {d['p95']:.3f}] over {d['n']} cells (improvement "
+            f"{d['improvement_percent_median']:.1f} %); the paper's single figure "
+            f"{PAPER_RATIO:.3f} (45.8 %); delta_2 < delta_1 in "
+            f"{100 * d['share_below_1']:.0f} % of the cells, at or below the paper's ratio in "
+            f"{100 * d['share_at_or_below_paper']:.0f} %"
+        )
+    for ident, g in checks.get("regions_worse_than_O", {}).items():
+        parts = ", ".join(
+            f"{r} {100 * v['share_worse_than_O']:.0f} % (x{v['median_ratio_to_O']:.2f})"
+            for r, v in g.items()
+        )
+        lines.append(f"true error worse than in O ({ident}): {parts}")
+    rk = checks.get("ranking_region_O_true", [])
+    if rk:
+        lines.append("best in region O (truth, mean): " + ", ".join(
+            f"{r['method']}/{r['identifier']} {r['mean_mm']:.3f}" for r in rk[:4]) + " mm")
+    if "uncalibrated_over_best_region_O_true" in checks:
+        lines.append(f"uncalibrated / best calibrated in O (truth): "
+                     f"x{checks['uncalibrated_over_best_region_O_true']:.1f}")
+    return "\n".join(lines).rstrip()
+
+
+# ----------------------------------------------------------------------------- recording
+def panels(records: Sequence[Mapping[str, Any]]) -> list[Panel]:
+    """Per identifier: a box plot per region over the methods, and delta_2 / delta_1."""
+    data = collect(records)
+    out = []
+    for ident in ("paper", "default"):
+        keys = [k for k in data if dict(k)["identifier"] in (ident, "-")]
+        for r in REGION_NAMES:
+            series = tuple((dict(k)["method"], data[k][f"{r}_rms_mm"]) for k in keys
+                           if f"{r}_rms_mm" in data[k])
+            if series:
+                out.append(Panel(name=f"{r}_rms_mm_{ident}",
+                                 title=f"region {r} error RMS, identifier {ident} (mm)",
+                                 unit="mm", series=series))
+        series = tuple((dict(k)["method"], data[k]["delta_over_axis_rotation"]) for k in keys
+                       if "delta_over_axis_rotation" in data[k])
+        if series:
+            out.append(Panel(name=f"delta_ratio_{ident}",
+                             title=f"delta / delta_1 (method [19]), identifier {ident} "
+                             f"(paper: {PAPER_RATIO:.3f})", unit="", series=series))
+    return out
+
+
+def _spec() -> Any:
+    from scenarios.monte_carlo.study import StudySpec
+
+    return StudySpec(
+        name="calibration",
+        description="registration -> identification -> compensation over seeded cells: "
+        "region O..O5 errors per registration method and identifier, delta_2/delta_1 vs the "
+        "paper",
+        trial=trial, options=options, analyse=analyse, report=report, panels=panels,
+    )
+
+
+SPEC = _spec()
