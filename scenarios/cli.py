@@ -23,6 +23,7 @@ Every scenario's ``main(argv)`` builds its parser with :func:`scenario_parser`, 
 from __future__ import annotations
 
 import argparse
+import textwrap
 from pathlib import Path
 
 import rerun as rr
@@ -82,10 +83,15 @@ def scenario_parser(
     Returns:
         An :class:`argparse.ArgumentParser`.
     """
+    def wrap(text: str | None) -> str | None:
+        if text is None:
+            return None
+        return "\n\n".join(textwrap.fill(p, width=88) for p in text.split("\n\n"))
+
     parser = argparse.ArgumentParser(
         prog=prog,
-        description=description,
-        epilog=epilog,
+        description=wrap(description),
+        epilog=wrap(epilog),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     run = parser.add_argument_group("run")
@@ -162,6 +168,14 @@ def scenario_parser(
         "Rerun (a .rrd file is always written: --save PATH or <out>/<scenario>.rrd)"
     )
     rr.script_add_args(viewer)
+    for action in viewer._group_actions:
+        if action.dest == "headless":
+            action.help = "do not open a viewer (the default; the .rrd file is still written)"
+        elif action.dest == "stdout":
+            action.help = "not supported: the report is printed on standard output; use --save"
+        elif action.dest == "save":
+            action.help = "write the recording to this .rrd path instead of the output folder"
+            action.metavar = "PATH"
     viewer.add_argument(
         "--spawn", action="store_true", help="also open a local Rerun viewer on the recording"
     )

@@ -534,6 +534,7 @@ class CubeRun:
         cell: the virtual cell (simulator truth included).
         sensors: per-sensor data (:class:`SensorRun`).
         transfer: the station-transfer data (:class:`TransferRun`).
+        q_cmd: ``(N, 6)`` the joint commands of the cube poses (nominal-model IK), rad.
     """
 
     results: dict[str, Any]
@@ -542,6 +543,7 @@ class CubeRun:
     cell: Cell
     sensors: dict[str, SensorRun]
     transfer: TransferRun
+    q_cmd: Array
 
 
 def _recording_path(config: CubeConfig, out_dir: Path) -> Path:
@@ -647,7 +649,7 @@ def run(
         stream.write(report.text())
         stream.write(_files_footer(files))
         stream.flush()
-    return CubeRun(results, report, files, cell, sensors, transfer)
+    return CubeRun(results, report, files, cell, sensors, transfer, q_cmd)
 
 
 # ----------------------------------------------------------------------------- sensors
@@ -1626,6 +1628,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--cube-edge", type=float, default=CUBE_EDGE_MM, help="cube edge, mm; default 200"
     )
     cube.add_argument(
+        "--cube-grid",
+        type=cli.positive_int,
+        nargs=3,
+        default=list(CUBE_GRID),
+        metavar=("NX", "NY", "NZ"),
+        help="grid levels along x, y, z (each >= 2); default 4 4 5 = the paper's 80 points",
+    )
+    cube.add_argument(
         "--monte-carlo",
         type=cli.positive_int,
         default=200,
@@ -1655,6 +1665,7 @@ def config_from_args(args: argparse.Namespace) -> CubeConfig:
         repeats=args.repeats,
         corner_mm=tuple(args.cube_corner),
         edge_mm=args.cube_edge,
+        grid=tuple(args.cube_grid),
         monte_carlo=args.monte_carlo,
         out_dir=out,
         json_path=args.json,

@@ -1,0 +1,449 @@
+"""Tests of the cube-registration scenario and the shared scenario infrastructure it stands on."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from calib import transforms as tf
+from calib.dataset import load_csv
+from calib.registration import METHODS
+from scenarios import cube_registration as cr
+from scenarios import io as sio
+from scenarios.cell import STREAMS, CellConfig, build_cell, stream_generator
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _column(path: Path, entity: str, column: str) -> tuple[list, list]:
+    """All values of ``column`` logged on ``entity``, with their ``pose`` index (None: static)."""
+    rows = []
+    for chunk in RrdReader(path).stream().to_chunks():
+        if chunk.entity_path != entity:
+            continue
+        rb = chunk.to_record_batch()
+        if column not in rb.schema.names:
+            continue
+        values = rb.column(column).to_pylist()
+        poses = rb.column("pose").to_pylist() if "pose" in rb.schema.names else [None] * len(values)
+        rows += list(zip(poses, values, strict=True))
+    rows.sort(key=lambda r: -1 if r[0] is None else r[0])
+    return [r[0] for r in rows], [r[1] for r in rows]
+
+
+def _entities(path: Path) -> set[str]:
+    return {c.entity_path for c in RrdReader(path).stream().to_chunks()}
+
+
+def _without_timing(path: Path) -> str:
+    data = json.loads(path.read_text())
+    data.pop("timing")
+    return json.dumps(data, sort_keys=True)
+
+
+# ----------------------------------------------------------------------------- the small run
+
+
+def test_small_run_writes_results_datasets_report_and_recording(small_run: cr.CubeRun) -> None:
+    files = small_run.files
+    for key in ("results", "recording", "dataset_tracker", "dataset_camera_rig", "report_md"):
+        assert files[key].is_file(), key
+    res = json.loads(files["results"].read_text())
+    assert res["scenario"] == "cube_registration"
+    assert res["seed"] == 1
+    assert set(res["versions"]) >= {"python", "numpy", "mujoco", "rerun-sdk"}
+    for sensor in ("tracker", "camera_rig"):
+        methods = res["sensors"][sensor]["methods"]
+        assert set(methods) == set(METHODS)
+        for m in METHODS:
+            entry = methods[m]
+            for key in ("rms_mm", "max_mm", "true_rotation_error_deg", "true_translation_error_mm"):
+                assert np.isfinite(entry[key]), (sensor, m, key)
+            assert len(entry["mean_delta_mm"]) == 3
+            assert entry["max_mm"] >= entry["rms_mm"] >= 0
+            assert res["timing"]["sensors"][sensor]["methods"][m]["time_us"] > 0
+    assert set(res["station_transfer"]) == {"simulated", "paper_data"}
+    assert len(res["station_transfer"]["simulated"]["methods"]["svd"]["per_point_mm"]) == 5
+    # the dataset files load with the identification issue's loader and hold the measurements
+    ds = load_csv(files["dataset_tracker"])
+    srun = small_run.sensors["tracker"]
+    assert ds.frame == "tracker"
+    np.testing.assert_allclose(ds.points, srun.measurement.points[srun.index], atol=1e-12)
+    np.testing.assert_allclose(ds.target_offset, [0.06, 0.04, 0.10])
+
+
+def test_recording_entities_poses_and_points(small_run: cr.CubeRun) -> None:
+    path = small_run.files["recording"]
+    n = len(small_run.results["cube"]["points_mm"])
+    entities = _entities(path)
+    expected = {
+        "/world",
+        "/world/base",
+        "/world/tracker",
+        "/world/tracker/head",
+        "/world/tracker_station_2",
+        "/world/camera_rig",
+        "/world/beam",
+        "/world/cube/nominal/smr",
+        "/world/cube/tracker/measured",
+        "/world/cube/camera_rig/measured",
+        "/world/station_transfer/points",
+        "/plots/rms/tracker",
+        "/plots/rms/camera_rig",
+        "/report",
+    }
+    expected |= {f"/world/camera_rig/cam_{k}" for k in range(4)}
+    expected |= {f"/world/camera_rig/cam_{k}/targets" for k in range(4)}
+    expected |= {f"/world/robot/link{i}" for i in range(1, 7)}
+    for s in ("tracker", "camera_rig"):
+        for m in METHODS:
+            expected |= {
+                f"/world/cube/{s}/residuals/{m}",
+                f"/world/cube/{s}/registered/{m}",
+                f"/plots/residual/{s}/{m}",
+            }
+    missing = expected - entities
+    assert not missing, sorted(missing)
+    # one robot pose per cube point on the "pose" timeline
+    poses, _ = _column(path, "/world/robot/link3", "Transform3D:translation")
+    assert poses == list(range(n))
+    # the nominal cloud: n points at the nominal positions (float32 storage: ~0.1 um at 2 m)
+    _, clouds = _column(path, "/world/cube/nominal/smr", "Points3D:positions")
+    got = np.asarray(clouds[-1], dtype=np.float64)
+    srun = small_run.sensors["tracker"]
+    want = tf.apply(small_run.cell.T_world_base, srun.nominal)
+    assert got.shape == (n, 3)
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    # residual arrows: one per measured point, magnified residual vectors
+    _, arrows = _column(path, "/world/cube/tracker/residuals/svd", "Arrows3D:vectors")
+    vec = np.asarray(arrows[-1], dtype=np.float64)
+    reg = srun.registrations["svd"]
+    want_vec = (reg.residuals @ reg.rotation) * cr.ARROW_MAGNIFY["tracker"]
+    np.testing.assert_allclose(vec, want_vec, atol=1e-6)
+    # the per-point residual plot: n points per method, equal to the registration's |delta|
+    poses, vals = _column(path, "/plots/residual/tracker/svd", "Scalars:scalars")
+    assert len(vals) == srun.index.size
+    np.testing.assert_allclose(np.ravel(vals), reg.point_errors * 1e3, rtol=1e-12)
+    # bar chart of RMS per method in METHODS order
+    _, bars = _column(path, "/plots/rms/camera_rig", "BarChart:values")
+    assert bars, "bar chart missing"
+    # the blueprint is stored with the recording
+    reader = RrdReader(path)
+    assert reader.blueprints(), "no default blueprint in the recording"
+    assert reader.recordings()[0].recording_id == "cube_registration-seed-1"
+
+
+def test_camera_image_plane_targets_match_the_rig_projection(small_run: cr.CubeRun) -> None:
+    path = small_run.files["recording"]
+    poses, uv = _column(path, "/world/camera_rig/cam_1/targets", "Points2D:positions")
+    n = len(small_run.results["cube"]["points_mm"])
+    assert poses == list(range(n))
+    cell = small_run.cell
+    target = small_run.sensors["camera_rig"].target
+    world = cell.robot.target_positions(small_run.q_cmd, frame="world")[target]
+    want = cell.camera_rig.project_world(world, 1) + 0.5
+    np.testing.assert_allclose(np.asarray(uv, dtype=np.float64).reshape(-1, 2), want, atol=1e-2)
+
+
+# ----------------------------------------------------------------------------- determinism
+
+
+def test_same_seed_same_bytes_different_seed_different_numbers(run_small, tmp_path) -> None:
+    a = run_small(tmp_path / "a", recording=False)
+    b = run_small(tmp_path / "b", recording=False)
+    c = run_small(tmp_path / "c", recording=False, seed=2)
+    bytes_a = a.files["results"].read_bytes()
+    assert bytes_a == b.files["results"].read_bytes()
+    ra = json.loads(bytes_a)
+    rc = json.loads(c.files["results"].read_text())
+    for sensor in ("tracker", "camera_rig"):
+        for m in METHODS:
+            assert (
+                ra["sensors"][sensor]["methods"][m]["rms_mm"]
+                != rc["sensors"][sensor]["methods"][m]["rms_mm"]
+            )
+    assert ra["cube"]["points_mm"] == rc["cube"]["points_mm"]  # the cube itself is not random
+
+
+def test_real_clock_changes_only_the_timing_part(tmp_path) -> None:
+    from tests.scenarios.conftest import small_cube_config
+
+    cfg = small_cube_config(tmp_path / "a", recording=False, monte_carlo=5)
+    a = cr.run(cfg, stream=io.StringIO())
+    b = cr.run(
+        small_cube_config(tmp_path / "b", recording=False, monte_carlo=5), stream=io.StringIO()
+    )
+    assert _without_timing(a.files["results"]) == _without_timing(b.files["results"])
+    text = a.files["results"].read_text()
+    assert text == sio.canonical_json(json.loads(text))  # canonical: sorted, rounded
+
+
+# ----------------------------------------------------------------------------- accuracy
+
+
+def test_ideal_cell_closes_the_chain_for_every_method(run_small, tmp_path) -> None:
+    r = run_small(tmp_path, cell=CellConfig.ideal(), recording=False).results
+    lever_mm = 3000.0  # any point of the cell is within 3 m of the sensors' origins
+    for sensor in ("tracker", "camera_rig"):
+        assert r["sensors"][sensor]["n_measured"] == 27
+        for m in METHODS:
+            e = r["sensors"][sensor]["methods"][m]
+            assert e["rms_mm"] < 1e-6, (sensor, m, e["rms_mm"])
+            assert e["max_mm"] < 1e-6
+            assert e["true_tre_rms_mm"] < 1e-6
+            assert e["true_translation_error_mm"] < 1e-6
+            assert np.radians(e["true_rotation_error_deg"]) * lever_mm < 1e-6
+    for m in METHODS:
+        e = r["station_transfer"]["simulated"]["methods"][m]
+        assert max(e["per_point_mm"]) < 1e-6
+        assert e["true_tre_rms_mm"] < 1e-6
+
+
+def test_tracker_registration_much_more_accurate_than_camera_rig(small_run) -> None:
+    ratios = small_run.results["tracker_vs_camera"]
+    for m in METHODS:
+        sensor_ratio = ratios[m]["sensor_tre_ratio"]
+        print(
+            f"{m}: camera/tracker registration error caused by the sensor {sensor_ratio:.1f}x, "
+            f"residual RMS {ratios[m]['rms_ratio']:.2f}x, "
+            f"true TRE {ratios[m]['true_tre_ratio']:.2f}x"
+        )
+        assert sensor_ratio > 3.0, (m, sensor_ratio)
+
+
+def test_tracker_beats_camera_residuals_when_the_robot_is_perfect(run_small, tmp_path) -> None:
+    # with a perfect robot the residuals are the sensors' own: the paper's ~10x shows directly
+    cell = CellConfig(link_errors=False, joint_offsets=False, fixture_error=False, gravity=False)
+    r = run_small(tmp_path, cell=cell, recording=False).results
+    ratio = r["tracker_vs_camera"]["svd"]["rms_ratio"]
+    print(f"perfect robot: camera/tracker residual RMS ratio {ratio:.1f}x")
+    assert ratio > 3.0
+
+
+def test_registration_errors_agree_with_the_simulator_truth(small_run) -> None:
+    srun = small_run.sensors["tracker"]
+    reg = srun.registrations["svd"]
+    est = reg.apply(srun.nominal[srun.index])
+    true_map = tf.apply(srun.T_true, srun.nominal[srun.index])
+    tre = np.sqrt(np.mean(np.sum((est - true_map) ** 2, axis=1))) * 1e3
+    assert srun.stats["svd"]["true_tre_rms_mm"] == pytest.approx(tre, rel=1e-12)
+    # the true error is what the robot's own (unknown) error leaves: between 0.01 and 3 mm
+    robot_err = small_run.results["robot_error"]["tracker"]["rms_mm"]
+    assert 0.01 < robot_err < 3.0
+    assert srun.stats["svd"]["true_tre_rms_mm"] < 1.5 * robot_err + 0.01
+
+
+def test_paper_table4_no_method_beats_svd_least_squares(small_run) -> None:
+    pd = small_run.results["station_transfer"]["paper_data"]["methods"]
+    for m in METHODS:
+        assert pd[m]["sse_mm2"] >= pd["svd"]["sse_mm2"] * (1 - 1e-9), m
+    assert pd["svd"]["paper_rms_mm"] == 0.027
+
+
+# ----------------------------------------------------------------------------- failing fast
+
+
+def test_unwritable_output_folder_fails_before_any_work(monkeypatch, tmp_path) -> None:
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the cell was built before the output folder was checked")
+
+    monkeypatch.setattr(cr, "build_cell", no_work)
+    from tests.scenarios.conftest import small_cube_config
+
+    with pytest.raises(sio.OutputFolderError, match="--out"):
+        cr.run(small_cube_config(blocker / "out"), stream=io.StringIO())
+    with pytest.raises(sio.OutputFolderError, match="existing file"):
+        cr.run(small_cube_config(blocker), stream=io.StringIO())
+
+
+def test_read_only_folder_is_reported(tmp_path) -> None:
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        if os.access(ro, os.W_OK) and os.geteuid() == 0:
+            pytest.skip("running as root: permission bits do not stop writes")
+        with pytest.raises(sio.OutputFolderError, match="cannot be written"):
+            sio.ensure_writable_dir(ro)
+    finally:
+        ro.chmod(0o700)
+
+
+def test_unreachable_cube_fails_before_measuring(monkeypatch, tmp_path) -> None:
+    from scenarios.cell import Cell
+
+    def no_measure(*args, **kwargs):
+        raise AssertionError("measured before the cube was checked reachable")
+
+    monkeypatch.setattr(Cell, "measure_tracker", no_measure)
+    monkeypatch.setattr(Cell, "measure_camera", no_measure)
+    from tests.scenarios.conftest import small_cube_config
+
+    cfg = small_cube_config(tmp_path / "out", corner_mm=(2500.0, 0.0, 900.0))
+    with pytest.raises(cr.UnreachableCubeError, match=r"cube unreachable: point \d+ at .* mm"):
+        cr.run(cfg, stream=io.StringIO())
+    assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_cli_reports_bad_input_with_exit_status_2(tmp_path, capsys) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert cr.main(["--out", str(blocker / "x"), "--quiet"]) == 2
+    assert "--out" in capsys.readouterr().err
+    status = cr.main(
+        ["--out", str(tmp_path / "o"), "--cube-corner", "3000", "0", "900", "--quiet"]
+    )
+    assert status == 2
+    assert "cube unreachable" in capsys.readouterr().err
+
+
+def test_cli_help_explains_every_flag(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        cr.main(["--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    for flag in (
+        "--seed",
+        "--out",
+        "--noise",
+        "--tracker-noise",
+        "--camera-noise",
+        "--repeats",
+        "--json",
+        "--save",
+        "--spawn",
+        "--connect",
+        "--headless",
+        "--no-gravity",
+        "--ideal",
+        "--cube-grid",
+    ):
+        assert flag in text, flag
+
+
+def test_cli_small_run_prints_where_its_files_are(tmp_path, capsys) -> None:
+    out = tmp_path / "cli"
+    status = cr.main(
+        [
+            "--out",
+            str(out),
+            "--cube-grid",
+            "2",
+            "2",
+            "2",
+            "--repeats",
+            "2",
+            "--monte-carlo",
+            "3",
+            "--seed",
+            "4",
+            "--json",
+            str(tmp_path / "copy.json"),
+        ]
+    )
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert "Files written:" in printed and str(out / "results.json") in printed
+    assert "rerun " + str(out / "cube_registration.rrd") in printed
+    assert (tmp_path / "copy.json").read_bytes() == (out / "results.json").read_bytes()
+
+
+# ----------------------------------------------------------------------------- interruption
+
+
+def test_interrupted_run_leaves_no_half_written_results(monkeypatch, run_small, tmp_path) -> None:
+    first = run_small(tmp_path, recording=False, seed=3)
+    before = first.files["results"].read_bytes()
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cr, "write_recording", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_small(tmp_path, seed=5)
+    # results.json is still the complete previous one; no temporary file is left
+    assert first.files["results"].read_bytes() == before
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_atomic_write_keeps_the_old_file_when_interrupted_mid_write(tmp_path) -> None:
+    target = tmp_path / "results.json"
+    sio.atomic_write_json(target, {"complete": True})
+    with pytest.raises(KeyboardInterrupt), sio.atomic_path(target) as tmp:
+        tmp.write_text('{"half": ')
+        raise KeyboardInterrupt
+    assert json.loads(target.read_text()) == {"complete": True}
+    assert [p.name for p in tmp_path.iterdir()] == ["results.json"]
+
+
+# ----------------------------------------------------------------------- shared infrastructure
+
+
+def test_cell_streams_are_seeded_and_independent() -> None:
+    a = stream_generator(7, "tracker").standard_normal(4)
+    b = stream_generator(7, "tracker").standard_normal(4)
+    np.testing.assert_array_equal(a, b)
+    children = np.random.SeedSequence(7).spawn(len(STREAMS))
+    k = STREAMS.index("camera_rig")
+    ref = np.random.Generator(np.random.PCG64(children[k])).standard_normal(4)
+    np.testing.assert_array_equal(stream_generator(7, "camera_rig").standard_normal(4), ref)
+    draws = [stream_generator(7, s).standard_normal(4) for s in STREAMS]
+    assert len({d.tobytes() for d in draws}) == len(STREAMS)
+
+
+def test_same_seed_same_cell_and_switches_keep_other_errors() -> None:
+    c1 = build_cell(CellConfig(), 11)
+    c2 = build_cell(CellConfig(), 11)
+    np.testing.assert_array_equal(c1.perturbation.link_errors, c2.perturbation.link_errors)
+    np.testing.assert_array_equal(
+        c1.camera_rig.calibration_deltas, c2.camera_rig.calibration_deltas
+    )
+    c3 = build_cell(CellConfig(gravity=False, joint_offsets=False), 11)
+    np.testing.assert_array_equal(c1.perturbation.link_errors, c3.perturbation.link_errors)
+    np.testing.assert_array_equal(c3.perturbation.joint_offsets, np.zeros(6))
+    np.testing.assert_array_equal(c1.perturbation.fixture_offset, c3.perturbation.fixture_offset)
+    assert not c3.robot.gravity
+    c4 = build_cell(CellConfig(), 12)
+    assert not np.array_equal(c1.perturbation.link_errors, c4.perturbation.link_errors)
+
+
+def test_cell_config_rejects_bad_values() -> None:
+    with pytest.raises(ValueError, match="tracker_noise"):
+        CellConfig(tracker_noise="loud")
+    with pytest.raises(ValueError, match="tracker_pose"):
+        CellConfig(tracker_pose=np.eye(3))
+    with pytest.raises(ValueError, match="gravity"):
+        CellConfig(gravity="yes")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="seed"):
+        stream_generator(-1, "tracker")
+    with pytest.raises(ValueError, match="grid"):
+        cr.CubeConfig(grid=(1, 4, 4))
+    with pytest.raises(ValueError, match="camera_target"):
+        cr.CubeConfig(camera_target="smr")
+
+
+def test_canonical_json_is_stable_and_strict() -> None:
+    obj = {"b": np.float64(1 / 3), "a": [np.nan, -0.0, np.int64(3)], "c": np.eye(2)}
+    text = sio.canonical_json(obj)
+    assert text == sio.canonical_json(json.loads(text))
+    assert json.loads(text) == {"a": [None, 0.0, 3], "b": 0.3333333333, "c": [[1, 0], [0, 1]]}
+    with pytest.raises(TypeError, match="object"):
+        sio.canonical_json({"x": object()})
+
+
+def test_cube_grid_is_the_papers() -> None:
+    pts = cr.cube_points(np.array(cr.CUBE_CORNER_MM) * 1e-3, 0.2)
+    assert pts.shape == (80, 3)
+    np.testing.assert_allclose(pts[:4, 0] * 1e3, [895, 961.667, 1028.333, 1095], atol=1e-3)
+    np.testing.assert_allclose(pts[:4, 1:] * 1e3, [[30, 875]] * 4)
+    assert np.ptp(pts, axis=0) == pytest.approx([0.2, 0.2, 0.2])
+    assert [len(np.unique(np.round(pts[:, k], 9))) for k in range(3)] == [4, 4, 5]
