@@ -652,15 +652,15 @@ def region_test_poses(
     )
 
 
-def tracker_visibility(robot: object, tracker: object, rng: np.random.Generator) -> VisibilityFn:
+def tracker_visibility(robot: object, tracker: object) -> VisibilityFn:
     """A :data:`VisibilityFn` asking the tracker itself (line of sight, acceptance, range).
 
-    Uses ``tracker.measure(robot, q, rng, repeats=1)`` and its ``valid`` and ``reasons``; the
-    noisy points are discarded (the generator is consumed, so pass a dedicated child stream).
+    Calls ``tracker.measure(robot, q, None, repeats=1, noise=False)`` (no random numbers are
+    drawn) and returns its ``valid`` flags and ``reasons``.
     """
 
     def visible(q: Array) -> tuple[NDArray[np.bool_], NDArray[np.str_]]:
-        m = tracker.measure(robot, q, rng, repeats=1)  # type: ignore[attr-defined]
+        m = tracker.measure(robot, q, None, repeats=1, noise=False)  # type: ignore[attr-defined]
         return np.asarray(m.valid, dtype=bool), np.asarray(m.reasons, dtype=str)
 
     return visible
