@@ -73,6 +73,8 @@ def fuse(
     points: Sequence[ArrayLike],
     covs: Sequence[ArrayLike],
     valid: Sequence[ArrayLike] | None = None,
+    *,
+    frames: Sequence[str] | None = None,
 ) -> Fusion:
     """Fuse ``S`` sensors' estimates of the same ``N`` points by inverse-covariance weighting.
 
@@ -80,6 +82,8 @@ def fuse(
         points: ``S`` arrays ``(N, 3)`` in one common frame, m; rows of missing points may be NaN.
         covs: ``S`` arrays ``(N, 3, 3)``, m^2, symmetric positive definite where valid.
         valid: ``S`` arrays ``(N,)`` bool; default: rows whose point and covariance are finite.
+        frames: optional frame name of each input (e.g. ``"base"``); all must be equal, so that
+            points still in their sensor's own frame are refused rather than averaged.
 
     Returns:
         A :class:`Fusion`.
@@ -93,6 +97,16 @@ def fuse(
             f"points/covs: need one covariance stack per point stack, got {len(points)} and "
             f"{len(covs)}"
         )
+    if frames is not None:
+        if len(frames) != len(points):
+            raise ValueError(f"frames: expected {len(points)} names, got {len(frames)}")
+        for s_i, fr in enumerate(frames):
+            if fr != frames[0]:
+                raise ValueError(
+                    f"frames: points[{s_i}] are in frame {fr!r} but points[0] in {frames[0]!r}; "
+                    "bring every sensor into one frame first (calib.fusion.to_frame with the "
+                    "registered transform)"
+                )
     ps = [np.atleast_2d(np.asarray(p, dtype=np.float64)) for p in points]
     cs = [np.asarray(c, dtype=np.float64).reshape(-1, 3, 3) for c in covs]
     n = ps[0].shape[0]

@@ -84,3 +84,11 @@ def test_bad_input():
         fuse([np.zeros((1, 3))], [-np.eye(3)[None]])
     with pytest.raises(ValueError, match="marked valid"):
         fuse([np.full((1, 3), np.nan)], [np.eye(3)[None]], valid=[np.array([True])])
+
+
+def test_refuses_mixed_frames():
+    p = [np.zeros((1, 3)), np.zeros((1, 3))]
+    c = [np.eye(3)[None], np.eye(3)[None]]
+    with pytest.raises(ValueError, match="frame 'camera_rig'"):
+        fuse(p, c, frames=["tracker", "camera_rig"])
+    assert fuse(p, c, frames=["base", "base"]).valid[0]
