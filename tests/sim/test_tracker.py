@@ -27,9 +27,10 @@ def _facing(p, target):
 def cell():
     trk = LaserTracker()
     trk2 = LaserTracker(T_world_tracker=second_station_pose(), name="tracker_b")
+    far = LaserTracker(T_world_tracker=tf.homogeneous(tf.rot_z(3.0), [6.5, 0.4, 1.3]), name="far")
     pert = Perturbation.draw(PerturbationConfig(), np.random.default_rng(7))
-    robot = SimRobot(pert, scene_decorators=[trk.add_to_spec, trk2.add_to_spec])
-    return robot, trk, trk2
+    robot = SimRobot(pert, scene_decorators=[trk.add_to_spec, trk2.add_to_spec, far.add_to_spec])
+    return robot, trk, trk2, far
 
 
 def _poses(robot, trk, pts=CUBE):
@@ -46,7 +47,7 @@ def test_station_is_far_and_rotated():
 
 
 def test_noise_free_returns_truth_in_tracker_frame(cell):
-    robot, trk, trk2 = cell
+    robot, trk, trk2, _ = cell
     for sensor in (trk, trk2):
         q = _poses(robot, sensor)
         m = sensor.measure(robot, q, None, noise=False)
@@ -57,14 +58,14 @@ def test_noise_free_returns_truth_in_tracker_frame(cell):
 
 
 def test_same_seed_same_numbers(cell):
-    robot, trk, _ = cell
+    robot, trk, *_ = cell
     q = _poses(robot, trk)
     a = trk.measure(robot, q, np.random.default_rng(3))
     b = trk.measure(robot, q, np.random.default_rng(3))
     assert np.array_equal(a.points, b.points)
 
 
-@pytest.mark.parametrize("station", [0, 1])
+@pytest.mark.parametrize("station", [0, 1, 2])
 def test_statistics_single_readings_and_anisotropy(cell, station):
     robot, *trks = cell
     trk = trks[station]
@@ -90,7 +91,7 @@ def test_statistics_single_readings_and_anisotropy(cell, station):
 
 
 def test_statistics_of_means_chi_square(cell):
-    robot, trk, _ = cell
+    robot, trk, *_ = cell
     q = _poses(robot, trk)
     qq = np.repeat(q, 500, axis=0)  # 2000 means of 20 readings
     m = trk.measure(robot, qq, np.random.default_rng(11))
@@ -102,7 +103,7 @@ def test_statistics_of_means_chi_square(cell):
 
 
 def test_smr_facing_away_is_missing_with_reason(cell):
-    robot, trk, _ = cell
+    robot, trk, *_ = cell
     q = _poses(robot, trk, CUBE[:1])
     # turn joint 6's partner so the SMR points 90 degrees away: tilt the wrist
     q_away = q.copy()
@@ -117,7 +118,7 @@ def test_smr_facing_away_is_missing_with_reason(cell):
 
 
 def test_arm_blocks_beam(cell):
-    robot, trk, _ = cell
+    robot, trk, *_ = cell
     m = trk.measure(robot, Q_BLOCKED, np.random.default_rng(0))
     assert not m.valid[0]
     assert m.reasons[0].startswith("beam blocked by link"), m.reasons[0]
@@ -129,7 +130,7 @@ def test_arm_blocks_beam(cell):
 
 
 def test_drift_is_systematic_and_off_by_default(cell):
-    robot, trk, _ = cell
+    robot, trk, *_ = cell
     q = np.repeat(_poses(robot, trk, CUBE[:1]), 40, axis=0)
     cfg = TrackerConfig(drift_range_ppm_per_hour=2.0, seconds_per_point=360.0)  # 4 h run
     drifting = LaserTracker(cfg, trk.T_world_tracker)
@@ -157,7 +158,7 @@ def test_bad_config(field, value):
 
 
 def test_bad_input(cell):
-    robot, trk, _ = cell
+    robot, trk, *_ = cell
     with pytest.raises(ValueError, match="q_cmd"):
         trk.measure(robot, np.zeros((3, 5)), np.random.default_rng(0))
     with pytest.raises(ValueError, match="target"):
