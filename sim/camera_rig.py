@@ -527,7 +527,8 @@ class CameraRig:
 
         Returns:
             ``{target: Measurement}`` in frame ``"camera_rig"``, ``source_mask`` (N, C) the
-            cameras used, ``n_sources`` their count.
+            cameras used, ``n_sources`` their count, ``source_reasons`` (N, C) why a camera
+            was not used.
         """
         q = np.asarray(q_cmd, dtype=np.float64)
         if q.ndim == 1:
@@ -612,5 +613,6 @@ class CameraRig:
                 source_mask=mask,
                 source_names=self.camera_names,
                 target=target,
+                source_reasons=why,
             )
         return out

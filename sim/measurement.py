@@ -49,6 +49,8 @@ class Measurement:
         n_sources: ``(N,)`` cameras (or beams) that contributed, or ``None``.
         source_mask: ``(N, S)`` which of ``source_names`` contributed, or ``None``.
         source_names: names of the sources, e.g. ``("camera_0", ...)``.
+        source_reasons: ``(N, S)`` str, why each source did not contribute (``""`` where it
+            did), e.g. ``"outside image"``, ``"occluded by link4"``; or ``None``.
         target: name of the measured target (``"smr"``, ``"photo_0"``, ...).
     """
 
@@ -66,6 +68,7 @@ class Measurement:
     source_mask: NDArray[np.bool_] | None = None
     source_names: tuple[str, ...] = field(default_factory=tuple)
     target: str = ""
+    source_reasons: NDArray[np.str_] | None = None
 
     def __post_init__(self) -> None:
         n = self.points.shape[0]

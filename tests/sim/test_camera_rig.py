@@ -164,6 +164,7 @@ def test_visibility_outside_image_occlusion_and_too_few(cell):
     uv = rig.project_world(tr[None], c)[0]
     assert not rig.cameras[c].in_image(uv, rig.config.image_margin_px)
     assert m.n_sources[0] == n_cam[out[0]] < 4 and not m.source_mask[0, c] and m.valid[0]
+    assert m.source_reasons[0, c] == "outside image"
     # occlusion by a link: that camera is dropped, the point still measured by the others
     assert m.valid[1] and m.n_sources[1] == n_cam[occ[0]] < 4
     # a single camera: missing with the per-camera reasons, NaN only behind valid=False
