@@ -17,6 +17,7 @@ so the answer does not depend on the length unit. ``register_batch`` runs many t
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Any
 
@@ -33,6 +34,7 @@ from calib.registration._checks import (
     as_covariance,
     as_points,
     geometry,
+    points_and_centroid,
 )
 from calib.registration.characteristic_line import CoincidenceStep, coincidence_table
 from calib.registration.ml import ml_batch
@@ -136,8 +138,8 @@ def register(
         MirroredDataWarning: when the data are mirrored (also ``Registration.reflection``).
     """
     _check_method(method, options)
-    a = as_points("source", source)
-    b = as_points("target", target)
+    a, ca = points_and_centroid("source", source)
+    b, cb = points_and_centroid("target", target)
     _check_pair(a, b)
     n = a.shape[0]
     if method != "ml" and (source_cov is not None or target_cov is not None):
@@ -146,8 +148,6 @@ def register(
             "points equally (drop the covariances or use method='ml')"
         )
     collinear_tol = options.pop("collinear_tol", COLLINEAR_TOL)
-    ca = a.mean(axis=0)
-    cb = b.mean(axis=0)
     a_c = a - ca
     b_c = b - cb
     geo = geometry(a_c, b_c, collinear_tol=collinear_tol)
@@ -180,15 +180,20 @@ def register(
         details = {"iterations": int(out["iterations"][0]), "converged": bool(out["converged"][0]),
                    "variance_factor_estimated": out["chi2"] is None}
     residuals = b - (a @ r.T + t)
-    rms = float(np.sqrt(np.mean(np.sum(residuals * residuals, axis=1))))
+    # sqrt(mean_i |r_i|^2), with the reductions np.mean(np.sum(., axis=1)) performs.
+    rms = math.sqrt(float(np.add.reduce(np.add.reduce(residuals * residuals, axis=1)) / n))
     reflection = bool(geo.reflection)
     warns: tuple[str, ...] = ()
     if reflection:
         msg = _MIRROR_MSG.format(rms=rms)
         warns = (msg,)
         warnings.warn(msg, MirroredDataWarning, stacklevel=2)
-    return Registration(
-        transform=tf.homogeneous(r, t),
+    transform = np.empty((4, 4))
+    transform[:3, :3] = r
+    transform[:3, 3] = t
+    transform[3] = (0.0, 0.0, 0.0, 1.0)
+    return Registration._trusted(
+        transform=transform,
         rotation=r,
         translation=t,
         residuals=residuals,

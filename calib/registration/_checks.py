@@ -18,10 +18,13 @@ The cross-covariance of the centred point sets is ``H = sum_i a_i b_i^T`` with
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from calib.registration._vec import svd as _svd
 
 __all__ = [
     "COLLINEAR_TOL",
@@ -31,6 +34,7 @@ __all__ = [
     "as_covariance",
     "as_points",
     "geometry",
+    "points_and_centroid",
 ]
 
 Array = NDArray[np.float64]
@@ -72,13 +76,54 @@ def as_points(name: str, points: ArrayLike, *, batch: bool = False) -> Array:
             f"{name}: {p.shape[-2]} points given; a rigid transform needs at least 3 "
             "non-collinear corresponding points"
         )
-    if not np.all(np.isfinite(p)):
-        bad = np.argwhere(~np.all(np.isfinite(p), axis=-1))
-        raise ValueError(
-            f"{name}: contains NaN or inf at point index {bad[0].tolist()} "
-            f"({len(bad)} bad rows); drop missing measurements before registering"
-        )
+    if not np.isfinite(p).all():
+        _raise_not_finite(name, p)
     return p
+
+
+def _raise_not_finite(name: str, p: Array) -> None:
+    bad = np.argwhere(~np.all(np.isfinite(p), axis=-1))
+    raise ValueError(
+        f"{name}: contains NaN or inf at point index {bad[0].tolist()} "
+        f"({len(bad)} bad rows); drop missing measurements before registering"
+    )
+
+
+def points_and_centroid(name: str, points: ArrayLike) -> tuple[Array, Array]:
+    """:func:`as_points` for one ``(N, 3)`` set, also returning its centroid ``mean(p, axis=0)``.
+
+    The same checks and messages as :func:`as_points`, in the same order; finiteness is read off
+    the column sums the centroid needs anyway (a NaN or inf makes its column sum non-finite; only
+    then are the points checked one by one, and a sum that merely overflowed is recomputed by
+    ``p.mean``, with its warnings). The centroid is bit-for-bit ``p.mean(axis=0)``.
+
+    Raises:
+        ValueError: naming ``name`` and saying what was wrong.
+    """
+    try:
+        p = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: cannot be read as a float array of points ({exc})") from None
+    shape = p.shape
+    if len(shape) != 2 or shape[1] != 3:
+        raise ValueError(
+            f"{name}: expected shape (N, 3) (corresponding 3-D points), got {shape}; "
+            "stack the points row by row"
+        )
+    n = shape[0]
+    if n < 3:
+        raise ValueError(
+            f"{name}: {n} points given; a rigid transform needs at least 3 "
+            "non-collinear corresponding points"
+        )
+    with np.errstate(over="ignore", invalid="ignore"):
+        col = np.add.reduce(p, axis=0)
+    x, y, z = col.tolist()
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        if not np.isfinite(p).all():
+            _raise_not_finite(name, p)
+        return p, p.mean(axis=0)  # finite points whose sum overflowed: as before, with warnings
+    return p, col / n
 
 
 def as_covariance(name: str, cov: ArrayLike | None, shape: tuple[int, ...]) -> Array | None:
@@ -136,7 +181,11 @@ def as_covariance(name: str, cov: ArrayLike | None, shape: tuple[int, ...]) -> A
 
 @dataclass(frozen=True)
 class Geometry:
-    """Cross-covariance SVD and derived diagnostics (leading batch axis optional)."""
+    """Cross-covariance SVD and derived diagnostics (leading batch axis optional).
+
+    ``h`` is the cross-covariance ``H = A^T B`` itself (``U S V^T = H``), kept so that methods
+    that need it (Horn's matrix, the Cayley moments) do not form it again.
+    """
 
     u: Array
     s: Array
@@ -144,6 +193,7 @@ class Geometry:
     d: Array
     condition: Array
     reflection: Array
+    h: Array | None = None
 
 
 def _det3(m: Array) -> float:
@@ -171,9 +221,9 @@ def geometry(
     """
     if not (0.0 < collinear_tol < 1.0):
         raise ValueError(f"collinear_tol: must be in (0, 1), got {collinear_tol}")
-    h = np.swapaxes(a_c, -1, -2) @ b_c
-    u, s, vt = np.linalg.svd(h)
     if a_c.ndim == 2:  # single registration: scalar arithmetic is several times faster
+        h = a_c.T @ b_c
+        u, s, vt = _svd(h)
         sa_f = float(np.vdot(a_c, a_c))
         sb_f = float(np.vdot(b_c, b_c))
         s1, s2, s3 = s.tolist()
@@ -184,8 +234,11 @@ def geometry(
             refl = neg and s3 > _MIRROR_REL * s1 and 4.0 * s3 > 9.0 * sse_ref
             return Geometry(
                 u=u, s=s, vt=vt, d=np.array(-1.0 if neg else 1.0),
-                condition=np.array((s1 + s2) / (s2 + s3)), reflection=np.array(refl),
+                condition=np.array((s1 + s2) / (s2 + s3)), reflection=np.array(refl), h=h,
             )
+    else:
+        h = np.swapaxes(a_c, -1, -2) @ b_c
+        u, s, vt = _svd(h)
     where = f" ({label})" if label else ""
     sa = np.sum(a_c * a_c, axis=(-1, -2))
     sb = np.sum(b_c * b_c, axis=(-1, -2))
@@ -214,4 +267,4 @@ def geometry(
         (d < 0) & (s[..., 2] > _MIRROR_REL * s[..., 0]) & (4.0 * s[..., 2] > 9.0 * sse_ref)
     )
     condition = (s[..., 0] + s[..., 1]) / (s[..., 1] + s[..., 2])  # s2 > 0 checked above
-    return Geometry(u=u, s=s, vt=vt, d=d, condition=condition, reflection=reflection)
+    return Geometry(u=u, s=s, vt=vt, d=d, condition=condition, reflection=reflection, h=h)

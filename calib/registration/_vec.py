@@ -1,4 +1,14 @@
-"""Small 3-vector helpers, cheaper than their numpy generics for single vectors."""
+"""Small 3-vector and small-matrix helpers, cheaper than their numpy generics for single problems.
+
+The linear-algebra helpers (:func:`svd`, :func:`eigh`, :func:`eigvalsh`, :func:`solve`) call the
+same LAPACK kernels as ``numpy.linalg`` (numpy's ``_umath_linalg`` generalised ufuncs: ``gesdd``,
+``syevd``, ``gesv``), so they return bit-for-bit the same numbers, without the wrapper's
+per-call type dispatch (which costs more than the 3x3 or 4x4 factorisation itself). Inputs must
+already be float64 arrays. On any failure (non-finite output: LAPACK did not converge or the
+matrix is singular) they fall back to the ``numpy.linalg`` function, which raises the same
+``LinAlgError`` it always did. If the private module is not there (another numpy), they are the
+public functions.
+"""
 
 from __future__ import annotations
 
@@ -7,16 +17,75 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["cross3", "norm3"]
+try:  # numpy >= 1.8 (numpy.linalg._umath_linalg); the public path below is the fallback
+    from numpy.linalg import _umath_linalg as _ul
+
+    _SVD = _ul.svd_f
+    _EIGH = _ul.eigh_lo
+    _EIGVALSH = _ul.eigvalsh_lo
+    _SOLVE1 = _ul.solve1
+    _SOLVE = _ul.solve
+except (ImportError, AttributeError):  # pragma: no cover - depends on the numpy build
+    _ul = None
+
+__all__ = ["cross3", "eigh", "eigvalsh", "norm3", "solve", "svd"]
+
+Array = NDArray[np.float64]
 
 
-def cross3(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+def cross3(u: Array, v: Array) -> Array:
     """Cross product ``u x v`` of two ``(3,)`` vectors."""
     u0, u1, u2 = u.tolist()
     v0, v1, v2 = v.tolist()
     return np.array([u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0])
 
 
-def norm3(u: NDArray[np.float64]) -> float:
+def norm3(u: Array) -> float:
     """Euclidean norm of a ``(3,)`` vector."""
     return math.sqrt(float(u @ u))
+
+
+def _finite(*arrays: Array) -> bool:
+    return all(math.isfinite(float(np.add.reduce(x, axis=None))) for x in arrays)
+
+
+def svd(h: Array) -> tuple[Array, Array, Array]:
+    """``numpy.linalg.svd(h)`` (full matrices) of float64 ``(..., M, N)`` matrices."""
+    if _ul is not None:
+        with np.errstate(all="ignore"):
+            u, s, vt = _SVD(h, signature="d->ddd")
+        if _finite(s):
+            return u, s, vt
+    return np.linalg.svd(h)
+
+
+def eigh(m: Array) -> tuple[Array, Array]:
+    """``numpy.linalg.eigh(m)`` (lower triangle) of float64 symmetric ``(..., K, K)``."""
+    if _ul is not None:
+        with np.errstate(all="ignore"):
+            w, v = _EIGH(m, signature="d->dd")
+        if _finite(w):
+            return w, v
+    return np.linalg.eigh(m)
+
+
+def eigvalsh(m: Array) -> Array:
+    """``numpy.linalg.eigvalsh(m)`` (lower triangle) of float64 symmetric ``(..., K, K)``."""
+    if _ul is not None:
+        with np.errstate(all="ignore"):
+            w = _EIGVALSH(m, signature="d->d")
+        if _finite(w):
+            return w
+    return np.linalg.eigvalsh(m)
+
+
+def solve(a: Array, b: Array) -> Array:
+    """``numpy.linalg.solve(a, b)``: one float64 ``(K, K)`` system, ``b`` ``(K,)`` or ``(K, M)``."""
+    if _ul is not None:
+        with np.errstate(all="ignore"):
+            x = _SOLVE1(a, b, signature="dd->d") if b.ndim == 1 else _SOLVE(
+                a, b, signature="dd->d"
+            )
+        if _finite(x):
+            return x
+    return np.linalg.solve(a, b)

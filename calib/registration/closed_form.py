@@ -46,6 +46,11 @@ def svd_rotation(geo: Geometry) -> Array:
     With ``H = A^T B = U S V^T``: ``R = V diag(1, 1, d) U^T``, ``d = sign(det U det V)``
     (Umeyama 1991, eq. 40). ``det H`` is never used: it is zero for coplanar points.
     """
+    if geo.vt.ndim == 2:  # single problem: d = +-1, multiplying by +1 is exact and skipped
+        vd = geo.vt.T.copy()
+        if geo.d < 0:
+            vd[:, 2] *= -1.0
+        return vd @ geo.u.T
     v = np.swapaxes(geo.vt, -1, -2)
     vd = v.copy()
     vd[..., :, 2] *= geo.d[..., None]
