@@ -106,6 +106,8 @@ CUBE_CORNER_MM: tuple[float, float, float] = (895.0, 30.0, 875.0)
 CUBE_EDGE_MM = 200.0
 #: Levels along x, y, z: 4 x 4 x 5 = 80 points (module docstring).
 CUBE_GRID: tuple[int, int, int] = (4, 4, 5)
+#: Rendered camera images are this many times smaller than the sensor (and scaled back up).
+RENDER_DOWNSCALE = 4
 #: Residual arrows in the recording are drawn this many times longer than the residual.
 ARROW_MAGNIFY: dict[str, float] = {"tracker": 1000.0, "camera_rig": 200.0}
 SENSORS: tuple[str, ...] = ("tracker", "camera_rig")
@@ -154,7 +156,9 @@ class CubeConfig:
         recording: write the Rerun recording.
         recording_path: ``.rrd`` path; ``None`` for ``<out_dir>/cube_registration.rrd``.
         viewer: extra viewer sinks (:class:`scenarios.recording.ViewerSinks`) or ``None``.
-        render: render the cameras' images with MuJoCo: ``None`` = when ``MUJOCO_GL`` is set.
+        render: render the cameras' images with MuJoCo (needs ``MUJOCO_GL=egl`` or ``osmesa``
+            set before the process starts): ``True`` at every pose (about 0.1 s per image on a
+            CPU), ``None`` at the first pose only when ``MUJOCO_GL`` is set, ``False`` never.
         quiet: do not print the report.
     """
 
@@ -1260,7 +1264,10 @@ def _write_dataset(out_dir: Path, srun: SensorRun, q_cmd: Array) -> Path:
         sensor=tuple([m.sensor] * idx.size),
         metadata=meta,
     )
-    return ds.to_csv(out_dir / f"dataset_{srun.name}.csv")
+    final = out_dir / f"dataset_{srun.name}.csv"
+    with sio.atomic_path(final) as tmp:  # normal file permissions, atomic like the rest
+        ds.to_csv(tmp)
+    return final
 
 
 def _rel(path: Path, root: Path) -> str:
@@ -1287,8 +1294,16 @@ def _files_footer(files: dict[str, Path]) -> str:
 DEFAULT_VISIBLE_METHODS: tuple[str, ...] = ("characteristic_line",)
 
 
-def default_blueprint(n_cameras: int) -> Any:
-    """The recording's default layout (see the issue): 3D cell, camera images, plots, report."""
+def default_blueprint(
+    n_cameras: int, bounds: Sequence[tuple[float, float, float, float]] | None = None
+) -> Any:
+    """The recording's default layout (see the issue): 3D cell, camera images, plots, report.
+
+    Args:
+        n_cameras: number of camera image views.
+        bounds: per camera ``(u_min, u_max, v_min, v_max)`` pixels shown at start (the part of
+            the image where the cube's targets are); ``None``: Rerun's default.
+    """
     import rerun.blueprint as rrb
 
     hidden = {
@@ -1301,14 +1316,29 @@ def default_blueprint(n_cameras: int) -> Any:
     mags = ", ".join(f"{SENSOR_LABEL[s]} x{ARROW_MAGNIFY[s]:g}" for s in SENSORS)
     view3d = rrb.Spatial3DView(
         origin="world",
-        name=f"Cell, world frame (m); residual arrows magnified {mags}",
+        name=f"Cell, world frame (m); residual arrows x: {mags}",
         overrides=hidden,
         eye_controls=rrb.EyeControls3D(
-            position=(2.6, -2.2, 2.2), look_target=(1.2, 0.0, 0.8), eye_up=(0.0, 0.0, 1.0)
+            position=(-0.9, -3.6, 2.9), look_target=(1.3, 0.0, 0.9), eye_up=(0.0, 0.0, 1.0)
+        ),
+    )
+    closeup = rrb.Spatial3DView(
+        origin="world",
+        contents=["+ /world/cube/**", "+ /world/robot/**", "+ /world/beam"],
+        name="Cube close-up: clouds and residual arrows",
+        overrides=hidden,
+        eye_controls=rrb.EyeControls3D(
+            position=(0.45, -0.8, 1.6), look_target=(1.0, 0.13, 0.97), eye_up=(0.0, 0.0, 1.0)
         ),
     )
     cams = [
-        rrb.Spatial2DView(origin=f"world/camera_rig/cam_{k}", name=f"camera {k} image (px)")
+        rrb.Spatial2DView(
+            origin=f"world/camera_rig/cam_{k}",
+            name=f"cam {k} (px)",
+            visual_bounds=None
+            if bounds is None
+            else rrb.VisualBounds2D(x_range=bounds[k][:2], y_range=bounds[k][2:]),
+        )
         for k in range(n_cameras)
     ]
     plots = rrb.Tabs(
@@ -1324,12 +1354,16 @@ def default_blueprint(n_cameras: int) -> Any:
         *[
             rrb.BarChartView(
                 origin=f"plots/rms/{s}",
-                name=f"{SENSOR_LABEL[s]} RMS (mm) by method: " + ", ".join(METHODS),
+                name=f"{SENSOR_LABEL[s]} RMS/mm, methods 0-{len(METHODS) - 1}",
             )
             for s in SENSORS
         ]
     )
-    left = rrb.Vertical(view3d, rrb.Horizontal(*cams), row_shares=[3, 1])
+    left = rrb.Vertical(
+        rrb.Horizontal(view3d, closeup, column_shares=[3, 2]),
+        rrb.Horizontal(*cams),
+        row_shares=[3, 1],
+    )
     right = rrb.Vertical(
         plots,
         bars,
@@ -1340,7 +1374,7 @@ def default_blueprint(n_cameras: int) -> Any:
         rrb.Horizontal(left, right, column_shares=[3, 2]),
         rrb.BlueprintPanel(state="expanded"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="expanded", timeline="pose"),
+        rrb.TimePanel(state="collapsed", timeline="pose"),
     )
 
 
@@ -1387,8 +1421,14 @@ def write_recording(
     robot = cell.robot
     rig = cell.camera_rig
     cams = _camera_views(rig)
+    cam_target = sensors["camera_rig"].target
+    cam_world = robot.target_positions(q_cmd, frame="world")[cam_target]
     rec = srec.open_recording(
-        SCENARIO, config.seed, path, blueprint=default_blueprint(len(cams)), viewer=config.viewer
+        SCENARIO,
+        config.seed,
+        path,
+        blueprint=default_blueprint(len(cams), _image_bounds(rig, cams, cam_world)),
+        viewer=config.viewer,
     )
     try:
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -1414,7 +1454,30 @@ def write_recording(
                 cam["K"],
                 cam["resolution"],
                 t_rig_world @ cam["T_world_camera"],
-                image_plane_distance=0.25,
+                image_plane_distance=0.15,
+            )
+        cam_meas = sensors["camera_rig"].measurement
+        for c, cam in enumerate(cams):
+            w, h = cam["resolution"]
+            rec.log(
+                f"world/camera_rig/cam_{c}/border",
+                rr.Boxes2D(mins=[[0.0, 0.0]], sizes=[[w, h]], colors=[(160, 90, 220)]),
+                static=True,
+            )
+            seen = (
+                cam_meas.source_mask[:, c]
+                if cam_meas.source_mask is not None
+                else np.ones(len(q_cmd), bool)
+            )
+            uv_all = rig.project_world(cam_world, c) + 0.5
+            rec.log(
+                f"world/camera_rig/cam_{c}/all_targets",
+                rr.Points2D(
+                    uv_all,
+                    radii=[4.0],
+                    colors=[(90, 200, 120) if v else (120, 120, 120) for v in seen],
+                ),
+                static=True,
             )
         _log_clouds(rec, srec, cell, sensors)
         _log_transfer(rec, srec, cell, transfer)
@@ -1433,8 +1496,6 @@ def write_recording(
         render = _renderer(robot, rig, config.render)
         trk_meas = sensors["tracker"].measurement
         smr_world = robot.target_positions(q_cmd, frame="world")["smr"]
-        cam_target = sensors["camera_rig"].target
-        cam_world = robot.target_positions(q_cmd, frame="world")[cam_target]
         row_of = {s: {int(i): j for j, i in enumerate(srun.index)} for s, srun in sensors.items()}
         for k in range(len(q_cmd)):
             rec.set_time("pose", sequence=k)
@@ -1455,13 +1516,25 @@ def write_recording(
                 uv = rig.project_world(cam_world[k][None], c)[0] + 0.5
                 rec.log(
                     f"world/camera_rig/cam_{c}/targets",
-                    rr.Points2D([uv], radii=[6.0], colors=[srec.PALETTE["measured"]],
-                                labels=[f"{cam_target} #{k}"]),
+                    rr.Points2D(
+                        [uv],
+                        radii=[18.0],
+                        colors=[srec.PALETTE["measured"]],
+                        labels=[f"{cam_target} #{k}"],
+                        show_labels=False,
+                    ),
                 )
                 if render is not None and (k == 0 or render["all"]):
                     img = render["fn"](c)
                     if img is not None:
-                        rec.log(f"world/camera_rig/cam_{c}/image", rr.Image(img))
+                        rec.log(
+                            f"world/camera_rig/cam_{c}/image",
+                            rr.Transform3D(scale=float(render["scale"])),
+                            rr.Image(img),
+                        )
+                elif render is not None and k == 1:
+                    # rendered at pose 0 only: do not show a stale image at later poses
+                    rec.log(f"world/camera_rig/cam_{c}/image", rr.Clear(recursive=False))
             for s, srun in sensors.items():
                 j = row_of[s].get(k)
                 if j is None:
@@ -1474,6 +1547,27 @@ def write_recording(
     finally:
         srec.close_recording(rec)
     return path
+
+
+def _image_bounds(
+    rig: Any, cams: list[dict[str, Any]], points_world: Array
+) -> list[tuple[float, float, float, float]]:
+    """Per camera the pixel box around the projected targets, padded to 3x, inside the image."""
+    out = []
+    for c, cam in enumerate(cams):
+        uv = rig.project_world(points_world, c) + 0.5
+        lo, hi = np.nanmin(uv, axis=0), np.nanmax(uv, axis=0)
+        centre, half = 0.5 * (lo + hi), 1.5 * np.max(hi - lo) + 20.0
+        w, h = cam["resolution"]
+        out.append(
+            (
+                float(max(0.0, centre[0] - half)),
+                float(min(w, centre[0] + half)),
+                float(max(0.0, centre[1] - half)),
+                float(min(h, centre[1] + half)),
+            )
+        )
+    return out
 
 
 def _recording_markdown(report: Report, results: dict[str, Any]) -> str:
@@ -1574,6 +1668,7 @@ def _camera_views(rig: Any) -> list[dict[str, Any]]:
 
 def _renderer(robot: Any, rig: Any, render: bool | None) -> dict[str, Any] | None:
     """A MuJoCo renderer of the rig's cameras, or None when rendering is off or unavailable."""
+    every_pose = render is True
     if render is None:
         render = bool(os.environ.get("MUJOCO_GL"))
     if not render:
@@ -1582,9 +1677,9 @@ def _renderer(robot: Any, rig: Any, render: bool | None) -> dict[str, Any] | Non
         import mujoco
 
         cams = list(rig.camera_names)
-        w = min(640, int(robot.model.vis.global_.offwidth))
-        h = min(480, int(robot.model.vis.global_.offheight))
-        renderer = mujoco.Renderer(robot.model, height=h, width=w)
+        width, height = (int(v) for v in rig.resolution)
+        scale = RENDER_DOWNSCALE
+        renderer = mujoco.Renderer(robot.model, height=height // scale, width=width // scale)
     except Exception:
         return None
 
@@ -1595,7 +1690,7 @@ def _renderer(robot: Any, rig: Any, render: bool | None) -> dict[str, Any] | Non
         except Exception:
             return None
 
-    return {"fn": fn, "close": renderer.close, "all": False}
+    return {"fn": fn, "close": renderer.close, "all": every_pose, "scale": scale}
 
 
 # ----------------------------------------------------------------------------- command line
@@ -1647,8 +1742,9 @@ def build_parser() -> argparse.ArgumentParser:
     cube.add_argument(
         "--render",
         action="store_true",
-        help="render each camera's image with MuJoCo (needs MUJOCO_GL=egl or osmesa; default: "
-        "on when MUJOCO_GL is set)",
+        help="render each camera's image at every pose with MuJoCo (about 0.1 s per image; "
+        "needs MUJOCO_GL=egl or osmesa in the environment; without --render, only the first "
+        "pose is rendered, and only when MUJOCO_GL is set)",
     )
     cube.add_argument("--quiet", action="store_true", help="do not print the report")
     return parser
