@@ -409,6 +409,53 @@ class CameraRig:
         g.offwidth = max(int(g.offwidth), self.config.width_px)
         g.offheight = max(int(g.offheight), self.config.height_px)
 
+    def render(
+        self,
+        robot: object,
+        q_cmd: ArrayLike,
+        k: int,
+        *,
+        segmentation: bool = False,
+        renderer: mujoco.Renderer | None = None,
+    ) -> NDArray:
+        """Render camera ``k`` at pose ``q_cmd`` (needs ``MUJOCO_GL=egl`` set before mujoco loads).
+
+        Args:
+            robot: a :class:`sim.robot.SimRobot` built with :meth:`add_to_spec`.
+            q_cmd: ``(6,)`` commanded joint angles, rad.
+            k: camera index.
+            segmentation: return MuJoCo's ``(H, W, 2)`` (object id, object type) image instead
+                of RGB.
+            renderer: a reusable ``mujoco.Renderer`` of the rig's resolution (made and closed
+                here if None; a render is 0.1 to 1 s on a CPU).
+
+        Returns:
+            ``(H, W, 3)`` uint8 RGB or ``(H, W, 2)`` int32, rows from the top (row ``v``,
+            column ``u`` in the OpenCV pixel convention of :meth:`project_world`).
+        """
+        if not 0 <= int(k) < len(self.cameras):
+            raise ValueError(f"k must be a camera index 0..{len(self.cameras) - 1}, got {k}")
+        name = self.camera_names[int(k)]
+        if mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
+            raise ValueError(
+                f"robot: camera {name!r} is not in the scene; build the SimRobot with "
+                "scene_decorators=[rig.add_to_spec]"
+            )
+        robot.set_configuration(np.asarray(q_cmd, dtype=np.float64))  # mj_forward: cameras
+        own = renderer is None
+        w, h = self.resolution
+        r = mujoco.Renderer(robot.model, height=h, width=w) if own else renderer
+        try:
+            if segmentation:
+                r.enable_segmentation_rendering()
+            else:
+                r.disable_segmentation_rendering()
+            r.update_scene(robot.data, camera=name)
+            return r.render().copy()
+        finally:
+            if own:
+                r.close()
+
     # ------------------------------------------------------------------ errors
     def systematic_covariance(
         self, points_rig: Array, sensitivity: Array, mask: NDArray[np.bool_]

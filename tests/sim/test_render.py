@@ -53,7 +53,6 @@ def _render_main() -> None:
     except Exception as exc:  # no GL on this machine
         print(json.dumps({"skip": f"{type(exc).__name__}: {exc}"}))
         return
-    renderer.enable_segmentation_rendering()
     geom_type = int(mujoco.mjtObj.mjOBJ_GEOM)
     jobs = []  # (q, camera, target)
     for c, centre in enumerate(rig.camera_centers_world()):
@@ -63,14 +62,12 @@ def _render_main() -> None:
     rows = []
     for q, cams, target in jobs:
         visible = rig.visibility(robot, q[None], target)[0][0]
-        robot.set_configuration(q)  # mj_forward: cameras and lights updated
         tw = robot.target_positions(q)[target]
         gid = robot.target_geom_id(target)
         for c in cams:
             if target == "photo_1" and not visible[c]:
                 continue
-            renderer.update_scene(robot.data, camera=rig.camera_names[c])
-            seg = renderer.render()
+            seg = rig.render(robot, q, c, segmentation=True, renderer=renderer)
             sel = (seg[:, :, 0] == gid) & (seg[:, :, 1] == geom_type)
             if sel.sum() < 3:
                 continue
@@ -85,8 +82,9 @@ def _render_main() -> None:
                     "projected": [float(pred[0]), float(pred[1])],
                 }
             )
+    rgb = rig.render(robot, jobs[0][0], 0, renderer=renderer)
     renderer.close()
-    print(json.dumps({"rows": rows}))
+    print(json.dumps({"rows": rows, "rgb_shape": list(rgb.shape), "rgb_mean": float(rgb.mean())}))
 
 
 @pytest.mark.render
@@ -109,6 +107,7 @@ def test_projection_matches_rendered_targets():
     if "skip" in out:
         pytest.skip(out["skip"])
     rows = out["rows"]
+    assert out["rgb_shape"] == [2048, 2448, 3] and 5 < out["rgb_mean"] < 250
     smr = [r for r in rows if r["target"] == "smr"]
     photo = [r for r in rows if r["target"] == "photo_1"]
     assert len(smr) == 4 and len(photo) >= 5, rows
