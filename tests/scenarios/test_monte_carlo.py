@@ -298,3 +298,34 @@ def test_cli_rejects_bad_input(tmp_path):
         run_study("registration", 1, out_dir=tmp_path, options={"bogus": 1}, progress=False)
     with pytest.raises(ValueError, match="study must be one of"):
         run_study("nope", 1, out_dir=tmp_path)
+
+
+def test_calibration_study_runs_and_is_deterministic(tmp_path):
+    from scenarios.monte_carlo import calibration_study as cs
+    from scenarios.monte_carlo import run_study
+    from scenarios.regional_accuracy import ALL_METHODS
+
+    run = run_study("calibration", 2, seed=1, jobs=2, out_dir=tmp_path, progress=False,
+                    options={"n_test": 5, "repeats": 5})
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["trials"] == 2 and res["complete"]
+    groups = {(g["labels"]["method"], g["labels"]["identifier"]): g for g in res["summary"]}
+    assert ("uncalibrated", "-") in groups and ("simultaneous", "default") in groups
+    for m in ALL_METHODS:
+        if m != "simultaneous":
+            assert (m, "paper") in groups and (m, "default") in groups
+    for g in groups.values():
+        for r in cs.REGION_NAMES:
+            assert g["metrics"][f"{r}_true_rms_mm"]["n"] == 2
+    # delta_1 is method [19] itself; calibration beats no calibration in O (truth)
+    assert groups[("axis_rotation", "paper")]["metrics"]["delta_over_axis_rotation"]["p50"] == 1
+    best = res["checks"]["ranking_region_O_true"][0]["mean_mm"]
+    assert best < groups[("uncalibrated", "-")]["metrics"]["O_true_rms_mm"]["mean"]
+    assert res["checks"]["delta_ratio"]["paper"]["n"] == 2
+    assert "delta_2/delta_1" in run.summary_text and "0.459" in run.summary_text
+    rows = _read_csv(tmp_path / "results.csv")
+    assert len(rows) == 2 * len(groups)
+    # the stored trial is what a fresh in-process run of the same trial gives
+    stored = json.loads(runner.trial_path(tmp_path, 1).read_text())["result"]
+    again = cs.trial(cs.options(n_test=5, repeats=5), 1, runner.trial_seed_sequence(1, 1))
+    assert json.loads(json.dumps(again))["rows"] == stored["rows"]
