@@ -74,7 +74,9 @@ def render_cell(camera: int = 0, *, seed: int = 0, scale: float = 0.5) -> dict[s
     Args:
         camera: index of the rig camera (0..3).
         seed: the cell's seed (robot perturbation; invisible at this scale).
-        scale: image size relative to the camera's sensor (2448 x 2048 px).
+        scale: image size relative to the camera's sensor (2448 x 2048 px); the render is
+            made at the sensor's resolution (:meth:`sim.camera_rig.CameraRig.render`) and
+            reduced by the whole factor ``round(1 / scale)`` with a box filter.
 
     Returns:
         ``{"image": (H, W, 3) uint8, "cube_px": (80, 2) projected cube positions of the camera
@@ -84,8 +86,6 @@ def render_cell(camera: int = 0, *, seed: int = 0, scale: float = 0.5) -> dict[s
         ValueError: ``camera`` out of range or ``scale`` not in (0, 1].
         RuntimeError: no OpenGL context (set ``MUJOCO_GL=egl`` before importing mujoco).
     """
-    import mujoco
-
     from scenarios import cube_registration as cube
     from scenarios.cell import CellConfig, build_cell
 
@@ -101,25 +101,22 @@ def render_cell(camera: int = 0, *, seed: int = 0, scale: float = 0.5) -> dict[s
     plan = cube.plan_cube(cell, pts, orientation)
     centre = int(np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
     robot = cell.robot
-    robot.set_configuration(plan.q[centre])
-    width, height = rig.resolution
-    w, h = round(width * scale), round(height * scale)
+    step = round(1.0 / scale)
     try:
-        renderer = mujoco.Renderer(robot.model, height=h, width=w)
+        full = rig.render(robot, plan.q[centre], camera)  # the rig's own MuJoCo render
     except Exception as exc:
         raise RuntimeError(
             f"MuJoCo cannot render offscreen here ({exc}); set MUJOCO_GL=egl (or osmesa) "
             "before importing mujoco"
         ) from exc
-    try:
-        renderer.update_scene(robot.data, camera=rig.camera_names[camera])
-        image = renderer.render().copy()
-    finally:
-        renderer.close()
+    h, w = full.shape[0] // step, full.shape[1] // step
+    # box filter: each output pixel is the mean of step x step sensor pixels (anti-aliased)
+    image = (full[: h * step, : w * step].reshape(h, step, w, step, 3).mean(axis=(1, 3))
+             .round().astype(np.uint8))
     photo = ("photo_0", "photo_1", "photo_2", "photo_3")
     target = cube.choose_camera_target(cell.measure_camera(plan.q, repeats=1, targets=photo))
     world = robot.target_positions(plan.q, frame="world")[target]
-    px = rig.project_world(world, camera, distort=False) * scale
+    px = (rig.project_world(world, camera, distort=False) + 0.5) / step - 0.5
     gx, gy, gz = cfg.grid
     corner = {(i, j, k): i * (gx - 1) + j * (gy - 1) * gx + k * (gz - 1) * gx * gy
               for i in (0, 1) for j in (0, 1) for k in (0, 1)}
