@@ -785,15 +785,13 @@ def _station_transfer(
     src_b = np.swapaxes(raw1, 0, 1)  # (trials, K, 3)
     dst_b = np.swapaxes(raw2, 0, 1)
     for method in METHODS:
-        if method == "ml":
-            regs[method] = register(st1, st2, method, source_cov=cov1, target_cov=cov2)
-        else:
-            regs[method] = register(st1, st2, method)
+        covs = {"source_cov": cov1, "target_cov": cov2} if method == "ml" else {}
+        regs[method] = register(st1, st2, method, **covs)
         stats[method] = _transfer_stats(regs[method], T_true, truth1)
         t_calls = []
         for _ in range(config.timing_calls):
             t0 = clock()
-            register(st1, st2, method)
+            register(st1, st2, method, **covs)
             t_calls.append(clock() - t0)
         times[method] = float(np.median(t_calls))
         if method == "ml":
@@ -1129,6 +1127,11 @@ def build_report(
             t.add_row("ours", row["point"], _xyz(row["robot_mm"], ".1f"),
                       _xyz(row["measured_mm"]), _xyz(row["transformed_mm"]),
                       _xyz(row["delta_mm"]))
+        if name == "camera_rig":
+            t.notes.append(
+                f"our robot point is the nominal position of the camera target "
+                f"{sensors[name].target} on the fixture's side face, not the SMR's cube point"
+            )
         for i in range(4):
             t.add_row("paper", i, _xyz(t2["robot"][i], ".1f"),
                       _xyz(t2[f"{pkey}_measured"][i]), _xyz(t2[f"{pkey}_transformed"][i]),

@@ -188,21 +188,43 @@ def to_jsonable(obj: Any, *, digits: int = JSON_DIGITS) -> Any:
     raise TypeError(f"cannot write an object of type {type(obj).__name__} to JSON")
 
 
+def _emit(obj: Any, indent: int, out: list[str]) -> None:
+    pad = "  " * indent
+    if isinstance(obj, dict):
+        if not obj:
+            out.append("{}")
+            return
+        out.append("{\n")
+        items = sorted(obj.items())
+        for i, (k, v) in enumerate(items):
+            out.append(f"{pad}  {json.dumps(k, ensure_ascii=False)}: ")
+            _emit(v, indent + 1, out)
+            out.append(",\n" if i < len(items) - 1 else "\n")
+        out.append(pad + "}")
+    elif isinstance(obj, list):
+        if all(not isinstance(v, dict | list) for v in obj):
+            out.append(json.dumps(obj, ensure_ascii=False, allow_nan=False))
+            return
+        out.append("[\n")
+        for i, v in enumerate(obj):
+            out.append(pad + "  ")
+            _emit(v, indent + 1, out)
+            out.append(",\n" if i < len(obj) - 1 else "\n")
+        out.append(pad + "]")
+    else:
+        out.append(json.dumps(obj, ensure_ascii=False, allow_nan=False))
+
+
 def canonical_json(obj: Any, *, digits: int = JSON_DIGITS) -> str:
     """Deterministic JSON text: sorted keys, rounded floats, 2-space indent, trailing newline.
 
-    The same input gives the same bytes on every run, so results can be compared with ``cmp``.
+    Lists of plain values (a point, a row of numbers) are written on one line, everything else
+    one item per line. The same input gives the same bytes on every run, so results can be
+    compared with ``cmp``; the text parses back to the rounded values (:func:`to_jsonable`).
     """
-    return (
-        json.dumps(
-            to_jsonable(obj, digits=digits),
-            sort_keys=True,
-            indent=2,
-            ensure_ascii=False,
-            allow_nan=False,
-        )
-        + "\n"
-    )
+    out: list[str] = []
+    _emit(to_jsonable(obj, digits=digits), 0, out)
+    return "".join(out) + "\n"
 
 
 def atomic_write_json(
