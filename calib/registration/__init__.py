@@ -157,11 +157,11 @@ def register(
         r = _cf.svd_rotation(geo)
         t = cb - r @ ca
     elif method == "quaternion":
-        r, eig = _cf.quaternion_rotation(a_c, b_c)
+        r, eig = _cf.quaternion_rotation(a_c, b_c, geo.h)
         t = cb - r @ ca
         details["eigenvalues"] = eig
     elif method == "rodrigues":
-        r, details = _cf.rodrigues_rotation(a_c, b_c)
+        r, details = _cf.rodrigues_rotation(a_c, b_c, geo.h)
         t = cb - r @ ca
     elif method == "three_point":
         r, t, details = _cf.three_point_frames(a, b, a_c, **options)

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration._checks import DegenerateGeometryError, Geometry
-from calib.registration._vec import cross3, norm3
+from calib.registration._vec import cross3, eigh, eigvalsh, norm3, solve
 
 __all__ = [
     "quaternion_rotation",
@@ -38,6 +38,8 @@ _FLIPS = (
     np.diag([-1.0, -1.0, 1.0]),
 )
 _FLIP_STACK = np.stack(_FLIPS)
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
 
 
 def svd_rotation(geo: Geometry) -> Array:
@@ -71,23 +73,39 @@ def _horn_matrix(h: Array) -> Array:
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
-def quaternion_rotation(a_c: Array, b_c: Array) -> tuple[Array, Array]:
+def quaternion_rotation(
+    a_c: Array, b_c: Array, h: Array | None = None
+) -> tuple[Array, Array]:
     """Horn's closed form: the unit quaternion maximising ``q^T N q``.
 
     ``N`` is the 4x4 symmetric matrix built from ``H = A^T B`` (Horn 1987, "Closed-form solution
     of absolute orientation using unit quaternions", JOSA A 4(4), eq. 20); the optimal rotation's
     quaternion ``(w, x, y, z)`` is the eigenvector of its largest eigenvalue. Exact at 180 deg
     (then ``w = 0``). Returns the rotation and the eigenvalues (ascending).
+
+    ``h``, if given, is ``A^T B`` already formed (e.g. ``Geometry.h``).
     """
-    h = np.swapaxes(a_c, -1, -2) @ b_c
-    if h.ndim == 2:
+    if h is None:
+        h = np.swapaxes(a_c, -1, -2) @ b_c
+    if h.ndim == 2:  # single problem: N scaled by max |N_ij| in scalars, the same operations
         (sxx, sxy, sxz), (syx, syy, syz), (szx, szy, szz) = h.tolist()
-        n = np.array([
-            [sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
-            [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
-            [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
-            [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
-        ])
+        rows = (
+            (sxx + syy + szz, syz - szy, szx - sxz, sxy - syx),
+            (syz - szy, sxx - syy - szz, sxy + syx, szx + sxz),
+            (szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy),
+            (sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz),
+        )
+        scale_f = max(abs(x) for row in rows for x in row)
+        if scale_f > 0:  # (all-zero N: numpy's 0/0 below, with its warning and NaN)
+            w, v = eigh(np.array([[x / scale_f for x in row] for row in rows]))
+            qw, qx, qy, qz = v[:, 3].tolist()
+            r = np.array([
+                [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+                [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+                [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+            ])
+            return r, w * scale_f
+        n = np.array(rows)
     else:
         n = _horn_matrix(h)
     scale = np.max(np.abs(n), axis=(-1, -2), keepdims=True)
@@ -130,24 +148,25 @@ def rodrigues_rotation(
     f = _FLIP_STACK
     hf = f @ h  # (4, 3, 3)
     sa = f @ (a_c.T @ a_c) @ f  # half-turns are symmetric: F^T = F
-    cc = sa + b_c.T @ b_c + hf + np.swapaxes(hf, -1, -2)
-    m = np.trace(cc, axis1=-2, axis2=-1)[:, None, None] * np.eye(3) - cc
-    eig = np.linalg.eigvalsh(m)
+    cc = sa + b_c.T @ b_c + hf + hf.transpose(0, 2, 1)
+    m = cc.trace(axis1=1, axis2=2)[:, None, None] * _EYE3 - cc
+    eig = eigvalsh(m)
     # The best-conditioned start (smallest angle left for R'); at 180 deg the identity start is
     # exactly singular (all a + R a are parallel to the axis).
     ratio = eig[:, 0] / eig[:, 2]
     k = int(np.flatnonzero(ratio >= (1 - 1e-9) * ratio.max())[0])  # ties: first, unit-free
-    if not eig[k, 0] > 1e-14 * eig[k, 2]:
+    e_lo, _, e_hi = eig[k].tolist()
+    if not e_lo > 1e-14 * e_hi:
         raise DegenerateGeometryError(
             "rodrigues: the Cayley normal matrix is singular for every half-turn start "
             f"(eigenvalues {eig[k].tolist()}); add non-collinear points"
         )
-    hk = hf[k]
-    rhs = 2.0 * np.array([hk[1, 2] - hk[2, 1], hk[2, 0] - hk[0, 2], hk[0, 1] - hk[1, 0]])
-    u = np.linalg.solve(m[k], rhs)
-    s = tf.skew(u)
-    eye = np.eye(3)
-    r_prime = np.linalg.solve(eye - s, eye + s)
+    (_, h01, h02), (h10, _, h12), (h20, h21, _) = hf[k].tolist()
+    rhs = np.array([2.0 * (h12 - h21), 2.0 * (h20 - h02), 2.0 * (h01 - h10)])
+    u = solve(m[k], rhs)
+    u0, u1, u2 = u.tolist()
+    s = np.array([[0.0, -u2, u1], [u2, 0.0, -u0], [-u1, u0, 0.0]])  # [u]x, as tf.skew(u)
+    r_prime = solve(_EYE3 - s, _EYE3 + s)
     return r_prime @ _FLIPS[k], {"cayley_vector": u, "half_turn": ("none", "x", "y", "z")[k]}
 
 
