@@ -228,7 +228,12 @@ class LaserTracker:
 
     # ------------------------------------------------------------------ checks
     def check_station(self, robot: object) -> None:
-        """Raise ValueError if the station stands inside the robot's working envelope."""
+        """Raise ValueError if the station stands inside the robot's envelope or in the floor."""
+        if self.head_position[2] < 0.2:
+            raise ValueError(
+                f"T_world_tracker: head at z = {self.head_position[2] * 1e3:.0f} mm is at or "
+                "below the floor (world z = 0); stand the tracker on its stand (z about 1 m)"
+            )
         t_world_base = np.asarray(robot.T_world_base)
         d = float(np.linalg.norm(self.head_position - t_world_base[:3, 3]))
         if d < self.config.min_standoff_m:

@@ -170,3 +170,6 @@ def test_bad_input(cell):
         inside.measure(robot, np.zeros(6), np.random.default_rng(0))
     with pytest.raises(ValueError, match="T_world_tracker"):
         LaserTracker(T_world_tracker=np.diag([1.0, 1, -1, 1]))
+    sunk = LaserTracker(T_world_tracker=tf.homogeneous(np.eye(3), [3.0, 0.0, -0.5]))
+    with pytest.raises(ValueError, match="below the floor"):
+        sunk.measure(robot, np.zeros(6), np.random.default_rng(0))
