@@ -81,20 +81,36 @@ from scenarios.cell import Cell, CellConfig, build_cell
 from scenarios.report import Report, Table
 
 __all__ = [
+    "ARROW_MAGNIFY",
     "CUBE_CORNER_MM",
     "CUBE_EDGE_MM",
     "CUBE_GRID",
     "SCENARIO",
     "CubeConfig",
     "CubeRun",
+    "SensorRun",
+    "TransferRun",
     "UnreachableCubeError",
+    "analyse_sensor",
+    "build_parser",
+    "build_report",
+    "build_results",
+    "choose_camera_target",
+    "config_from_args",
     "cube_points",
+    "default_blueprint",
     "facing_rotation",
     "load_paper_tables",
     "main",
+    "paper_transfer",
     "plan_cube",
     "registration_stats",
     "run",
+    "second_station",
+    "table2_rows",
+    "tool_orientation",
+    "transfer_points",
+    "write_recording",
 ]
 
 Array = NDArray[np.float64]
@@ -626,20 +642,24 @@ def run(
     t_end = clock()
     results["files"] = {k: _rel(v, out_dir) for k, v in sorted(files.items())}
     results["files"]["results"] = "results.json"
+    def sig(x: float) -> float:
+        return float(f"{x:.4g}")
+
     results["timing"] = {
         "sensors": {
-            name: {"methods": {m: {"time_us": s * 1e6} for m, s in srun.times_s.items()}}
+            name: {"methods": {m: {"time_us": sig(s * 1e6)} for m, s in srun.times_s.items()}}
             for name, srun in sensors.items()
         },
         "station_transfer": {
-            "methods": {m: {"time_us": s * 1e6} for m, s in transfer.times_s.items()}
+            "methods": {m: {"time_us": sig(s * 1e6)} for m, s in transfer.times_s.items()}
         },
+        "calls_per_median": int(config.timing_calls),
         "phases_s": {
-            "plan": t_planned - t_start,
-            "measure_and_register_cube": t_cube - t_planned,
-            "station_transfer": t_transfer - t_cube,
-            "report_and_files": t_end - t_transfer,
-            "total": t_end - t_start,
+            "plan": sig(t_planned - t_start),
+            "measure_and_register_cube": sig(t_cube - t_planned),
+            "station_transfer": sig(t_transfer - t_cube),
+            "report_and_files": sig(t_end - t_transfer),
+            "total": sig(t_end - t_start),
         },
         "note": "wall-clock figures vary between runs; everything outside 'timing' is "
         "byte-identical for the same seed",
