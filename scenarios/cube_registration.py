@@ -915,14 +915,21 @@ def build_results(
     (wall-clock, not reproducible).
     """
     t2 = paper["table2_first_points"]
+    from sim.robot import SimRobot
+
     true_base = cell.robot.target_positions(plan.q, frame="base")
+    rigid_base = SimRobot(
+        cell.perturbation, gravity=False, base_pose=cell.T_world_base
+    ).target_positions(plan.q, frame="base")
     robot_err = {}
     for name, srun in sensors.items():
         d = np.linalg.norm(true_base[srun.target] - srun.nominal, axis=1) * 1e3
+        g = np.linalg.norm(rigid_base[srun.target] - srun.nominal, axis=1) * 1e3
         robot_err[name] = {
             "target": srun.target,
             "rms_mm": float(np.sqrt(np.mean(d**2))),
             "max_mm": float(np.max(d)),
+            "geometric_only_rms_mm": float(np.sqrt(np.mean(g**2))),
         }
     sens: dict[str, Any] = {}
     for name, srun in sensors.items():
@@ -1035,7 +1042,8 @@ def build_report(
         f"{cub['ik_max_position_error_um']:.2g} um.\n"
         f"Robot's own error over the cube (true target - nominal, simulator): "
         + "; ".join(
-            f"{v['target']} RMS {v['rms_mm']:.3f} mm, max {v['max_mm']:.3f} mm"
+            f"{v['target']} RMS {v['rms_mm']:.3f} mm, max {v['max_mm']:.3f} mm "
+            f"({v['geometric_only_rms_mm']:.3f} mm RMS without gravity sag)"
             for v in results["robot_error"].values()
         )
     )
@@ -1235,7 +1243,16 @@ def _verdict(results: dict[str, Any]) -> str:
     pm = pap["methods"]
     paper_cl = float(np.sqrt(np.mean(np.square(pm["characteristic_line"]["paper_per_point_mm"]))))
     paper_svd = float(np.sqrt(np.mean(np.square(pm["svd"]["paper_per_point_mm"]))))
+    t_best = min(METHODS, key=lambda m: (trk[m]["true_tre_rms_mm"], m))
+    t_worst = max(METHODS, key=lambda m: (trk[m]["true_tre_rms_mm"], m))
+    robot = results["robot_error"]["tracker"]["rms_mm"]
     lines = [
+        f"Cube, base -> tracker: the true registration error over the cube is "
+        f"{trk[t_best]['true_tre_rms_mm']:.3f} mm ({t_best}) to "
+        f"{trk[t_worst]['true_tre_rms_mm']:.3f} mm ({t_worst}) RMS: set by the robot's own "
+        f"error ({robot:.3f} mm RMS, nominal model against the true robot), which every "
+        "method folds into the transform, not by the method or the sensor (the residuals do "
+        "not show it; only the simulator can).",
         f"Station transfer, by the true error the paper could not see (mean TRE RMS over "
         f"{st['simulated']['monte_carlo']['svd']['trials']} noise draws): best is "
         f"{sim_t['method']} at {best_v:.5f} mm, {sim_t['margin_vs_runner_up_percent']:.1f} % "

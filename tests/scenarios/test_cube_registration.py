@@ -447,3 +447,13 @@ def test_cube_grid_is_the_papers() -> None:
     np.testing.assert_allclose(pts[:4, 1:] * 1e3, [[30, 875]] * 4)
     assert np.ptp(pts, axis=0) == pytest.approx([0.2, 0.2, 0.2])
     assert [len(np.unique(np.round(pts[:, k], 9))) for k in range(3)] == [4, 4, 5]
+
+
+def test_json_dash_prints_only_the_results(tmp_path, capsys) -> None:
+    status = cr.main(
+        ["--out", str(tmp_path), "--cube-grid", "2", "2", "2", "--repeats", "2",
+         "--monte-carlo", "2", "--no-recording", "--json", "-"]
+    )
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert json.loads(printed) == json.loads((tmp_path / "results.json").read_text())
