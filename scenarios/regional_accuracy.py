@@ -159,6 +159,9 @@ class RegionalConfig:
         min_separation_mm: test points keep this far from every calibration point (mm).
         truth_poses: random poses of the noise-free, gravity-free fit that gives the D-H
             equivalent of the true robot (for the parameter-correction chart).
+        gravity_counterpart: with gravity on, also run the paper's pipeline and the
+            simultaneous estimate on the same robot, poses and seed without gravity, to say how
+            much of the growth away from O the sag causes.
         paper_pinv_rcond: relative singular-value cut-off of the paper identifier's
             pseudo-inverse. ``calib.identification``'s default 1e-10 keeps the d2 - d3
             direction, which becomes weakly observable as soon as alpha2 moves off parallel, and
@@ -190,7 +193,8 @@ class RegionalConfig:
     min_separation_mm: float = 10.0
     truth_poses: int = 150
     paper_pinv_rcond: float = 1e-6
-    arrow_magnify: float = 200.0
+    gravity_counterpart: bool = True
+    arrow_magnify: float = 100.0
     out_dir: Path = Path("out") / SCENARIO
     json_path: str | None = None
     recording: bool = True
@@ -314,6 +318,7 @@ class RegionalRun:
     regions: dict[str, dict[str, Evaluation]]
     axis_registration: AxisRegistration
     truth_fit: Identification | None
+    no_gravity: dict[str, dict[str, float]] | None = None
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -441,6 +446,63 @@ def _truth_fit(cell: Cell, config: RegionalConfig, rng: np.random.Generator) -> 
     pts = robot.target_positions(q, frame="base")["smr"]
     ds = Dataset(q=q, points=pts, target_offset=SMR_OFFSET, frame="base")
     return identify(ds, cell.nominal, "default", use_covariance=False)
+
+
+def _gravity_free_counterpart(
+    config: RegionalConfig,
+    cube_q: Array,
+    cube_nominal: Array,
+    chosen: poses_mod.PoseSet,
+    tests: dict[str, poses_mod.PoseSet],
+) -> dict[str, dict[str, float]]:
+    """Tracker RMS per region of the paper's pipeline and the simultaneous estimate, no gravity.
+
+    Same seed (so the same robot errors), same cube, calibration and test poses; only the
+    gravity deflection is off. Returns ``{region: {PRIMARY: mm, "simultaneous/default": mm}}``.
+    """
+    cell = build_cell(config.cell.with_(gravity=False), config.seed)
+    nominal = cell.nominal
+    cube_meas = _measure(cell, cube_q, config.repeats)
+    pts, _, idx = cube_meas.valid_points()
+    T_cl = tf.inverse(register(cube_nominal[idx], pts, "characteristic_line").transform)
+    m = _measure(cell, chosen.q, config.repeats)
+    y, c = m.points, m.cov
+    ds = Dataset(
+        q=chosen.q, points=tf.apply(T_cl, y), cov=_rot_cov(T_cl, c), target_offset=SMR_OFFSET
+    )
+    ident_p = identify(ds, nominal, "paper", pinv_rcond=config.paper_pinv_rcond)
+    start = register(nominal.point(chosen.q, SMR_OFFSET), y, "svd")
+    ds_tr = Dataset(q=chosen.q, points=y, cov=c, target_offset=SMR_OFFSET, frame="tracker")
+    ident_s = identify(ds_tr, nominal.with_(base=start.transform), "default", estimate_base=True)
+    T_tb, model_s = regauge_base(ident_s.model, nominal)
+    cals = {
+        PRIMARY: Calibrated(
+            PRIMARY,
+            "characteristic_line",
+            "paper",
+            T_cl,
+            ident_p.model,
+            np.asarray(ident_p.target_offset),
+            ident_p,
+        ),
+        f"{SIMULTANEOUS}/default": Calibrated(
+            f"{SIMULTANEOUS}/default",
+            SIMULTANEOUS,
+            "default",
+            tf.inverse(T_tb),
+            model_s,
+            np.asarray(ident_s.target_offset),
+            ident_s,
+        ),
+    }
+    out: dict[str, dict[str, float]] = {}
+    for name, ps in tests.items():
+        out[name] = {}
+        for key, cal in cals.items():
+            q, fails = _command(cal, ps)
+            ev = _evaluate(cell, q, ps.positions, cal.T_base_tracker, config.repeats, fails)
+            out[name][key] = ev.stats()["rms_mm"]
+    return out
 
 
 # ----------------------------------------------------------------------------- run
@@ -622,6 +684,13 @@ def run(
     t = clock()
     truth_fit = _truth_fit(cell, config, truth_rng)
     phases["truth_fit"] = clock() - t
+    t = clock()
+    no_gravity = (
+        _gravity_free_counterpart(config, cube_plan.q, cube_nominal, chosen, tests)
+        if cell.config.gravity and config.gravity_counterpart
+        else None
+    )
+    phases["gravity_free_counterpart"] = clock() - t
 
     run_data = RegionalRun(
         results={},
@@ -637,6 +706,7 @@ def run(
         regions=regions,
         axis_registration=axis_reg,
         truth_fit=truth_fit,
+        no_gravity=no_gravity,
     )
     extras = {
         "T_true": T_true,
@@ -833,6 +903,7 @@ def build_results(config: RegionalConfig, r: RegionalRun, extras: dict[str, Any]
             "uncalibrated_true_rms_mm": un["true_rms_mm"],
             "gravity_sag_mean_mm": _sag_mm(cell, r.tests[name].q),
             "models": {k: ev.stats() for k, ev in per.items()},
+            "no_gravity_rms_mm": None if r.no_gravity is None else r.no_gravity[name],
             "rejected_candidates": dict(sorted(r.tests[name].rejected.items())),
         }
     d1 = axis_paper["mean_error_mm"]
@@ -858,8 +929,20 @@ def build_results(config: RegionalConfig, r: RegionalRun, extras: dict[str, Any]
         "registration_for_tables": "characteristic_line",
         "statement": identifiability_statement(r),
     }
+    gauge: dict[str, Any] = {}
     if r.truth_fit is not None:
         ident_sec["dh_model_floor_mm"] = r.truth_fit.residual_rms_m * 1e3
+        dth = float(r.truth_fit.model.dh[0, 0] - cell.nominal.dh[0, 0])
+        dd = float(r.truth_fit.model.dh[0, 1] - cell.nominal.dh[0, 1])
+        c = poses_mod.REGIONS["O"].centre_m
+        moved = tf.apply(tf.homogeneous(tf.rot_z(dth), [0.0, 0.0, dd]), c)
+        gauge = {
+            "theta1_offset_arcsec": float(np.degrees(dth) * 3600.0),
+            "d1_error_mm": dd * 1e3,
+            "error_at_O_mm": float(np.linalg.norm(moved - c) * 1e3),
+            "note": "true joint-1 zero offset and d1 error (D-H equivalent of the true robot): "
+            "the part of the base frame position data cannot determine",
+        }
     plan = r.plan
     cal = {
         "n_poses": len(r.calibration),
@@ -924,6 +1007,7 @@ def build_results(config: RegionalConfig, r: RegionalRun, extras: dict[str, Any]
         "identification": ident_sec,
         "calibration": cal,
         "axis_rotation": axis_sec,
+        "gauge": gauge,
         "paper": PAPER,
     }
 
@@ -1036,9 +1120,10 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) ->
     rep.paragraph("Identifiability: " + res["identification"]["statement"])
     if r.truth_fit is not None:
         rep.paragraph(
-            f"D-H model floor: the best D-H fit of the true robot without gravity and noise "
-            f"leaves {r.truth_fit.residual_rms_m * 1e3:.4f} mm RMS over the workspace "
-            f"({r.truth_fit.residuals.shape[0]} random poses)."
+            f"D-H model floor: the best D-H fit (default identifier) of the true robot without "
+            f"gravity and noise leaves {r.truth_fit.residual_rms_m * 1e6:.3g} um RMS over the "
+            f"workspace ({r.truth_fit.residuals.shape[0]} random poses): the geometric errors are "
+            "all expressible; what calibration cannot absorb here is gravity sag and noise."
         )
 
     rep.heading("The paper's headline: 60 corrected positions (delta_1 vs delta_2)")
@@ -1099,18 +1184,19 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) ->
     )
 
     rep.heading("Regions (the paper's Table 3)")
+    ng = r.no_gravity is not None
     t = Table(
-        f"Position error RMS per region, {config.n_test} test points each (characteristic line "
-        "registration, paper identifier, as in Table 3)",
+        f"Position error RMS per region, {config.n_test} test points each: characteristic-line "
+        "registration and the paper's identifier, as in Table 3",
         [
             "region",
             "centre / mm",
             "paper / mm",
             "tracker / mm",
             "true / mm",
-            "uncalibrated true / mm",
-            "default id. true / mm",
-            "simultaneous true / mm",
+            "uncal. tracker / mm",
+            "uncal. true / mm",
+            "no gravity, tracker / mm",
             "gravity sag / mm",
         ],
         formats={2: ".3f", 3: ".4f", 4: ".4f", 5: ".4f", 6: ".4f", 7: ".4f", 8: ".3f"},
@@ -1123,76 +1209,141 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) ->
             g["paper_rms_mm"],
             g["rms_mm"],
             g["true_rms_mm"],
+            g["uncalibrated_rms_mm"],
             g["uncalibrated_true_rms_mm"],
-            g["models"]["characteristic_line/default"]["true_rms_mm"],
-            g["models"][f"{SIMULTANEOUS}/default"]["true_rms_mm"],
+            g["no_gravity_rms_mm"][PRIMARY] if ng else None,
             g["gravity_sag_mean_mm"],
         )
     t.notes.append(
-        "gravity sag: mean displacement of the reflector that joint deflection alone causes at "
-        "the region's test poses (nominal geometry)"
+        "tracker: measured and carried into the base frame by the registration; true: simulator "
+        "truth in the true base frame; no gravity: the same robot, poses and seed with gravity "
+        "deflection off; gravity sag: mean displacement of the reflector that joint deflection "
+        "alone causes at the region's test poses"
     )
     rep.table(t)
-    t2 = Table(
-        "True RMS per region and method (mm), paper identifier ('simultaneous': default)",
-        ["method", *res["regions"].keys()],
-        formats={i + 1: ".4f" for i in range(len(res["regions"]))},
-    )
-    for m in ALL_METHODS:
-        key = f"{m}/paper" if m != SIMULTANEOUS else f"{m}/default"
-        t2.add_row(m, *[g["models"][key]["true_rms_mm"] for g in res["regions"].values()])
-    rep.table(t2)
+    for kind, label in (("rms_mm", "as the tracker sees it"), ("true_rms_mm", "true")):
+        t2 = Table(
+            f"RMS per region and method, {label} (mm)",
+            ["method", "identifier", *res["regions"].keys()],
+            formats={i + 2: ".4f" for i in range(len(res["regions"]))},
+        )
+        t2.add_row(
+            "uncalibrated",
+            "-",
+            *[g["models"]["uncalibrated"][kind] for g in res["regions"].values()],
+        )
+        for key, c in r.calibrated.items():
+            t2.add_row(
+                c.method, c.identifier, *[g["models"][key][kind] for g in res["regions"].values()]
+            )
+        rep.table(t2)
     rep.heading("What the simulation shows")
     rep.paragraph(_verdict(res))
     return rep
 
 
 def _verdict(res: dict[str, Any]) -> str:
+    """The paragraph saying what this run shows, built from its own numbers only."""
     hd = res["headline"]
+    meth = res["methods"]
     regs = res["regions"]
-    o = regs["O"]["true_rms_mm"]
-    outside = [g["true_rms_mm"] for k, g in regs.items() if k != "O"]
-    out_mean = float(np.mean(outside)) if outside else None
-    sag = {k: g["gravity_sag_mean_mm"] for k, g in regs.items()}
-    best = min(
-        ((m, e["true_mean_error_mm"]) for m, e in res["methods"].items()),
-        key=lambda kv: kv[1] if kv[1] is not None else np.inf,
-    )
+    cube_methods = [m for m in METHODS if m in meth]
     parts = []
-    imp = hd["improvement_percent"]
-    if imp is not None:
-        if imp > 0:
-            parts.append(
-                f"The characteristic line beats method [19] by {imp:.1f} % as the tracker sees it "
-                f"({hd['true_improvement_percent']:.1f} % by the truth), against the paper's "
-                f"{PAPER['improvement_percent']} %."
-            )
-        else:
-            parts.append(
-                f"Method [19] is as good or better here: the characteristic line changes the "
-                f"tracker-seen mean error by {imp:+.1f} % ({hd['true_improvement_percent']:+.1f} % "
-                f"by the truth), not the paper's {PAPER['improvement_percent']} %."
-            )
+    d1, d2, imp = hd["delta_1_mm"], hd["delta_2_mm"], hd["improvement_percent"]
+    t1, t2, timp = hd["true_delta_1_mm"], hd["true_delta_2_mm"], hd["true_improvement_percent"]
+    winner = "the characteristic line" if imp > 0 else "method [19]"
     parts.append(
-        f"Lowest true mean error after calibration: {best[0]} ({best[1]:.4f} mm). Why the figures "
-        "differ from the paper's: here the cube registrations (characteristic line, SVD, "
-        "quaternion, ...) agree with each other to a few micrometres because the tracker is "
-        "accurate and 80 points average its noise; what separates them from the truth is the "
-        "robot's own error at the cube (the nominal positions they are fitted to are wrong by the "
-        "robot's uncalibrated error), and that bias is the same for every cube method. Method "
-        "[19] instead trusts the nominal d1 and joint-1 zero, errors which the 27 parameters "
-        "absorb, plus the gravity sag of the joint-2 sweep; in the paper its 0.436 mm probably "
-        "also reflects a worse measurement of the sweeps than our simulated tracker makes."
+        f"Headline: as the tracker sees the 60 corrected positions, delta_1 (method [19]) = "
+        f"{d1:.4f} mm and delta_2 (characteristic line) = {d2:.4f} mm, so {winner} wins "
+        f"({imp:+.1f} % for the characteristic line; the paper: +{PAPER['improvement_percent']} %"
+        f"). By the simulator's truth in the true base frame: {t1:.4f} vs {t2:.4f} mm "
+        f"({timp:+.1f} %)."
     )
-    if out_mean is not None:
-        parts.append(
-            f"Region O: {o:.4f} mm RMS (truth); outside O the mean is {out_mean:.4f} mm "
-            f"(paper: 0.200 vs about 0.323 mm). Gravity sag at the test poses ranges "
-            f"{min(sag.values()):.3f} to {max(sag.values()):.3f} mm: a D-H model identified in O "
-            "absorbs the sag pattern of O's poses into its parameters, and that pattern is wrong "
-            "elsewhere, where the arm is more stretched or turned, so the error grows away from "
-            "O as in the paper's Table 3."
+    rot = [meth[m]["registration"]["true_rotation_error_arcsec"] for m in cube_methods]
+    tra = [meth[m]["registration"]["true_translation_error_mm"] for m in cube_methods]
+    ax = meth[AXIS_METHOD]["registration"]
+    d2s = [meth[m]["identifiers"]["paper"]["mean_error_mm"] for m in cube_methods]
+    un = res["calibration"]["uncalibrated"]
+    g = res.get("gauge", {})
+    parts.append(
+        f"Why: every cube registration is fitted to the nominal positions of the uncalibrated "
+        f"robot (its true mean error at the calibration poses is "
+        f"{un['true_mean_error_mm']:.3f} mm), so it takes up the rigid-body part of the "
+        f"robot's own error: true registration errors {min(rot):.0f} to {max(rot):.0f} arcsec "
+        f"and {min(tra):.3f} to {max(tra):.3f} mm. The 27 parameters with the base held can "
+        "mimic that tilt and offset only locally, which leaves the corrected positions at "
+        f"{min(d2s):.4f} to {max(d2s):.4f} mm (tracker) for the six cube methods: which "
+        "point-set method is used matters little, where its points come from matters a lot. "
+        f"Method [19] ({ax['true_rotation_error_arcsec']:.0f} arcsec, "
+        f"{ax['true_translation_error_mm']:.3f} mm) uses the robot's measured axes; what it "
+        "takes from the data sheet, d1 and the zero of joint 1, is a rotation about and a shift "
+        "along axis 1 that theta1 and d1 absorb exactly, so nothing is frozen into the other "
+        "link parameters."
+        + (
+            f" Those two stay in the true base frame, unobservable from positions: the true "
+            f"joint-1 zero offset is {g['theta1_offset_arcsec']:.1f} arcsec and d1 is off by "
+            f"{g['d1_error_mm']:.3f} mm, {g['error_at_O_mm']:.3f} mm at the centre of O, which "
+            "is most of method [19]'s and the simultaneous estimate's true error."
+            if g
+            else ""
         )
+    )
+    sim = meth[SIMULTANEOUS]
+    parts.append(
+        f"The simultaneous base-and-kinematics estimate needs no registration at all and "
+        f"reaches {sim['mean_error_mm']:.4f} mm (tracker), {sim['true_mean_error_mm']:.4f} mm "
+        "(truth)."
+    )
+    names = [k for k in regs if k != "O"]
+    if names:
+        shares = {}
+        for key, label in (
+            (PRIMARY, "the paper's pipeline"),
+            (f"{SIMULTANEOUS}/default", "the simultaneous estimate"),
+        ):
+            o = regs["O"]["models"][key]["rms_mm"]
+            out = [regs[k]["models"][key]["rms_mm"] for k in names]
+            grow = float(np.mean(out) - o)
+            text = (
+                f"Regions, {label} (tracker): {o:.4f} mm RMS in O, {min(out):.4f} to "
+                f"{max(out):.4f} mm outside (mean {np.mean(out):.4f} mm, {grow:+.4f} mm)"
+            )
+            if regs["O"].get("no_gravity_rms_mm"):
+                o0 = regs["O"]["no_gravity_rms_mm"][key]
+                out0 = [regs[k]["no_gravity_rms_mm"][key] for k in names]
+                grow0 = float(np.mean(out0) - o0)
+                shares[label] = (grow - grow0) / grow if grow > 0 else None
+                text += (
+                    f"; the same without gravity: {o0:.4f} mm in O, {np.mean(out0):.4f} mm "
+                    f"outside ({grow0:+.4f} mm)"
+                )
+            parts.append(text + ".")
+        sag = [regs[k]["gravity_sag_mean_mm"] for k in regs]
+        text = (
+            "The paper: 0.200 mm in O, 0.271 to 0.360 mm outside (+0.123 mm). Gravity sag moves "
+            f"the reflector by {min(sag):.3f} to {max(sag):.3f} mm at the test poses, "
+            "differently in every region: a D-H model identified in O absorbs O's sag pattern "
+            "into its parameters and that pattern is wrong elsewhere."
+        )
+        if shares and all(v is not None for v in shares.values()):
+            gl = "; ".join(
+                f"for {label} gravity accounts for {100 * v:.0f} % of the growth away from O"
+                for label, v in shares.items()
+            )
+            text += (
+                f" {gl[0].upper()}{gl[1:]}. The rest of the paper's pipeline's growth is the "
+                "registration error frozen into its link parameters, which they mimic only "
+                "inside O."
+            )
+        parts.append(text)
+    parts.append(
+        "Why this differs from the paper: the paper does not say how its method [19] sweeps "
+        "were measured; in the virtual cell the tracker follows them with micrometre noise and "
+        "the joint axes are circles up to the sag, so nothing but d1 and the joint-1 zero "
+        "enters [19]'s transform. A cube registration on the other hand inherits the "
+        "uncalibrated robot's error, which in this cell (about 1 mm) is larger than the "
+        "paper's result suggests for its robot."
+    )
     return " ".join(parts)
 
 
@@ -1216,25 +1367,50 @@ def write_recording(
 
 
 def blueprint(config: RegionalConfig) -> Any:
-    """Default layout: 3-D cell | (cost plot, parameter corrections) | report and tables."""
+    """Default layout: 3-D cell | plots (cost, corrections, region RMS) | report.
+
+    The 3-D view looks at the work cell from the front right; the true-error arrows are logged
+    but hidden (tick them on in the blueprint panel), the tracker-seen ones are shown.
+    """
     import rerun.blueprint as rrb
 
+    hidden = {
+        f"world/tests/{name}/true_errors": rrb.EntityBehavior(visible=False)
+        for name in config.regions
+    }
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(
                 origin="world",
-                name=f"Cell: regions coloured by true RMS, test errors x{config.arrow_magnify:g}",
+                name=f"Cell: regions coloured by RMS (tracker), errors x{config.arrow_magnify:g}",
+                eye_controls=rrb.EyeControls3D(
+                    position=[2.9, -2.6, 2.4], look_target=[0.7, 0.0, 0.7], eye_up=[0, 0, 1]
+                ),
+                overrides=hidden,
             ),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="plots/cost", name="Identification cost per iteration"),
+                rrb.Horizontal(
+                    rrb.BarChartView(
+                        origin="plots/cost/paper",
+                        name="Cost per iteration, paper identifier (log10 m^2)",
+                    ),
+                    rrb.BarChartView(
+                        origin="plots/cost/default",
+                        name="Cost per iteration, default identifier (log10 chi^2/2)",
+                    ),
+                ),
                 rrb.BarChartView(
                     origin="corrections/identified",
-                    name="Identified - nominal (um; angles urad)",
+                    name="Identified - nominal, default identifier (um; angles urad)",
                 ),
                 rrb.BarChartView(
-                    origin="corrections/true", name="True - nominal (um; angles urad)"
+                    origin="corrections/true",
+                    name="True - nominal, simulator's D-H equivalent (um; angles urad)",
                 ),
-                rrb.TimeSeriesView(origin="plots/region_rms", name="True RMS per region (mm)"),
+                rrb.BarChartView(
+                    origin="plots/region_rms",
+                    name="RMS per region " + ", ".join(config.regions) + " (mm, tracker)",
+                ),
             ),
             rrb.TextDocumentView(origin="report", name="Report"),
             column_shares=[3, 2, 2],
@@ -1249,7 +1425,7 @@ def _rms_color(value: float, vmax: float) -> list[int]:
     from scenarios.recording import magnitude_colors
 
     c = magnitude_colors(np.array([value]), vmax)[0]
-    return [int(c[0]), int(c[1]), int(c[2]), 70]
+    return [int(c[0]), int(c[1]), int(c[2]), 60]
 
 
 def _log_recording(
@@ -1257,22 +1433,23 @@ def _log_recording(
 ) -> None:
     cell = r.cell
     T_wb = cell.T_world_base
+    R_wb = T_wb[:3, :3]
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     srec.log_frame(rec, "world/base", T_wb, axis_length=0.25)
     srec.log_frame(rec, "world/tracker", cell.tracker.T_world_tracker, axis_length=0.2)
     paths = srec.log_robot_shapes(rec, cell.robot.model, cell.robot.robot_body_ids)
-    # regions: translucent spheres coloured by true RMS of the primary model
-    region_rms = {name: per[PRIMARY].stats()["true_rms_mm"] for name, per in r.regions.items()}
-    vmax = max(max(region_rms.values()), 1e-6) * 1.2
-    for name, val in region_rms.items():
+    # regions: translucent spheres coloured by the tracker-seen RMS of the primary model
+    stats = {name: per[PRIMARY].stats() for name, per in r.regions.items()}
+    vmax = max(max(s["rms_mm"] for s in stats.values()), 1e-6)
+    for name, st in stats.items():
         reg = poses_mod.REGIONS[name]
         rec.log(
             f"world/regions/{name}",
             rr.Ellipsoids3D(
                 centers=[tf.apply(T_wb, reg.centre_m)],
                 half_sizes=[[reg.radius_m] * 3],
-                colors=[_rms_color(val, vmax)],
-                labels=[f"{name}: {val:.3f} mm RMS (true)"],
+                colors=[_rms_color(st["rms_mm"], vmax)],
+                labels=[f"{name}: {st['rms_mm']:.3f} mm tracker, {st['true_rms_mm']:.3f} mm true"],
                 fill_mode="solid",
                 show_labels=True,
             ),
@@ -1284,52 +1461,48 @@ def _log_recording(
         "world/calibration/targets",
         tf.apply(T_wb, cal.positions),
         color=srec.PALETTE["nominal"],
-        radius=0.004,
+        radius=0.005,
     )
-    # test points and their errors (true), magnified
+    # test points and their errors, magnified: as the tracker sees them (shown) and the truth
     for name, per in r.regions.items():
         ev = per[PRIMARY]
         tgt = r.tests[name].positions
+        origins = tf.apply(T_wb, tgt)
         srec.log_points(
-            rec,
-            f"world/tests/{name}/targets",
-            tf.apply(T_wb, tgt),
-            color=(200, 200, 200),
-            radius=0.003,
+            rec, f"world/tests/{name}/targets", origins, color=(220, 220, 220), radius=0.003
         )
         srec.log_arrows(
             rec,
             f"world/tests/{name}/errors",
-            tf.apply(T_wb, tgt),
-            (ev.truth_base - tgt) @ T_wb[:3, :3].T,
+            origins,
+            (ev.measured_base - tgt) @ R_wb.T,
             magnify=config.arrow_magnify,
-            vmax=max(vmax * 1e-3, 1e-6),
-            radius=0.002,
+            vmax=vmax * 1e-3,
+            radius=0.0025,
         )
-    # region RMS as a bar-like series over region index
-    for k, (name, val) in enumerate(region_rms.items()):
-        rec.set_time("region", sequence=k)
-        rec.log("plots/region_rms/true", rr.Scalars([val]))
-        rec.log(
-            "plots/region_rms/uncalibrated",
-            rr.Scalars([r.regions[name]["uncalibrated"].stats()["true_rms_mm"]]),
+        srec.log_arrows(
+            rec,
+            f"world/tests/{name}/true_errors",
+            origins,
+            (ev.truth_base - tgt) @ R_wb.T,
+            magnify=config.arrow_magnify,
+            vmax=vmax * 1e-3,
+            radius=0.0025,
         )
-    srec.log_series_style(rec, "plots/region_rms/true", "calibrated (true RMS)", (40, 200, 90))
-    srec.log_series_style(rec, "plots/region_rms/uncalibrated", "uncalibrated", (230, 60, 60))
-    rec.reset_time()
-    # cost per iteration
-    for ident_name, color in (("paper", (70, 130, 255)), ("default", (255, 140, 0))):
+    rec.log(
+        "plots/region_rms",
+        rr.BarChart([s["rms_mm"] for s in stats.values()], color=[40, 200, 90]),
+        static=True,
+    )
+    # cost per iteration (bars: one per accepted iteration, log10 of the cost)
+    for ident_name, color in (("paper", [70, 130, 255]), ("default", [255, 140, 0])):
         ident = r.calibrated[f"characteristic_line/{ident_name}"].identification
-        path = f"plots/cost/{ident_name}"
-        srec.log_series_style(rec, path, f"{ident_name} identifier (log10 cost)", color)
-        for k, c in enumerate(np.asarray(ident.cost_history)):
-            rec.set_time("iteration", sequence=k)
-            rec.log(path, rr.Scalars([float(np.log10(max(c, 1e-300)))]))
-    rec.reset_time()
+        cost = np.log10(np.maximum(np.asarray(ident.cost_history, dtype=np.float64), 1e-300))
+        rec.log(f"plots/cost/{ident_name}", rr.BarChart(cost, color=color), static=True)
     # parameter corrections
     ident = r.calibrated["characteristic_line/default"].identification
     names = list(ident.parameter_names)
-    scale = np.array([1e6 for _ in names])  # m -> um, rad -> urad
+    scale = 1e6  # m -> um, rad -> urad
     rec.log(
         "corrections/identified",
         rr.BarChart(
@@ -1364,7 +1537,7 @@ def _log_recording(
     seq: list[tuple[str, Array]] = [("calibration", cal.q)]
     seq += [(name, r.regions[name][PRIMARY].q) for name in r.regions]
     head = cell.tracker.head_position
-    for label, qs in seq:
+    for _label, qs in seq:
         for q in qs:
             rec.set_time("pose", sequence=k)
             cell.robot.set_configuration(q)
@@ -1374,7 +1547,6 @@ def _log_recording(
                 "world/beam",
                 rr.LineStrips3D([[head, smr]], colors=[srec.PALETTE["beam"]], radii=[0.002]),
             )
-            rec.log("world/phase", rr.TextLog(f"{label} pose {k}"))
             k += 1
     rec.reset_time()
 

@@ -136,6 +136,7 @@ def test_small_run_recording(small_run: ra.RegionalRun) -> None:
         "world/regions/O3",
         "world/tests/O/errors",
         "world/tests/O3/errors",
+        "world/tests/O/true_errors",
         "world/calibration/targets",
         "world/beam",
         "plots/cost/paper",
@@ -152,16 +153,23 @@ def test_small_run_recording(small_run: ra.RegionalRun) -> None:
     beams = [r for r in _column(path, "world/beam", "LineStrips3D:strips") if r[0] is not None]
     assert len(beams) == 30 + 2 * 8
     assert [r[0] for r in beams] == list(range(46))
-    # the error arrows are the true errors magnified by the stated factor (float32 storage)
-    arrows = _column(path, "world/tests/O/errors", "Arrows3D:vectors")[0][1]
+    # the error arrows are the errors magnified by the stated factor (float32 storage)
     ev = small_run.regions["O"][ra.PRIMARY]
     tgt = small_run.tests["O"].positions
-    expected = (ev.truth_base - tgt) * 200.0
-    np.testing.assert_allclose(np.array(arrows), expected, atol=2e-6)
-    # the cost plot carries every iteration of the paper identifier
-    cost = _column(path, "plots/cost/paper", "Scalars:scalars", index="iteration")
+    mag = 100.0
+    assert ra.RegionalConfig().arrow_magnify == mag
+    arrows = _column(path, "world/tests/O/errors", "Arrows3D:vectors")[0][1]
+    np.testing.assert_allclose(np.array(arrows), (ev.measured_base - tgt) * mag, atol=2e-6)
+    arrows = _column(path, "world/tests/O/true_errors", "Arrows3D:vectors")[0][1]
+    np.testing.assert_allclose(np.array(arrows), (ev.truth_base - tgt) * mag, atol=2e-6)
+    # the cost plot carries every iteration of the paper identifier (log10 of the cost)
     ident = small_run.calibrated["characteristic_line/paper"].identification
-    assert len(cost) == len(ident.cost_history)
+    cost = _column(path, "plots/cost/paper", "BarChart:values")[0][1]
+    tensor = cost[0] if isinstance(cost, list) else cost
+    assert tensor["shape"] == [len(ident.cost_history)]
+    np.testing.assert_allclose(
+        tensor["buffer"], np.log10(np.asarray(ident.cost_history)), rtol=1e-9
+    )
     doc = _column(path, "report", "TextDocument:text")[0][1]
     assert "Table 3" in str(doc)
 
