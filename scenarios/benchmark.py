@@ -24,7 +24,8 @@ output folder (default ``out/benchmark/``). Sections:
     :mod:`scenarios.benchmarks.identification` (its own ``run``).
 ``scenarios``
     each scenario end to end with its defaults, each run in its own subprocess: wall time and
-    peak resident memory (``ru_maxrss`` of that child from ``os.wait4``).
+    peak resident memory (``ru_maxrss`` of that child from ``os.wait4``, measured through a
+    small launcher process so that this process's own memory is not counted).
 
 Every figure is the median over repeats after a warm-up, with the minimum and maximum; every
 ratio compares figures measured in the same run. The machine (CPU model from
@@ -192,6 +193,22 @@ def time_call(
     return summarise_times(samples, per=number * (per or 1.0))
 
 
+#: A small Python launcher that runs the measured command as *its* child and reports that
+#: child's wall time and ``ru_maxrss``. The indirection matters on Linux: a process forked from
+#: a big parent inherits the parent's resident-set high-water mark, and ``execve`` keeps it, so
+#: a command forked directly from this (large) process would report at least this process's
+#: peak. Forked from the small launcher, it reports its own.
+_LAUNCHER = (
+    "import json, os, subprocess, sys, time\n"
+    "t = time.perf_counter()\n"
+    "p = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL)\n"
+    "_, status, usage = os.wait4(p.pid, 0)\n"
+    "wall = time.perf_counter() - t\n"
+    "print(json.dumps({'rc': os.waitstatus_to_exitcode(status), 'wall_s': wall,\n"
+    "                  'maxrss_kib': usage.ru_maxrss}))\n"
+)
+
+
 def measure_subprocess(
     argv: Sequence[str],
     *,
@@ -203,8 +220,9 @@ def measure_subprocess(
 ) -> dict[str, Any]:
     """Wall time and peak memory of a command run in a fresh subprocess each time.
 
-    Peak memory is the child's own maximum resident set size from ``os.wait4`` (Linux reports
-    ``ru_maxrss`` in KiB), so each run is measured alone even though several ran before.
+    The command runs as the child of a small launcher process (:data:`_LAUNCHER`), which
+    reports the child's wall time and its maximum resident set size from ``os.wait4``
+    (``ru_maxrss``, KiB on Linux), so each run is measured alone.
 
     Args:
         argv: the command.
@@ -216,8 +234,8 @@ def measure_subprocess(
 
     Returns:
         ``{"wall": summarise_times, "peak_rss_mb": {"median", "min", "max"}, "returncode",
-        "command", "stderr_tail"}``; on failure ``returncode`` is non-zero and ``stderr_tail``
-        holds the end of the child's error output.
+        "command", "stderr_tail"}``; on failure ``returncode`` is non-zero, ``stderr_tail``
+        holds the end of the command's error output and ``wall`` is missing.
     """
     walls: list[float] = []
     rss: list[float] = []
@@ -225,39 +243,38 @@ def measure_subprocess(
     tail = ""
     for i in range(warmup + repeats):
         with tempfile.TemporaryFile() as err:
-            t0 = time.perf_counter()
             proc = subprocess.Popen(
-                list(argv), cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=err
+                [sys.executable, "-c", _LAUNCHER, *argv], cwd=cwd, env=env,
+                stdout=subprocess.PIPE, stderr=err, start_new_session=True,
             )
-            deadline = t0 + timeout_s
-            while True:
-                pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-                if pid:
-                    break
-                if time.perf_counter() > deadline:
-                    proc.kill()
-                    pid, status, usage = os.wait4(proc.pid, 0)
-                    break
-                time.sleep(0.005)
-            wall = time.perf_counter() - t0
-            proc.returncode = os.waitstatus_to_exitcode(status)
-            rc = proc.returncode
+            try:
+                out, _ = proc.communicate(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, 9)
+                proc.communicate()
+                rc, tail = -9, f"killed after {timeout_s:g} s"
+                break
+            try:
+                rep = json.loads(out.decode().strip().splitlines()[-1])
+            except (IndexError, ValueError):
+                rep = {"rc": proc.returncode or 1}
+            rc = int(rep["rc"])
             if rc != 0:
                 err.seek(0)
                 tail = err.read().decode(errors="replace")[-2000:]
                 break
         if i >= warmup:
-            walls.append(wall)
-            rss.append(usage.ru_maxrss / 1024.0)
-    out: dict[str, Any] = {"command": " ".join(argv), "returncode": rc, "stderr_tail": tail}
+            walls.append(float(rep["wall_s"]))
+            rss.append(float(rep["maxrss_kib"]) / 1024.0)
+    out_d: dict[str, Any] = {"command": " ".join(argv), "returncode": rc, "stderr_tail": tail}
     if walls:
-        out["wall"] = summarise_times(walls)
-        out["peak_rss_mb"] = {
+        out_d["wall"] = summarise_times(walls)
+        out_d["peak_rss_mb"] = {
             "median": float(np.median(rss)),
             "min": float(np.min(rss)),
             "max": float(np.max(rss)),
         }
-    return out
+    return out_d
 
 
 # ---------------------------------------------------------------------------------- sections

@@ -73,13 +73,17 @@ def test_quick_benchmark_sections_are_well_formed(quick_run):
 
 
 def test_subprocess_measurement_reports_that_child_alone(tmp_path):
+    import numpy as np
+
     grow = "import numpy as np; a = np.ones(40_000_000); print(a.sum())"  # 320 MB
     small = "pass"
+    ballast = np.ones(50_000_000)  # this process is big: a forked child would inherit its peak
     big = benchmark.measure_subprocess([sys.executable, "-c", grow], repeats=1, warmup=0)
     tiny = benchmark.measure_subprocess([sys.executable, "-c", small], repeats=2, warmup=1)
+    assert ballast.sum() == 50_000_000
     assert big["returncode"] == 0 and tiny["returncode"] == 0
     assert big["peak_rss_mb"]["median"] > 300
-    assert tiny["peak_rss_mb"]["max"] < 100  # not the earlier, bigger child
+    assert tiny["peak_rss_mb"]["max"] < 100  # neither the earlier child nor this process
     assert tiny["wall"]["repeats"] == 2
     fail = benchmark.measure_subprocess([sys.executable, "-c", "raise SystemExit('no')"],
                                         repeats=2, warmup=0)
