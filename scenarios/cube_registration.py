@@ -1353,6 +1353,7 @@ def default_blueprint(
         for m in METHODS
         if m not in DEFAULT_VISIBLE_METHODS
     }
+    hidden["world/station_transfer/beams"] = rrb.EntityBehavior(visible=False)
     mags = ", ".join(f"{SENSOR_LABEL[s]} x{ARROW_MAGNIFY[s]:g}" for s in SENSORS)
     view3d = rrb.Spatial3DView(
         origin="world",
@@ -1625,8 +1626,9 @@ def _recording_markdown(report: Report, results: dict[str, Any]) -> str:
         f"{mags}, coloured green (0) to red (3x that method's RMS). Only the "
         "characteristic-line results are shown at start: switch the other methods on in the "
         "blueprint tree (left) under `world/cube/<sensor>/residuals` and `.../registered`. "
-        "Plots: |delta| per point and method on the `pose` timeline; bars: RMS per method in "
-        f"the order {order}.\n\n"
+        "Yellow: the station-transfer common points (their beams from both stations under "
+        "`world/station_transfer/beams`, off at start). Plots: |delta| per point and method on "
+        f"the `pose` timeline; bars: RMS per method in the order {order}.\n\n"
     )
     return guide + report.markdown()
 
