@@ -389,6 +389,22 @@ def _command(cal: Calibrated, ps: poses_mod.PoseSet) -> tuple[Array, int]:
 
 
 # ----------------------------------------------------------------------------- method [19]
+def _sweep_reference(cell: Cell, facing: Array, chosen: poses_mod.PoseSet) -> Array:
+    """Joint readings the sweeps start from: reflector at O's centre, facing the tracker.
+
+    With the reflector aimed straight at the tracker, a sweep of +-span/2 turns it by at most
+    span/2 from the beam, inside the acceptance cone. Falls back to the calibration pose
+    nearest O's centre if that target is not reachable.
+    """
+    centre = poses_mod.REGIONS["O"].centre_m
+    rot = cube.facing_rotation(facing - centre)
+    q, ok, _ = poses_mod.feasible_poses(cell.nominal, centre[None], rot[None])
+    if ok[0]:
+        return q[0]
+    k = int(np.argmin(np.linalg.norm(chosen.positions - centre, axis=1)))
+    return chosen.q[k]
+
+
 def _axis_rotation(
     cell: Cell, config: RegionalConfig, q_ref: Array
 ) -> tuple[AxisRegistration, dict[int, AxisSweep]]:
@@ -591,10 +607,7 @@ def run(
 
     # -- 3. method [19]: sweeps about the calibration pose nearest the centre of O
     t = clock()
-    k_ref = int(
-        np.argmin(np.linalg.norm(chosen.positions - poses_mod.REGIONS["O"].centre_m, axis=1))
-    )
-    axis_reg, sweeps = _axis_rotation(cell, config, chosen.q[k_ref])
+    axis_reg, sweeps = _axis_rotation(cell, config, _sweep_reference(cell, facing, chosen))
     T_base[AXIS_METHOD] = axis_reg.T_base_sensor
     phases["axis_rotation"] = clock() - t
 
@@ -1051,11 +1064,15 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) ->
     rep = Report("Regional accuracy: calibration in region O, accuracy in O..O5 (Liu et al. 2016)")
     cell = r.cell
     cs = cell.config.summary()
+
+    def onoff(v: bool) -> str:
+        return "on" if v else "off"
+
     rep.paragraph(
-        f"seed {config.seed}; robot errors: links {cs['link_errors']}, joint offsets "
-        f"{cs['joint_offsets']}, fixture {cs['fixture_error']}"
+        f"seed {config.seed}; robot errors: links {onoff(cs['link_errors'])}, joint offsets "
+        f"{onoff(cs['joint_offsets'])}, fixture {onoff(cs['fixture_error'])}"
         f"{' (D-H expressible only)' if cs['perturbation']['dh_expressible_only'] else ''}, "
-        f"gravity deflection {cs['gravity']}; tracker noise '{cs['tracker_noise']}', "
+        f"gravity deflection {onoff(cs['gravity'])}; tracker noise '{cs['tracker_noise']}', "
         f"{config.repeats} readings per point."
     )
     cal = res["calibration"]
@@ -1093,8 +1110,8 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) ->
         "method [19], joints "
         + " and ".join(str(a) for a in config.sweep_axes)
         + f" swept {config.sweep_span_deg:g} deg in {config.sweep_points} steps; "
-        "simultaneous: base identified with the kinematics (translation along / rotation about "
-        "axis 1 are not observable and stay at the start value)"
+        "simultaneous: base identified with the kinematics, its unobservable rotation about and "
+        "shift along axis 1 in the gauge theta1, d1 = nominal"
     )
     rep.table(t)
     rep.paragraph(r.axis_registration.report())
