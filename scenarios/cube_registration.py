@@ -1237,8 +1237,12 @@ def _verdict(results: dict[str, Any]) -> str:
     best_v = sim_t["value_mm"]
     trk = results["sensors"]["tracker"]["methods"]
     cam = results["sensors"]["camera_rig"]["methods"]
-    best_trk = min(METHODS, key=lambda m: (trk[m]["sensor_tre_rms_mm"], m))
-    best_cam = min(METHODS, key=lambda m: (cam[m]["sensor_tre_rms_mm"], m))
+    def near_best(entries: dict[str, Any]) -> str:
+        lo = min(entries[m]["sensor_tre_rms_mm"] for m in METHODS)
+        tie = [m for m in METHODS if entries[m]["sensor_tre_rms_mm"] <= 1.01 * lo + 1e-12]
+        return "/".join(tie) + f" ({lo:.4f} mm)"
+
+    best_trk, best_cam = near_best(trk), near_best(cam)
     ratio = results["tracker_vs_camera"]["svd"]
     pm = pap["methods"]
     paper_cl = float(np.sqrt(np.mean(np.square(pm["characteristic_line"]["paper_per_point_mm"]))))
@@ -1275,8 +1279,8 @@ def _verdict(results: dict[str, Any]) -> str:
         f"{ratio['sensor_tre_ratio']:.0f}x the tracker's (svd; the paper: about 10x); the "
         f"residuals differ by only {ratio['rms_ratio']:.1f}x because the robot's own non-rigid "
         f"error dominates both, and most of the rig's systematic error is a smooth distortion "
-        f"that the rigid fit absorbs without a residual. Lowest sensor-caused error: {best_trk} "
-        f"for the tracker, {best_cam} for the camera rig.",
+        f"that the rigid fit absorbs without a residual. Lowest sensor-caused error (within "
+        f"1 %): {best_trk} for the tracker, {best_cam} for the camera rig.",
     ]
     return "\n".join(lines)
 

@@ -39,7 +39,10 @@ def format_cell(value: Any, fmt: Formatter | None = None) -> str:
         v = float(value)
         if math.isnan(v):
             return "n/a"
-        return format(v, fmt or ".4g")
+        text = format(v, fmt or ".4g")
+        if text.startswith("-") and not any(c in "123456789" for c in text.split("e")[0]):
+            text = text[1:]  # a value that rounds to zero prints without a sign
+        return text
     return str(value)
 
 
