@@ -176,20 +176,21 @@ def three_point_indices(a_c: Array) -> tuple[int, int, int]:
     The point farthest from the centroid, the point farthest from it, and the point farthest
     from the line through those two.
     """
-    i = int(np.argmax(np.sum(a_c * a_c, axis=1)))
+    add = np.add.reduce  # np.sum(., axis=1) without its wrapper; np.outer(x, e) = x[:, None] e
+    i = int(add(a_c * a_c, axis=1).argmax())
     dj = a_c - a_c[i]
-    j = int(np.argmax(np.sum(dj * dj, axis=1)))
-    e = a_c[j] - a_c[i]
+    j = int(add(dj * dj, axis=1).argmax())
+    e = dj[j]  # = a_c[j] - a_c[i]
     e = e / norm3(e)
-    perp = dj - np.outer(dj @ e, e)
-    k = int(np.argmax(np.sum(perp * perp, axis=1)))
+    perp = dj - (dj @ e)[:, None] * e
+    k = int(add(perp * perp, axis=1).argmax())
     return i, j, k
 
 
 def _frame(p: Array, name: str, tol: float) -> Array:
     """Orthonormal frame (columns) of a triangle: x along p1->p2, z its normal."""
-    x = p[1] - p[0]
-    y0 = p[2] - p[0]
+    d = p[1:] - p[0]  # rows: x = p1 - p0, y0 = p2 - p0
+    x, y0 = d
     lx = norm3(x)
     z = cross3(x, y0)
     lz = norm3(z)
@@ -199,9 +200,14 @@ def _frame(p: Array, name: str, tol: float) -> Array:
             f"{lz / max(lx, 1e-300) ** 2:.3g}); choose a triple that spans a triangle "
             "(option indices=(i, j, k))"
         )
-    x = x / lx
-    z = z / lz
-    return np.array([x, cross3(z, x), z]).T
+    x0, x1, x2 = (x / lx).tolist()
+    z0, z1, z2 = (z / lz).tolist()
+    # columns x, z x x, z (z x x in scalars, as cross3)
+    return np.array([
+        [x0, z1 * x2 - z2 * x1, z0],
+        [x1, z2 * x0 - z0 * x2, z1],
+        [x2, z0 * x1 - z1 * x0, z2],
+    ])
 
 
 def three_point_frames(
@@ -228,8 +234,10 @@ def three_point_frames(
             )
     sel = list(idx)
     pa, pb = a[sel], b[sel]
-    cs = (pa[0] + pa[1] + pa[2]) / 3.0
-    ct = (pb[0] + pb[1] + pb[2]) / 3.0
+    p0, p1, p2 = pa
+    cs = (p0 + p1 + p2) / 3.0
+    p0, p1, p2 = pb
+    ct = (p0 + p1 + p2) / 3.0
     fs = _frame(pa - cs, "source", tol)
     ft = _frame(pb - ct, "target", tol)
     r = ft @ fs.T
