@@ -307,14 +307,13 @@ def plan_cube(
         ) from exc
 
 
-def transfer_points(cell: Cell, cube: Array) -> Array:
+def transfer_points(cube: Array) -> Array:
     """Five common points for the station transfer, base frame, m.
 
     Four corners of the cube's mid-height square stretched by 50 mm outwards and the top centre
     raised by 50 mm: spread, not coplanar, not collinear (the paper warns against collinear
     common points), and inside the reach with the same tool orientation.
     """
-    del cell
     lo, hi = cube.min(axis=0), cube.max(axis=0)
     mid = 0.5 * (lo + hi)
     pad = 0.05
@@ -480,7 +479,7 @@ def table2_rows(run: SensorRun, method: str = "characteristic_line", n: int = 4)
     """The paper's Table 2 excerpt for the first ``n`` measured points (mm)."""
     reg = run.registrations[method]
     rows = []
-    for k, i in enumerate(run.index[:n]):
+    for i in run.index[:n]:
         robot = run.nominal[i]
         measured = run.measurement.points[i]
         transformed = reg.apply(robot)
@@ -493,7 +492,6 @@ def table2_rows(run: SensorRun, method: str = "characteristic_line", n: int = 4)
                 "delta_mm": ((measured - transformed) * 1e3).tolist(),
             }
         )
-        del k
     return rows
 
 
@@ -611,11 +609,11 @@ def run(
     plan = plan_cube(cell, cube, orientation)
     q_cmd = plan.q
     t_points = (
-        transfer_points(cell, cube)
+        transfer_points(cube)
         if config.transfer_points_mm is None
         else np.asarray(config.transfer_points_mm, dtype=np.float64) * 1e-3
     )
-    tracker2 = second_station(cell, config.station2_yaw_deg)
+    tracker2 = second_station(cell, config.station2_yaw_deg, pivot_base=cube.mean(axis=0))
     transfer_orientation = tool_orientation(cell, t_points, sensors=(cell.tracker, tracker2))
     q_transfer = plan_cube(cell, t_points, transfer_orientation).q
     t_planned = clock()
@@ -709,17 +707,20 @@ def tool_orientation(
     return facing_rotation(np.mean(dirs, axis=0))
 
 
-def second_station(cell: Cell, yaw_deg: float) -> Any:
+def second_station(cell: Cell, yaw_deg: float, *, pivot_base: ArrayLike | None = None) -> Any:
     """The tracker moved to a second station for the transfer experiment.
 
-    Station 1's pose turned by ``yaw_deg`` about the vertical axis through the cube centre
-    (``CUBE_CORNER_MM + edge/2``), so the head keeps its distance to the working volume and
-    the robot-held SMR can face both stations within its acceptance cone (about +-30 deg).
+    Station 1's pose turned by ``yaw_deg`` about the vertical axis through ``pivot_base`` (base
+    frame, m; default the paper's cube centre), so the head keeps its distance to the working
+    volume and a robot-held SMR can face both stations within its acceptance cone (about
+    +-30 deg). (``sim.tracker.second_station_pose`` is 60 deg away as seen from the cube: too
+    far for one SMR orientation.)
     """
     from sim.tracker import LaserTracker
 
-    centre_base = np.asarray(CUBE_CORNER_MM) * 1e-3 + 0.5 * CUBE_EDGE_MM * 1e-3
-    pivot = tf.apply(cell.T_world_base, centre_base)
+    if pivot_base is None:
+        pivot_base = np.asarray(CUBE_CORNER_MM) * 1e-3 + 0.5 * CUBE_EDGE_MM * 1e-3
+    pivot = tf.apply(cell.T_world_base, np.asarray(pivot_base, dtype=np.float64))
     turn = tf.homogeneous(tf.rot_z(np.radians(yaw_deg)))
     t_pivot = tf.translation(pivot)
     pose = t_pivot @ turn @ tf.inverse(t_pivot) @ cell.tracker.T_world_tracker
@@ -1824,8 +1825,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(None if argv is None else list(argv))
     try:
-        config = config_from_args(args)
-        result = run(config)
+        run(config_from_args(args))
     except (UnreachableCubeError, sio.OutputFolderError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -1833,7 +1833,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         import rerun as rr
 
         rr.script_teardown(args)
-    del result
     return 0
 
 

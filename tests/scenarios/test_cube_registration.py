@@ -457,3 +457,22 @@ def test_json_dash_prints_only_the_results(tmp_path, capsys) -> None:
     assert status == 0
     printed = capsys.readouterr().out
     assert json.loads(printed) == json.loads((tmp_path / "results.json").read_text())
+
+
+def test_default_run_measures_the_papers_80_points_with_both_sensors(tmp_path) -> None:
+    from tests.scenarios.conftest import FakeClock
+
+    result = cr.run(
+        cr.CubeConfig(out_dir=tmp_path, quiet=True, render=False, timing_calls=1),
+        clock=FakeClock(),
+        stream=io.StringIO(),
+    )
+    res = result.results
+    assert res["cube"]["n_points"] == 80 and res["cube"]["ik_converged"] == 80
+    for sensor in ("tracker", "camera_rig"):
+        assert res["sensors"][sensor]["n_measured"] == 80, res["sensors"][sensor]["missing"]
+    poses, _ = _column(result.files["recording"], "/world/robot/link6", "Transform3D:translation")
+    assert poses == list(range(80))
+    text = result.report.text()
+    for heading in ("Table 2 excerpt", "Table 4 shape", "Verdict", "coincidence parameters"):
+        assert heading in text
