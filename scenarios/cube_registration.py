@@ -525,7 +525,17 @@ def _transfer_stats(reg: Registration, T_true: Array, truth1: Array) -> dict[str
 
 
 def _best(values: dict[str, float]) -> dict[str, Any]:
-    order = sorted(values, key=lambda m: (values[m], m))
+    """Rank methods by value, smallest first.
+
+    Values equal to 8 significant digits tie (then the name decides), so last-bit differences
+    between least-squares methods do not decide the ranking.
+    """
+
+    def key(m: str) -> tuple[float, str]:
+        return (float(f"{values[m]:.8g}"), m)
+
+    order = sorted(values, key=key)
+    ties = [m for m in order if key(m)[0] == key(order[0])[0]]
     best, second, worst = order[0], order[1], order[-1]
     return {
         "method": best,
@@ -537,6 +547,7 @@ def _best(values: dict[str, float]) -> dict[str, Any]:
         "margin_vs_runner_up_percent": 100.0 * (values[second] - values[best]) / values[second],
         "margin_vs_worst_percent": 100.0 * (values[worst] - values[best]) / values[worst],
         "ranking": order,
+        "tied_with_best": ties[1:],
     }
 
 
@@ -1265,10 +1276,12 @@ def _verdict(results: dict[str, Any]) -> str:
         f"{sim_t['margin_vs_worst_percent']:.1f} % below the worst ({sim_t['worst']}, "
         f"{sim_t['worst_value_mm']:.5f} mm); the characteristic line is "
         f"{100 * (cl - best_v) / best_v:+.1f} % against the best ({cl:.5f} mm).",
-        f"By the residual a user sees (the reported draw): {sim_r['method']} is lowest "
+        f"By the residual a user sees (the reported draw): "
+        f"{'/'.join([sim_r['method'], *sim_r['tied_with_best']])} lowest "
         f"({sim_r['value_mm']:.5f} mm); svd, quaternion and rodrigues minimise the same sum of "
-        "squares, so they tie up to rounding.",
-        f"On the paper's own five points: lowest residual RMS {pbest['method']} "
+        "squares, so they agree to rounding.",
+        f"On the paper's own five points: lowest residual RMS "
+        f"{'/'.join([pbest['method'], *pbest['tied_with_best']])} "
         f"{pbest['value_mm']:.4f} mm, highest {pbest['worst']} {pbest['worst_value_mm']:.4f} mm "
         f"({pbest['margin_vs_worst_percent']:.1f} % lower). The paper's per-point errors give "
         f"RMS {paper_cl:.4f} mm for its characteristic line and {paper_svd:.4f} mm for its SVD "
