@@ -1401,7 +1401,7 @@ def blueprint(config: RegionalConfig) -> Any:
                 origin="world",
                 name=f"Cell: regions coloured by RMS (tracker), errors x{config.arrow_magnify:g}",
                 eye_controls=rrb.EyeControls3D(
-                    position=[2.9, -2.6, 2.4], look_target=[0.7, 0.0, 0.7], eye_up=[0, 0, 1]
+                    position=[3.4, -0.9, 3.1], look_target=[0.6, 0.0, 0.6], eye_up=[0, 0, 1]
                 ),
                 overrides=hidden,
             ),
@@ -1466,7 +1466,7 @@ def _log_recording(
                 centers=[tf.apply(T_wb, reg.centre_m)],
                 half_sizes=[[reg.radius_m] * 3],
                 colors=[_rms_color(st["rms_mm"], vmax)],
-                labels=[f"{name}: {st['rms_mm']:.3f} mm tracker, {st['true_rms_mm']:.3f} mm true"],
+                labels=[f"{name} {st['rms_mm']:.3f} mm"],
                 fill_mode="solid",
                 show_labels=True,
             ),
