@@ -1364,31 +1364,28 @@ def default_blueprint(
     """
     import rerun.blueprint as rrb
 
-    hidden = {
-        f"world/cube/{s}/{kind}/{m}": rrb.EntityBehavior(visible=False)
+    from scenarios.recording import cell_view
+
+    hidden = [
+        f"world/cube/{s}/{kind}/{m}"
         for s in SENSORS
         for kind in ("residuals", "registered")
         for m in METHODS
         if m not in DEFAULT_VISIBLE_METHODS
-    }
-    hidden["world/station_transfer/beams"] = rrb.EntityBehavior(visible=False)
+    ] + ["world/station_transfer/beams"]
     mags = ", ".join(f"{SENSOR_LABEL[s]} x{ARROW_MAGNIFY[s]:g}" for s in SENSORS)
-    view3d = rrb.Spatial3DView(
-        origin="world",
-        name=f"Cell, world frame (m); residual arrows x: {mags}",
-        overrides=hidden,
-        eye_controls=rrb.EyeControls3D(
-            position=(-0.9, -3.6, 2.9), look_target=(1.3, 0.0, 0.9), eye_up=(0.0, 0.0, 1.0)
-        ),
+    view3d = cell_view(
+        f"Cell, world frame (m); residual arrows x: {mags}",
+        eye=(-0.9, -3.6, 2.9),
+        look_at=(1.3, 0.0, 0.9),
+        hidden=hidden,
     )
-    closeup = rrb.Spatial3DView(
-        origin="world",
+    closeup = cell_view(
+        "Cube close-up: clouds and residual arrows",
+        eye=(0.45, -0.8, 1.6),
+        look_at=(1.0, 0.13, 0.97),
         contents=["+ /world/cube/**", "+ /world/robot/**", "+ /world/beam"],
-        name="Cube close-up: clouds and residual arrows",
-        overrides=hidden,
-        eye_controls=rrb.EyeControls3D(
-            position=(0.45, -0.8, 1.6), look_target=(1.0, 0.13, 0.97), eye_up=(0.0, 0.0, 1.0)
-        ),
+        hidden=hidden,
     )
     cams = [
         rrb.Spatial2DView(

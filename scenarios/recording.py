@@ -37,7 +37,9 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "PALETTE",
     "ViewerSinks",
+    "cell_view",
     "close_recording",
+    "hidden_entities",
     "log_arrows",
     "log_body_poses",
     "log_frame",
@@ -458,3 +460,36 @@ def log_series_style(
 ) -> None:
     """Give a scalar series a legend name and colour (logged static, Rerun 0.41's way)."""
     rec.log(path, rr.SeriesLines(colors=[color], names=[name], widths=[2.0]), static=True)
+
+
+def hidden_entities(paths: Sequence[str]) -> dict[str, rrb.EntityBehavior]:
+    """Blueprint overrides that hide ``paths`` at start; they stay switchable in the tree."""
+    return {p: rrb.EntityBehavior(visible=False) for p in paths}
+
+
+def cell_view(
+    name: str,
+    *,
+    eye: tuple[float, float, float],
+    look_at: tuple[float, float, float],
+    origin: str = "world",
+    contents: Sequence[str] | None = None,
+    hidden: Sequence[str] = (),
+) -> rrb.Spatial3DView:
+    """A 3D view of the cell with a chosen eye (world frame, z up) and entities hidden at start.
+
+    Args:
+        name: the view's title (say the frame and units, e.g. ``"Cell, world frame (m)"``).
+        eye: eye position, metres.
+        look_at: point looked at, metres.
+        origin: the view's origin entity.
+        contents: entity queries (``"+ /world/cube/**"``); default everything under origin.
+        hidden: entity paths switched off at start (:func:`hidden_entities`).
+    """
+    return rrb.Spatial3DView(
+        origin=origin,
+        contents="$origin/**" if contents is None else list(contents),
+        name=name,
+        overrides=hidden_entities(hidden),
+        eye_controls=rrb.EyeControls3D(position=eye, look_target=look_at, eye_up=(0, 0, 1)),
+    )
