@@ -67,6 +67,7 @@ line), ``identified_model.json`` (characteristic line + default identifier) and
 from __future__ import annotations
 
 import argparse
+import copy
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -470,18 +471,27 @@ def _gravity_free_counterpart(
     cube_nominal: Array,
     chosen: poses_mod.PoseSet,
     tests: dict[str, poses_mod.PoseSet],
+    noise_states: dict[str, Any],
 ) -> dict[str, dict[str, float]]:
     """Tracker RMS per region of the paper's pipeline and the simultaneous estimate, no gravity.
 
-    Same seed (so the same robot errors), same cube, calibration and test poses; only the
-    gravity deflection is off. Returns ``{region: {PRIMARY: mm, "simultaneous/default": mm}}``.
+    Same seed (so the same robot errors), same cube, calibration and test poses, and the same
+    tracker noise draws for the cube and the calibration measurements (the generator states
+    of the main run are replayed); only the gravity deflection is off. Returns
+    ``{region: {PRIMARY: mm, "simultaneous/default": mm}}``.
     """
     cell = build_cell(config.cell.with_(gravity=False), config.seed)
     nominal = cell.nominal
-    cube_meas = _measure(cell, cube_q, config.repeats)
+
+    def replay(name: str) -> np.random.Generator:
+        bg = np.random.PCG64()
+        bg.state = noise_states[name]
+        return np.random.Generator(bg)
+
+    cube_meas = cell.measure_tracker(cube_q, repeats=config.repeats, rng=replay("cube"))
     pts, _, idx = cube_meas.valid_points()
     T_cl = tf.inverse(register(cube_nominal[idx], pts, "characteristic_line").transform)
-    m = _measure(cell, chosen.q, config.repeats)
+    m = cell.measure_tracker(chosen.q, repeats=config.repeats, rng=replay("calibration"))
     y, c = m.points, m.cov
     ds = Dataset(
         q=chosen.q, points=tf.apply(T_cl, y), cov=_rot_cov(T_cl, c), target_offset=SMR_OFFSET
@@ -571,6 +581,7 @@ def run(
     # only the tracker measures in this scenario: face it alone
     orientation = cube.tool_orientation(cell, cube_pts, sensors=(cell.tracker,))
     cube_plan = cube.plan_cube(cell, cube_pts, orientation)
+    noise_states = {"cube": copy.deepcopy(cell.rngs["tracker"].bit_generator.state)}
     cube_meas = _measure(cell, cube_plan.q, config.repeats)
     cube_nominal = nominal.point(cube_plan.q, SMR_OFFSET)
     cube_truth = cell.truth_in(
@@ -613,6 +624,7 @@ def run(
 
     # -- 4. calibration measurements and identification per method
     t = clock()
+    noise_states["calibration"] = copy.deepcopy(cell.rngs["tracker"].bit_generator.state)
     cal_meas = _measure(cell, chosen.q, config.repeats)
     cal_meas.require_all_valid()
     q_cal = chosen.q
@@ -699,7 +711,7 @@ def run(
     phases["truth_fit"] = clock() - t
     t = clock()
     no_gravity = (
-        _gravity_free_counterpart(config, cube_plan.q, cube_nominal, chosen, tests)
+        _gravity_free_counterpart(config, cube_plan.q, cube_nominal, chosen, tests, noise_states)
         if cell.config.gravity and config.gravity_counterpart
         else None
     )
@@ -1268,6 +1280,24 @@ def _verdict(res: dict[str, Any]) -> str:
     parts = []
     d1, d2, imp = hd["delta_1_mm"], hd["delta_2_mm"], hd["improvement_percent"]
     t1, t2, timp = hd["true_delta_1_mm"], hd["true_delta_2_mm"], hd["true_improvement_percent"]
+    un = res["calibration"]["uncalibrated"]
+    worst = max(
+        (
+            e["identifiers"][i]["true_mean_error_mm"]
+            for e in meth.values()
+            for i in e["identifiers"]
+        ),
+        default=0.0,
+    )
+    if un["true_mean_error_mm"] < 1e-3:
+        return (
+            f"The robot has no geometric error and no sag here (uncalibrated true mean error "
+            f"{un['true_mean_error_mm'] * 1e3:.3g} um): every registration and identifier "
+            f"reaches the targets to {worst * 1e3:.3g} um or better, so there is nothing to "
+            "compare; switch the error sources on to see the methods differ."
+        )
+    imp = 0.0 if imp is None else imp
+    timp = 0.0 if timp is None else timp
     winner = "the characteristic line" if imp > 0 else "method [19]"
     parts.append(
         f"Headline: as the tracker sees the 60 corrected positions, delta_1 (method [19]) = "
@@ -1280,7 +1310,6 @@ def _verdict(res: dict[str, Any]) -> str:
     tra = [meth[m]["registration"]["true_translation_error_mm"] for m in cube_methods]
     ax = meth[AXIS_METHOD]["registration"]
     d2s = [meth[m]["identifiers"]["paper"]["mean_error_mm"] for m in cube_methods]
-    un = res["calibration"]["uncalibrated"]
     g = res.get("gauge", {})
     parts.append(
         f"Why: every cube registration is fitted to the nominal positions of the uncalibrated "
@@ -1336,12 +1365,20 @@ def _verdict(res: dict[str, Any]) -> str:
                 )
             parts.append(text + ".")
         sag = [regs[k]["gravity_sag_mean_mm"] for k in regs]
-        text = (
-            "The paper: 0.200 mm in O, 0.271 to 0.360 mm outside (+0.123 mm). Gravity sag moves "
-            f"the reflector by {min(sag):.3f} to {max(sag):.3f} mm at the test poses, "
-            "differently in every region: a D-H model identified in O absorbs O's sag pattern "
-            "into its parameters and that pattern is wrong elsewhere."
-        )
+        if max(sag) < 1e-6:
+            text = (
+                "The paper: 0.200 mm in O, 0.271 to 0.360 mm outside (+0.123 mm). Gravity "
+                "deflection is off in this run: the growth away from O is a model fitted in a "
+                "200 mm ball extrapolated to the whole arm (for the paper's pipeline including "
+                "the registration error frozen into its link parameters)."
+            )
+        else:
+            text = (
+                "The paper: 0.200 mm in O, 0.271 to 0.360 mm outside (+0.123 mm). Gravity sag "
+                f"moves the reflector by {min(sag):.3f} to {max(sag):.3f} mm at the test poses, "
+                "differently in every region: a D-H model identified in O absorbs O's sag "
+                "pattern into its parameters and that pattern is wrong elsewhere."
+            )
         if shares and all(v is not None for v in shares.values()):
             gl = "; ".join(
                 f"for {label} gravity accounts for {100 * v:.0f} % of the growth away from O"
@@ -1358,8 +1395,8 @@ def _verdict(res: dict[str, Any]) -> str:
         "were measured; in the virtual cell the tracker follows them with micrometre noise and "
         "the joint axes are circles up to the sag, so nothing but d1 and the joint-1 zero "
         "enters [19]'s transform. A cube registration on the other hand inherits the "
-        "uncalibrated robot's error, which in this cell (about 1 mm) is larger than the "
-        "paper's result suggests for its robot."
+        f"uncalibrated robot's error, which in this cell ({un['true_mean_error_mm']:.2f} mm "
+        "mean) may well be larger than the paper's robot had."
     )
     return " ".join(parts)
 
