@@ -545,7 +545,12 @@ def _registration_rows(reg: dict[str, Any]) -> list[list[str]]:
     rows: list[list[str]] = []
     timings = reg.get("timings", {})
     sizes = [k for k in ("random5", "random80", "random1000") if k in timings]
-    methods = [m for m in next(iter(timings.values()), {}) if m != "align_vectors"]
+    present = [m for m in next(iter(timings.values()), {}) if m != "align_vectors"]
+    try:
+        from calib.registration import METHODS as order
+    except ImportError:  # pragma: no cover
+        order = ()
+    methods = [m for m in order if m in present] + [m for m in present if m not in order]
     for method in [*methods, "align_vectors"]:
         for size in sizes:
             t = timings[size][method]

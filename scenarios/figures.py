@@ -19,6 +19,11 @@ Two PNG files:
     ``out/monte_carlo/calibration``); when it is missing (or holds fewer than ``--trials``
     trials) the study is run (or resumed) there first.
 
+``README_section.md``
+    The README's "What it shows" section: the two pictures, what the Monte Carlo studies found
+    (numbers read from their ``results.json``) and the benchmark table measured on this machine
+    (from ``benchmark.json``, stating the machine).
+
 Matplotlib draws the figures: it is the optional extra ``plots``
 (``pip install -e ".[plots]"``); nothing else in the project imports it.
 """
@@ -39,6 +44,7 @@ __all__ = [
     "load_calibration_csv",
     "main",
     "plot_regional_accuracy",
+    "readme_section",
     "render_cell",
     "save_cell_view",
 ]
@@ -226,6 +232,164 @@ def plot_regional_accuracy(data: dict[tuple[str, str], dict[str, np.ndarray]], p
     return Path(path)
 
 
+# ----------------------------------------------------------------------------- README text
+def _f(x: Any, fmt: str = ".3f") -> str:
+    return "-" if x is None or not np.isfinite(x) else format(x, fmt)
+
+
+def _group(summary: list[dict], **labels: str) -> dict | None:
+    for g in summary:
+        if all(g["labels"].get(k) == v for k, v in labels.items()):
+            return g
+    return None
+
+
+def readme_section(bench: dict[str, Any], reg: dict[str, Any] | None,
+                   cal: dict[str, Any] | None, *, image_dir: str = "docs") -> str:
+    """The README's "What it shows" section (markdown) from the measured files.
+
+    Args:
+        bench: ``benchmark.json`` of :mod:`scenarios.benchmark`.
+        reg: ``results.json`` of the registration Monte Carlo, or ``None``.
+        cal: ``results.json`` of the calibration Monte Carlo, or ``None``.
+        image_dir: where the pictures are, relative to the README.
+    """
+    from scenarios.benchmark import describe_machine, format_table
+
+    out = [
+        "## What it shows",
+        "",
+        f"![The virtual cell seen by camera 0 of the photogrammetry rig]({image_dir}/"
+        "cell_camera_view.png)",
+        "",
+        "*The virtual cell as camera 0 of the four-camera rig sees it, rendered by MuJoCo "
+        "(`MUJOCO_GL=egl`): the perturbed KR 5 arc holds its measurement fixture at the centre of "
+        "the paper's 200 mm cube; orange, the 80 positions of the camera target on the cube, "
+        "projected through the camera's model, and the cube's edges.*",
+        "",
+    ]
+    if cal is not None:
+        n = cal["trials"]
+        s = cal["summary"]
+        ch = cal["checks"]
+        cl = _group(s, method="characteristic_line", identifier="paper")
+        ax = _group(s, method="axis_rotation", identifier="paper")
+        si = _group(s, method="simultaneous", identifier="default")
+        un = _group(s, method="uncalibrated")
+        dr = ch.get("delta_ratio", {}).get("paper", {})
+        out += [
+            f"![Accuracy after calibration per registration method, {n} seeded cells]"
+            f"({image_dir}/regional_accuracy_mc.png)",
+            "",
+            f"*Position error after calibration in region O (where the 60 calibration poses lie) "
+            f"and in the test regions O1..O5 of the paper's Table 3, for every way of finding the "
+            f"robot base frame, over {n} seeded virtual cells (`python -m scenarios.monte_carlo "
+            f"--study calibration`), with the paper's 27-parameter identifier. Top: what the "
+            f"laser tracker reports (the paper's quantity; black diamonds: the paper's numbers); "
+            f"bottom: the simulator's truth.*",
+            "",
+            f"What {n} cells say (medians over the cells, mm):",
+            "",
+        ]
+        if cl and ax and un:
+            def m(g: dict, k: str) -> str:
+                return _f(g["metrics"][k]["p50"])
+
+            out.append(
+                f"- Region O as the tracker sees it: characteristic line {m(cl, 'O_rms_mm')}, "
+                f"the paper's comparison method [19] (axis rotation) {m(ax, 'O_rms_mm')}"
+                + (f", base and kinematics estimated together {m(si, 'O_rms_mm')}" if si else "")
+                + f", uncalibrated {m(un, 'O_rms_mm')} (paper: 0.200 after calibration). In "
+                f"truth: {m(cl, 'O_true_rms_mm')}, {m(ax, 'O_true_rms_mm')}"
+                + (f", {m(si, 'O_true_rms_mm')}" if si else "")
+                + f" and {m(un, 'O_true_rms_mm')}."
+            )
+        if dr:
+            out.append(
+                f"- delta_2 / delta_1 (characteristic line over method [19], mean error of the "
+                f"compensated calibration points): median {_f(dr['p50'])}, 5-95 % "
+                f"{_f(dr['p5'])}..{_f(dr['p95'])}, against the paper's single figure "
+                f"{_f(ch['paper_delta_ratio'])} (45.8 % better); delta_2 < delta_1 in "
+                f"{100 * dr['share_below_1']:.0f} % of the cells."
+            )
+        growth = ch.get("regions_worse_than_O", {}).get("paper", {})
+        if growth:
+            out.append(
+                "- Away from O (characteristic line, truth): error larger than in O in "
+                + ", ".join(f"{r} {100 * v['share_worse_than_O']:.0f} %"
+                            for r, v in growth.items())
+                + " of the cells (median ratio to O "
+                + ", ".join(f"{r} {v['median_ratio_to_O']:.2f}" for r, v in growth.items())
+                + ")."
+            )
+        out.append("")
+    if reg is not None:
+        n = reg["trials"]
+        s = reg["summary"]
+        ch = reg["checks"]
+        out += [f"Registration alone, {n} seeded cells (`python -m scenarios.monte_carlo "
+                f"--study registration`: new robot errors, sensor noise and sensor stations per "
+                f"cell; medians):", ""]
+        for sensor in ("tracker", "camera_rig"):
+            parts = []
+            for meth in ("characteristic_line", "svd", "ml"):
+                g = _group(s, sensor=sensor, method=meth)
+                if g:
+                    mm = g["metrics"]
+                    parts.append(
+                        f"{meth} {_f(mm['translation_error_mm']['p50'])} mm / "
+                        f"{_f(mm['rotation_error_arcsec']['p50'], '.0f')}\" / TRE "
+                        f"{_f(mm['tre_volume_rms_mm']['p50'])} mm (sensor's part "
+                        f"{_f(mm['sensor_tre_volume_rms_mm']['p50'], '.4f')} mm)"
+                    )
+            out.append(f"- {sensor}: true translation / rotation error of the base frame and "
+                       f"target registration error over the working volume: "
+                       + "; ".join(parts) + ".")
+        mc = ch.get("ml_covariance", {})
+        for sensor in ("tracker", "camera_rig"):
+            if sensor not in mc:
+                continue
+            e = mc[sensor]
+            nn = e["against_noise_free_reference"]["nees"]
+            nt = e["against_truth"]["nees"]
+            out.append(
+                f"- ml's predicted covariance, {sensor}: NEES of the sensor-caused error mean "
+                f"{nn['mean']:.3g} (chi-square(6) band {nn['band_low']:.2f}..{nn['band_high']:.2f}:"
+                f" {'consistent' if nn['consistent'] else 'not consistent'}); against the truth "
+                f"{nt['mean']:.3g}: the robot's own errors, which the nominal positions carry "
+                f"into every registration, are outside any sensor covariance."
+            )
+        out.append("")
+    out += [
+        "### Speed on this machine",
+        "",
+        f"Measured with `python -m scenarios.benchmark` on {describe_machine(bench['machine'])}"
+        ": each figure the median over repeats after a warm-up, with min and max; every "
+        "comparison a ratio measured in the same run (`out/benchmark/benchmark.json` has all "
+        "of it).",
+        "",
+    ]
+    table = format_table(bench, markdown=True).splitlines()
+    out += table[2:]  # the title line is replaced by the sentence above
+    for label, res, target in (("registration", reg, 30.0), ("calibration", cal, 120.0)):
+        if res is not None and res.get("timing", {}).get("trials_run"):
+            t = res["timing"]
+            out.append(
+                f"| Monte Carlo {label}, {t['trials_run']} trials, {t['jobs']} processes | "
+                f"{t['trials_wall_s']:.1f} | | | s | {t['trials_per_s']:.2f} trials/s; target "
+                f"< {target:g} s |"
+            )
+    out += [
+        "",
+        "Reproduce: `python -m scenarios.benchmark`, `python -m scenarios.monte_carlo --study "
+        "registration --trials 1000`, `python -m scenarios.monte_carlo --study calibration "
+        "--trials 200`, then `python -m scenarios.figures --out docs/` (pictures and this "
+        "text; needs the `plots` extra: `pip install -e \".[plots]\"`).",
+        "",
+    ]
+    return "\n".join(out)
+
+
 # ----------------------------------------------------------------------------- command
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m scenarios.figures --out docs/`` (see the module docstring)."""
@@ -243,8 +407,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes for the study")
     p.add_argument("--identifier", choices=("paper", "default"), default="paper",
                    help="identifier whose results are plotted (default paper)")
-    p.add_argument("--only", choices=("cell", "regional"), default=None,
-                   help="make one picture only")
+    p.add_argument("--only", choices=("cell", "regional", "readme"), default=None,
+                   help="make one picture (or only the README text)")
+    p.add_argument("--benchmark", type=Path, default=Path("out/benchmark/benchmark.json"),
+                   help="benchmark.json for the README table (default out/benchmark/...)")
+    p.add_argument("--registration-mc", type=Path, default=Path("out/monte_carlo/registration"),
+                   help="registration study folder for the README text")
     args = p.parse_args(argv)
     from scenarios import io as sio
 
@@ -268,6 +436,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         made.append(plot_regional_accuracy(load_calibration_csv(csv_path),
                                            out / "regional_accuracy_mc.png",
                                            identifier=args.identifier, trials=trials))
+    if args.only in (None, "readme"):
+        import json
+
+        if not args.benchmark.exists():
+            raise SystemExit(f"error: --benchmark {args.benchmark} does not exist; run "
+                             "python -m scenarios.benchmark first")
+
+        def load(folder: Path) -> dict[str, Any] | None:
+            f = folder / "results.json"
+            return json.loads(f.read_text()) if f.exists() else None
+
+        text = readme_section(json.loads(args.benchmark.read_text()),
+                              load(args.registration_mc), load(args.mc))
+        made.append(sio.atomic_write_text(out / "README_section.md", text))
     for path in made:
         print(f"wrote {path}")
     return 0

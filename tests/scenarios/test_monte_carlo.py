@@ -81,7 +81,8 @@ def test_resume_runs_only_the_missing_trials(tmp_path):
 def test_numbers_do_not_depend_on_jobs_or_trial_count(tmp_path):
     a = runner.run_trials(toy_trial, study="toy", options={}, trials=6, seed=9,
                           out_dir=tmp_path / "a", jobs=1, progress=False)
-    b = runner.run_trials(toy_trial, study="toy", options={}, trials=8, seed=9,
+    # slow trials so that the second (spawned) worker is up before the first ran them all
+    b = runner.run_trials(toy_trial, study="toy", options={"sleep": 0.3}, trials=8, seed=9,
                           out_dir=tmp_path / "b", jobs=2, progress=False)
     assert _values(a) == _values(b)[:6]
     assert len({r["result"]["pid"] for r in b.records}) == 2  # really two processes
