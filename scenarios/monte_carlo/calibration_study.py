@@ -56,6 +56,7 @@ _DEFAULTS: dict[str, Any] = {
     "n_candidates": 60,
     "planner": False,
     "truth_poses": 30,
+    "gravity_counterpart": False,
 }
 
 
@@ -66,7 +67,9 @@ def options(**overrides: Any) -> dict[str, Any]:
     20 as in the paper), ``n_test`` (test points per region, 20; the scenario's default is 60),
     ``n_candidates`` (feasible calibration candidates drawn, 60), ``planner`` (D-optimal choice
     of the 60 calibration poses among the candidates; off: the random draw), ``truth_poses``
-    (poses of the scenario's noise-free reference fit, 30).
+    (poses of the scenario's noise-free reference fit, 30), ``gravity_counterpart`` (the
+    scenario's second, gravity-free pass that splits the regional growth into its gravity
+    share; off by default: it doubles the cost of a trial).
 
     Raises:
         ValueError: unknown key or value out of range (named).
@@ -87,8 +90,9 @@ def options(**overrides: Any) -> dict[str, Any]:
         if int(v) != v or v < least:
             raise ValueError(f"{key} must be a whole number >= {least}, got {v!r}")
         out[key] = int(v)
-    if not isinstance(out["planner"], bool):
-        raise ValueError(f"planner must be True or False, got {out['planner']!r}")
+    for key in ("planner", "gravity_counterpart"):
+        if not isinstance(out[key], bool):
+            raise ValueError(f"{key} must be True or False, got {out[key]!r}")
     return out
 
 
@@ -109,6 +113,7 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
             n_candidates=opts["n_candidates"],
             planner=opts["planner"],
             truth_poses=opts["truth_poses"],
+            gravity_counterpart=opts["gravity_counterpart"],
             out_dir=Path(tmp),
             recording=False,
             quiet=True,
