@@ -523,7 +523,9 @@ def identify(
                 ``sqrt(chi2_3.ppf(0.99)) = 3.37``.
             max_iter (int, 100), ftol (1e-12), xtol (1e-12), gtol (1e-10): LM stopping rules.
             rank_rtol (float, 1e-6): dependent-column tolerance of the QR pass.
-            pinv_rcond (float, 1e-10): singular value cut-off of the paper's pseudo-inverse.
+            pinv_rcond (float, 1e-6): relative singular-value cut-off of the paper's
+                pseudo-inverse; 1e-10 lets the weakly observable d2 - d3 direction take
+                metre-sized steps (and diverge) once the data carry a registration error.
             enforce_limits (bool, True): reject joint angles outside ``model.joint_limits``.
 
     Returns:
@@ -658,7 +660,7 @@ def identify(
             off0,
             max_iter=max_iter,
             xtol=float(options.get("xtol", 1e-12)),
-            rcond=float(options.get("pinv_rcond", 1e-10)),
+            rcond=float(options.get("pinv_rcond", 1e-6)),
         )
         huber_c = None
         robust_scale = 1.0
