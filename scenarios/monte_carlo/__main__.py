@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from collections.abc import Sequence
@@ -33,6 +34,18 @@ def _seed(text: str) -> int:
     return v
 
 
+def _setting(text: str) -> tuple[str, object]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        parsed: object = json.loads(value.lower() if value.lower() in ("true", "false")
+                                    else value)
+    except json.JSONDecodeError:
+        parsed = value
+    return key.strip(), parsed
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (all flags documented in ``--help``)."""
     p = argparse.ArgumentParser(
@@ -41,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
         "registration method with both sensors, true registration error and target "
         "registration error distributions, ml covariance against the empirical spread. "
         "'calibration': registration -> identification -> compensation per trial, region O..O5 "
-        "errors per method and identifier, delta_2/delta_1 against the paper's 45.8 %%. "
+        "errors per method and identifier, delta_2/delta_1 against the paper's 45.8 %. "
         "Finished trials are kept in OUT/trials/ and a rerun continues where it stopped.",
     )
     p.add_argument("--study", required=True, choices=sorted(STUDIES),
@@ -60,8 +73,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--noise", choices=("off", "low", "default", "high"), default=None,
                    help="sensor noise preset for both sensors (default: default)")
     p.add_argument("--repeats", type=_positive, default=None,
-                   help="measurements per point averaged by each sensor (default: the "
-                   "study's, see --help of the study options in the docs)")
+                   help="measurements per point averaged by each sensor (default 20, the "
+                   "paper's)")
+    p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                   type=_setting,
+                   help="a study option (repeatable): registration: station_shift_mm, "
+                   "station_yaw_deg, rig_shift_mm, rig_yaw_deg, grid; calibration: n_test, "
+                   "n_candidates, planner, truth_poses, gravity_counterpart (e.g. --set "
+                   "n_test=60 --set planner=true). Other options give another study: use a "
+                   "new --out")
     p.add_argument("--restart", action="store_true",
                    help="discard the finished trials in the output folder and start again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -73,7 +93,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run a study from the command line; exit code 0 done, 130 interrupted, 2 bad input."""
     args = build_parser().parse_args(argv)
     spec = get_study(args.study)
-    overrides: dict[str, object] = {}
+    overrides: dict[str, object] = dict(args.settings)
     if args.noise is not None:
         overrides["noise"] = args.noise
     if args.repeats is not None:
