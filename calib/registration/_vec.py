@@ -1,13 +1,13 @@
 """Small 3-vector and small-matrix helpers, cheaper than their numpy generics for single problems.
 
-The linear-algebra helpers (:func:`svd`, :func:`eigh`, :func:`eigvalsh`, :func:`solve`) call the
-same LAPACK kernels as ``numpy.linalg`` (numpy's ``_umath_linalg`` generalised ufuncs: ``gesdd``,
-``syevd``, ``gesv``), so they return bit-for-bit the same numbers, without the wrapper's
-per-call type dispatch (which costs more than the 3x3 or 4x4 factorisation itself). Inputs must
-already be float64 arrays. On any failure (non-finite output: LAPACK did not converge or the
-matrix is singular) they fall back to the ``numpy.linalg`` function, which raises the same
-``LinAlgError`` it always did. If the private module is not there (another numpy), they are the
-public functions.
+The linear-algebra helpers (:func:`svd`, :func:`svd_thin`, :func:`eigh`, :func:`eigvalsh`,
+:func:`solve`) call the same LAPACK kernels as ``numpy.linalg`` (numpy's ``_umath_linalg``
+generalised ufuncs: ``gesdd``, ``syevd``, ``gesv``), so they return bit-for-bit the same
+numbers, without the wrapper's per-call type dispatch (which costs more than the 3x3 or 4x4
+factorisation itself). Inputs must already be float64 arrays. On any failure (non-finite output:
+LAPACK did not converge or the matrix is singular) they fall back to the ``numpy.linalg``
+function, which raises the same ``LinAlgError`` it always did. If the private module is not there
+(another numpy), they are the public functions.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ try:  # numpy >= 1.8 (numpy.linalg._umath_linalg); the public path below is the 
     from numpy.linalg import _umath_linalg as _ul
 
     _SVD = _ul.svd_f
+    _SVD_THIN = _ul.svd_s
     _EIGH = _ul.eigh_lo
     _EIGVALSH = _ul.eigvalsh_lo
     _SOLVE1 = _ul.solve1
@@ -28,7 +29,7 @@ try:  # numpy >= 1.8 (numpy.linalg._umath_linalg); the public path below is the 
 except (ImportError, AttributeError):  # pragma: no cover - depends on the numpy build
     _ul = None
 
-__all__ = ["cross3", "eigh", "eigvalsh", "norm3", "solve", "svd"]
+__all__ = ["cross3", "eigh", "eigvalsh", "norm3", "solve", "svd", "svd_thin"]
 
 Array = NDArray[np.float64]
 
@@ -45,8 +46,10 @@ def norm3(u: Array) -> float:
     return math.sqrt(float(u @ u))
 
 
-def _finite(*arrays: Array) -> bool:
-    return all(math.isfinite(float(np.add.reduce(x, axis=None))) for x in arrays)
+def _finite(x: Array) -> bool:
+    if x.size <= 8:
+        return all(map(math.isfinite, x.ravel().tolist()))
+    return bool(np.isfinite(x).all())
 
 
 def svd(h: Array) -> tuple[Array, Array, Array]:
@@ -57,6 +60,16 @@ def svd(h: Array) -> tuple[Array, Array, Array]:
         if _finite(s):
             return u, s, vt
     return np.linalg.svd(h)
+
+
+def svd_thin(x: Array) -> tuple[Array, Array, Array]:
+    """``numpy.linalg.svd(x, full_matrices=False)`` of float64 ``(..., M, N)`` matrices."""
+    if _ul is not None:
+        with np.errstate(all="ignore"):
+            u, s, vt = _SVD_THIN(x, signature="d->ddd")
+        if _finite(s):
+            return u, s, vt
+    return np.linalg.svd(x, full_matrices=False)
 
 
 def eigh(m: Array) -> tuple[Array, Array]:

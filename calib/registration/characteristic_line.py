@@ -36,6 +36,14 @@ in its setting:
   (``translation_from="lines"``); ``"line_a"`` is the paper's literal choice (centres of A, A').
 * The arithmetic runs on centred coordinates (the parameters are reported in the caller's frame).
 
+Evaluation: the seven printed factors of eq. (8) are sparse, so their product is multiplied out
+in scalar arithmetic: with ``A = Rx(-alpha) Ry(beta)`` (eqs. 5-6, as printed) the inner factors
+are ``Ry(-beta) Rx(alpha) = A^T`` (eqs. 2-3), so ``Trt = [A Rz(theta) A^T, c - A Rz A^T c]`` for the
+centre ``c``; ``_step_factors`` still builds the seven 4x4 matrices as printed (the tests check
+that their product is this matrix). Line features, the accumulated transform and the eq. (12)
+translation are tracked the same way, in scalars, because numpy's per-call cost on 3-vectors and
+4x4 matrices is many times the arithmetic.
+
 Check against the paper: eqs. (2)-(3) applied to the axis vectors printed in Table 1 give the
 printed alpha and beta; the paper prints their magnitudes (signed here, ``alpha = atan2(b, c)``,
 ``beta = atan2(a, sqrt(b^2 + c^2))``).
@@ -52,7 +60,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.registration._checks import DegenerateGeometryError
-from calib.registration._vec import cross3, norm3
+from calib.registration._vec import svd_thin
 
 __all__ = [
     "CoincidenceStep",
@@ -62,6 +70,8 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+Vec = tuple[float, float, float]
+Mat = tuple[Vec, Vec, Vec]
 
 _TINY = 1e-13  # relative: |A x A'| below this times |A||A'| counts as (anti-)parallel
 
@@ -70,9 +80,66 @@ _DIRS = np.array(
     [v for v in np.ndindex(3, 3, 3) if v > (1, 1, 1)], dtype=np.float64
 ) - 1.0
 
+_DIRS_T = np.ascontiguousarray(_DIRS.T)
+_DIRS_T.flags.writeable = False
+# Index pairs (i < j) of m candidates: (iu, ju) arrays and lists, by m.
+_PAIRS: dict[int, tuple[NDArray[np.intp], NDArray[np.intp], list[int], list[int]]] = {}
 
-_cross = cross3
-_norm = norm3
+
+def _sub(u: Vec, v: Vec) -> Vec:
+    return (u[0] - v[0], u[1] - v[1], u[2] - v[2])
+
+
+def _add(u: Vec, v: Vec) -> Vec:
+    return (u[0] + v[0], u[1] + v[1], u[2] + v[2])
+
+
+def _scale(f: float, u: Vec) -> Vec:
+    return (f * u[0], f * u[1], f * u[2])
+
+
+def _dot(u: Vec, v: Vec) -> float:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def _cross(u: Vec, v: Vec) -> Vec:
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
+def _norm(u: Vec) -> float:
+    return math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+
+
+def _matvec(m: Mat, v: Vec) -> Vec:
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
+    x, y, z = v
+    return (m00 * x + m01 * y + m02 * z, m10 * x + m11 * y + m12 * z, m20 * x + m21 * y + m22 * z)
+
+
+def _matmul(m: Mat, n: Mat) -> Mat:
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
+    (n00, n01, n02), (n10, n11, n12), (n20, n21, n22) = n
+    return (
+        (m00 * n00 + m01 * n10 + m02 * n20, m00 * n01 + m01 * n11 + m02 * n21,
+         m00 * n02 + m01 * n12 + m02 * n22),
+        (m10 * n00 + m11 * n10 + m12 * n20, m10 * n01 + m11 * n11 + m12 * n21,
+         m10 * n02 + m11 * n12 + m12 * n22),
+        (m20 * n00 + m21 * n10 + m22 * n20, m20 * n01 + m21 * n11 + m22 * n21,
+         m20 * n02 + m21 * n12 + m22 * n22),
+    )
+
+
+def _vec(x: Array) -> Vec:
+    a, b, c = x.tolist()
+    return (a, b, c)
+
+
+def _h4(r: Mat, t: Vec) -> Array:
+    """The ``(4, 4)`` homogeneous matrix ``[R, t; 0, 1]``."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r
+    return np.array([
+        [r00, r01, r02, t[0]], [r10, r11, r12, t[1]], [r20, r21, r22, t[2]], [0.0, 0.0, 0.0, 1.0]
+    ])
 
 
 @dataclass(frozen=True)
@@ -101,6 +168,13 @@ class CoincidenceStep:
     theta: float
     matrix: Array
 
+    @classmethod
+    def _trusted(cls, **fields: Any) -> CoincidenceStep:
+        """``cls(**fields)`` without the frozen dataclass's per-field setattr (internal)."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
+
 
 def _rx(a_cos: float, a_sin: float) -> Array:
     return np.array([[1, 0, 0, 0], [0, a_cos, -a_sin, 0], [0, a_sin, a_cos, 0], [0, 0, 0, 1.0]])
@@ -122,6 +196,71 @@ def _shift(v: Array) -> Array:
     return m
 
 
+def _decompose(axis: Vec) -> tuple[float, float, float, float]:
+    """Eqs. (2)-(3): ``(cos alpha, sin alpha, cos beta, sin beta)`` of the axis ``C``."""
+    a, b, c = axis
+    rbc = math.hypot(b, c)
+    norm = math.sqrt(a * a + rbc * rbc)
+    if rbc > _TINY * norm:
+        ca, sa = c / rbc, b / rbc  # eq. (2)
+    else:  # axis along +-X: the XOZ-plane rotation is the identity
+        ca, sa = 1.0, 0.0
+    return ca, sa, rbc / norm, a / norm  # eq. (3)
+
+
+def _step_factors(center: Array, axis: Array, theta: float) -> list[Array]:
+    """The seven printed factors of eq. (8), left to right: ``T(-x)`` ... ``T(x)`` as 4x4.
+
+    ``[T(c), Rx(-alpha), Ry(beta), Rz(theta), Ry(-beta), Rx(alpha), T(-c)]`` (eqs. 7, 6, 5, 4,
+    3, 2, 1); their product is :func:`step_matrix` (a reference for the tests).
+    """
+    ca, sa, cb, sb = _decompose(_vec(np.asarray(axis, dtype=np.float64)))
+    c = np.asarray(center, dtype=np.float64)
+    return [
+        _shift(c), _rx(ca, -sa), _ry_neg(cb, -sb), _rz(math.cos(theta), math.sin(theta)),
+        _ry_neg(cb, sb), _rx(ca, sa), _shift(-c),
+    ]
+
+
+def _step(center: Vec, axis: Vec, theta: float) -> tuple[Mat, Vec, float, float]:
+    """Eq. (8) multiplied out: ``(R, t, alpha, beta)`` with ``Trt = [R, t; 0, 1]``.
+
+    ``A = Rx(-alpha) Ry(beta)`` (eqs. 6, 5 as printed) is
+    ``[[cb, 0, sb], [-sa sb, ca, sa cb], [-ca sb, -sa, ca cb]]``; ``Ry(-beta) Rx(alpha) = A^T``
+    (eqs. 3, 2); ``R = A Rz(theta) A^T`` with the printed ``Rz`` (eq. 4) and, from the
+    translations ``T(-x)`` (eq. 1) and ``T(x)`` (eq. 7), ``t = c - R c``.
+    """
+    ca, sa, cb, sb = _decompose(axis)
+    alpha = math.atan2(sa, ca)
+    beta = math.atan2(sb, cb)
+    ct, st = math.cos(theta), math.sin(theta)
+    # Rows of A: (a00, 0, a02), (a10, a11, a12), (a20, a21, a22).
+    a00, a02 = cb, sb
+    a10, a11, a12 = -sa * sb, ca, sa * cb
+    a20, a21, a22 = -ca * sb, -sa, ca * cb
+    # P = A Rz(theta) as printed: columns (ct A_0 - st A_1, st A_0 + ct A_1, A_2), A_k columns.
+    p00, p01, p02 = a00 * ct, a00 * st, a02
+    p10, p11, p12 = a10 * ct - a11 * st, a10 * st + a11 * ct, a12
+    p20, p21, p22 = a20 * ct - a21 * st, a20 * st + a21 * ct, a22
+    # R = P A^T: R_ij = P_i . A_j.
+    r00 = p00 * a00 + p02 * a02
+    r01 = p00 * a10 + p01 * a11 + p02 * a12
+    r02 = p00 * a20 + p01 * a21 + p02 * a22
+    r10 = p10 * a00 + p12 * a02
+    r11 = p10 * a10 + p11 * a11 + p12 * a12
+    r12 = p10 * a20 + p11 * a21 + p12 * a22
+    r20 = p20 * a00 + p22 * a02
+    r21 = p20 * a10 + p21 * a11 + p22 * a12
+    r22 = p20 * a20 + p21 * a21 + p22 * a22
+    x, y, z = center
+    t = (
+        x - (r00 * x + r01 * y + r02 * z),
+        y - (r10 * x + r11 * y + r12 * z),
+        z - (r20 * x + r21 * y + r22 * z),
+    )
+    return ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)), t, alpha, beta
+
+
 def step_matrix(center: Array, axis: Array, theta: float) -> tuple[Array, float, float]:
     """Equation (8): ``Trt = T(-x) Rx(-alpha) Ry(beta) Rz(theta) Ry(-beta) Rx(alpha) T(x)``.
 
@@ -133,73 +272,59 @@ def step_matrix(center: Array, axis: Array, theta: float) -> tuple[Array, float,
     Returns:
         ``(Trt (4, 4), alpha, beta)`` with the angles in rad.
     """
-    a, b, c = (float(x) for x in axis)
-    rbc = math.hypot(b, c)
-    norm = math.sqrt(a * a + rbc * rbc)
-    if rbc > _TINY * norm:
-        ca, sa = c / rbc, b / rbc  # eq. (2)
-    else:  # axis along +-X: the XOZ-plane rotation is the identity
-        ca, sa = 1.0, 0.0
-    cb, sb = rbc / norm, a / norm  # eq. (3)
-    alpha = math.atan2(sa, ca)
-    beta = math.atan2(sb, cb)
-    ct, st = math.cos(theta), math.sin(theta)
-    t_in = _shift(-np.asarray(center, dtype=np.float64))  # eq. (1)
-    t_out = _shift(np.asarray(center, dtype=np.float64))  # eq. (7)
-    rx_pos = _rx(ca, sa)  # eq. (2)
-    rx_neg = _rx(ca, -sa)  # eq. (6)
-    ry_neg = _ry_neg(cb, sb)  # eq. (3)
-    ry_pos = _ry_neg(cb, -sb)  # eq. (5)
-    m = t_out @ rx_neg @ ry_pos @ _rz(ct, st) @ ry_neg @ rx_pos @ t_in
-    return m, alpha, beta
+    r, t, alpha, beta = _step(
+        _vec(np.asarray(center, dtype=np.float64)), _vec(np.asarray(axis, dtype=np.float64)),
+        float(theta),
+    )
+    return _h4(r, t), alpha, beta
 
 
-def _perp_axis(u: Array, prefer: Array | None = None) -> Array:
+def _perp_axis(u: Vec, prefer: Vec | None = None) -> Vec:
     """A vector perpendicular to ``u``: ``prefer`` minus its component along ``u`` if usable."""
-    un = u / _norm(u)
+    un = _scale(1.0 / _norm(u), u)
     if prefer is not None:
-        p = prefer - (prefer @ un) * un
+        p = _sub(prefer, _scale(_dot(prefer, un), un))
         if _norm(p) > 1e-6 * _norm(prefer):
             return p
-    e = np.zeros(3)
-    e[int(np.argmin(np.abs(un)))] = 1.0
-    return _cross(un, e)
+    mags = [abs(x) for x in un]
+    e = [0.0, 0.0, 0.0]
+    e[mags.index(min(mags))] = 1.0  # the first smallest component, as np.argmin
+    return _cross(un, (e[0], e[1], e[2]))
 
 
-def _align_step(
-    u: Array, v: Array, center: Array, prefer: Array | None
-) -> tuple[Array, Array, float]:
+def _align_step(u: Vec, v: Vec, center: Vec, prefer: Vec | None) -> tuple[Vec, Vec, float]:
     """Axis ``C = v x u`` and angle so that the printed step turns ``u`` onto ``v``."""
     cvec = _cross(v, u)
     nc = _norm(cvec)
-    dot = float(u @ v)
+    dot = _dot(u, v)
     scale = _norm(u) * _norm(v)
     if nc > _TINY * scale:
         return cvec, center, math.atan2(nc, dot)
     if dot > 0:  # already parallel: identity step about Z
-        return np.array([0.0, 0.0, 1.0]), center, 0.0
-    return _perp_axis(u, prefer), center, float(np.pi)  # anti-parallel: half turn
+        return (0.0, 0.0, 1.0), center, 0.0
+    return _perp_axis(u, prefer), center, math.pi  # anti-parallel: half turn
 
 
-def _line(points: Array, idx: Array) -> tuple[Array, Array, float]:
+def _line(points: Array, idx: Sequence[int]) -> tuple[Vec, Vec, float]:
     """Centre, vector and extent of a characteristic line through ``points[idx]``.
 
     Two indices: the segment ``p[i1] - p[i0]``. More: the least-squares line (centroid and
     principal direction), oriented from the first to the last point, with vector length equal to
     the points' extent along it.
     """
-    p = points[idx]
     if len(idx) == 2:
-        vec = p[1] - p[0]
-        return 0.5 * (p[0] + p[1]), vec, _norm(vec)
+        p0, p1 = _vec(points[idx[0]]), _vec(points[idx[1]])
+        vec = _sub(p1, p0)
+        return _scale(0.5, _add(p0, p1)), vec, _norm(vec)
+    p = points[np.asarray(idx)]
     c = p.mean(axis=0)
-    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+    _, _, vt = svd_thin(p - c)
     d = vt[0]
     if (p[-1] - p[0]) @ d < 0:
         d = -d
     proj = (p - c) @ d
     ext = float(proj.max() - proj.min())
-    return c, d * ext, ext
+    return _vec(c), _vec(d * ext), ext
 
 
 def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
@@ -212,27 +337,29 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     are long and far from parallel, as the paper's cube diagonals are. Ties (within 1e-9
     relative) go to the longer pair, then to the lower point indices.
     """
-    _, _, vt = np.linalg.svd(a_c, full_matrices=False)
-    proj = a_c @ (vt.T @ _DIRS.T)
-    cand = np.unique(np.concatenate([np.argmax(proj, axis=0), np.argmin(proj, axis=0)]))
+    _, _, vt = svd_thin(a_c)
+    proj = a_c @ (vt.T @ _DIRS_T)
+    cand = sorted(set(proj.argmax(axis=0).tolist() + proj.argmin(axis=0).tolist()))
+    m = len(cand)
+    pairs = _PAIRS.get(m)
+    if pairs is None:  # the pairs (i < j) in row-major order of the upper triangle
+        iu, ju = np.triu_indices(m, 1)
+        pairs = _PAIRS.setdefault(m, (iu, ju, iu.tolist(), ju.tolist()))
+    iu, ju, iu_l, ju_l = pairs
     p = a_c[cand]
-    diff = p[None, :, :] - p[:, None, :]
-    length2 = np.sum(diff * diff, axis=-1)
+    diff = p[ju] - p[iu]  # (P, 3): the vector from candidate i to candidate j
+    length2 = np.add.reduce(diff * diff, axis=1)
     # Near-ties (a cube has four equal diagonals) are broken by index order, then by length, so
     # the choice does not depend on rounding and hence not on the unit.
-    upper = np.triu(np.ones_like(length2, dtype=bool), 1)
     tie = 1e-9
-    first = np.flatnonzero(upper & (length2 >= (1 - tie) * length2.max()))[0]
-    i, j = np.unravel_index(int(first), length2.shape)
-    ahat = diff[i, j] / np.sqrt(length2[i, j])
+    first = int((length2 >= (1 - tie) * length2.max()).argmax())  # the first such pair
+    ahat = diff[first] / math.sqrt(float(length2[first]))
     along = diff @ ahat
-    across = np.where(upper, length2 - along * along, -1.0)
-    near = upper & (across >= (1 - tie) * across.max())
-    score = np.where(near, length2, -1.0)
-    best = np.flatnonzero(score >= (1 - tie) * score.max())[0]
-    k, m = np.unravel_index(int(best), across.shape)
-    ii, jj, kk, mm = (int(cand[x]) for x in (i, j, k, m))
-    return (min(ii, jj), max(ii, jj)), (min(kk, mm), max(kk, mm))
+    across = length2 - along * along
+    score = np.where(across >= (1 - tie) * across.max(), length2, -1.0)
+    best = int((score >= (1 - tie) * score.max()).argmax())
+    ii, jj, kk, ll = (cand[x] for x in (iu_l[first], ju_l[first], iu_l[best], ju_l[best]))
+    return (min(ii, jj), max(ii, jj)), (min(kk, ll), max(kk, ll))
 
 
 def _parse_lines(lines: Any, n: int) -> list[Array]:
@@ -297,15 +424,18 @@ def solve(
             f"translation_from: expected 'lines', 'line_a' or 'centroid', got {translation_from!r}"
         )
     n = a.shape[0]
-    idx = [np.array(x) for x in default_lines(a_c)] if lines is None else _parse_lines(lines, n)
-    extent = 2.0 * float(np.sqrt(np.max(np.sum(a_c * a_c, axis=1))))
+    idx: list[list[int]] = (
+        [list(x) for x in default_lines(a_c)] if lines is None
+        else [i.tolist() for i in _parse_lines(lines, n)]
+    )
+    extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))
     src = [_line(a_c, i) for i in idx]
     tgt = [_line(b_c, i) for i in idx]
     for name, ls in (("source", src), ("target", tgt)):
         for k, (_, _, ext) in enumerate(ls):
             if not ext > min_line_fraction * extent:
                 raise DegenerateGeometryError(
-                    f"characteristic_line: line {'AB'[k]} ({idx[k].tolist()}) is too short in the "
+                    f"characteristic_line: line {'AB'[k]} ({idx[k]}) is too short in the "
                     f"{name} set ({ext:.3g} against the set's extent {extent:.3g}, ratio "
                     f"{ext / extent:.3g} < min_line_fraction={min_line_fraction:g}); pick points "
                     "farther apart"
@@ -314,59 +444,60 @@ def solve(
         sine = _norm(_cross(va, vb)) / (_norm(va) * _norm(vb))
         if not sine > parallel_tol:
             raise DegenerateGeometryError(
-                f"characteristic_line: lines A {idx[0].tolist()} and B {idx[1].tolist()} are "
+                f"characteristic_line: lines A {idx[0]} and B {idx[1]} are "
                 f"parallel in the {name} set (sine of their angle {sine:.3g} <= parallel_tol="
                 f"{parallel_tol:g}); the rotation about them is unobservable; choose lines that "
                 "cross at a large angle"
             )
     (ca_s, va_s, _), (cb_s, vb_s, _) = src
     (ca_t, va_t, _), (cb_t, vb_t, _) = tgt
+    cav = _vec(ca)
 
     steps: list[CoincidenceStep] = []
-    total = np.eye(4)
-    pts = np.array([ca_s, ca_s + va_s, cb_s, cb_s + vb_s])  # tracked line features of M_k
+    new_step = CoincidenceStep._trusted
 
-    def apply_step(k: int, line: str, axis: Array, center: Array, theta: float) -> None:
-        nonlocal total, pts
-        m, alpha, beta = step_matrix(center, axis, theta)
-        total = m @ total
-        pts = pts @ m[:3, :3].T + m[:3, 3]
-        m_user = m.copy()  # T(ca) m T(-ca): the same step in the caller's coordinates
-        m_user[:3, 3] += ca - m[:3, :3] @ ca
-        steps.append(
-            CoincidenceStep(
-                index=k, line=line, center=center + ca, axis=axis.copy(), alpha=alpha,
-                beta=beta, theta=theta, matrix=m_user,
-            )
-        )
+    def step(k: int, line: str, axis: Vec, center: Vec, theta: float) -> tuple[Mat, Vec]:
+        r, t, alpha, beta = _step(center, axis, theta)
+        # T(ca) Trt T(-ca): the same step in the caller's coordinates.
+        t_user = _add(t, _sub(cav, _matvec(r, cav)))
+        steps.append(new_step(
+            index=k, line=line, center=np.array(_add(center, cav)), axis=np.array(axis),
+            alpha=alpha, beta=beta, theta=theta, matrix=_h4(r, t_user),
+        ))
+        return r, t
 
+    # The line features of M_k are tracked as A's vector, B's vector and B's start point.
     # Step 1: A onto A' (eqs. 1-9).
     axis, center, theta = _align_step(va_s, va_t, ca_s, None)
-    apply_step(1, "A", axis, center, theta)
+    r1, t1 = step(1, "A", axis, center, theta)
+    va1, vb1 = _matvec(r1, va_s), _matvec(r1, vb_s)
+    pb1 = _add(_matvec(r1, cb_s), t1)
     # Step 2: B of M1 onto B' (eq. 10); in the anti-parallel case turn about A' (keeps A || A').
-    vb1 = pts[3] - pts[2]
-    axis, center, theta = _align_step(vb1, vb_t, pts[2].copy(), va_t)
-    apply_step(2, "B", axis, center, theta)
+    axis, center, theta = _align_step(vb1, vb_t, pb1, va_t)
+    r2, t2 = step(2, "B", axis, center, theta)
+    va2, bvec = _matvec(r2, va1), _matvec(r2, vb1)
+    pb2 = _add(_matvec(r2, pb1), t2)
     # Step 3: about line B of M2 by the angle between A and A' seen along B (eq. 11).
-    va2 = pts[1] - pts[0]
-    bhat = (pts[3] - pts[2]) / _norm(pts[3] - pts[2])
-    pa = va2 - (va2 @ bhat) * bhat
-    pt = va_t - (va_t @ bhat) * bhat
-    phi = math.atan2(float(_cross(pa, pt) @ bhat), float(pa @ pt))  # turn of pa onto pt about +B
-    axis3 = (pts[3] - pts[2]) * (-1.0 if phi > 0 else 1.0)
-    apply_step(3, "A", axis3, pts[2].copy(), abs(phi))
+    bhat = _scale(1.0 / _norm(bvec), bvec)
+    pa = _sub(va2, _scale(_dot(va2, bhat), bhat))
+    pt = _sub(va_t, _scale(_dot(va_t, bhat), bhat))
+    phi = math.atan2(_dot(_cross(pa, pt), bhat), _dot(pa, pt))  # turn of pa onto pt about +B
+    axis3 = _scale(-1.0 if phi > 0 else 1.0, bvec)
+    r3, _ = step(3, "A", axis3, pb2, abs(phi))
+    total_r = _matmul(r3, _matmul(r2, r1))
 
-    r = total[:3, :3]
     # Eq. (12): the translation that makes the line centres coincide.
     if translation_from == "line_a":
         c_src, c_tgt = ca_s, ca_t
     elif translation_from == "lines":
-        c_src, c_tgt = 0.5 * (ca_s + cb_s), 0.5 * (ca_t + cb_t)
+        c_src, c_tgt = _scale(0.5, _add(ca_s, cb_s)), _scale(0.5, _add(ca_t, cb_t))
     else:
-        c_src, c_tgt = np.zeros(3), np.zeros(3)
-    t = (c_tgt + cb) - r @ (c_src + ca)
-    return r, t, {"steps": tuple(steps), "lines": tuple(tuple(i.tolist()) for i in idx),
-                  "translation_from": translation_from}
+        c_src, c_tgt = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    t = _sub(_add(c_tgt, _vec(cb)), _matvec(total_r, _add(c_src, cav)))
+    return np.array(total_r), np.array(t), {
+        "steps": tuple(steps), "lines": tuple(tuple(i) for i in idx),
+        "translation_from": translation_from,
+    }
 
 
 def coincidence_table(steps: Sequence[CoincidenceStep], *, length_scale: float = 1e3) -> str:
