@@ -330,3 +330,28 @@ def test_calibration_study_runs_and_is_deterministic(tmp_path):
     stored = json.loads(runner.trial_path(tmp_path, 1).read_text())["result"]
     again = cs.trial(cs.options(n_test=5, repeats=5), 1, runner.trial_seed_sequence(1, 1))
     assert json.loads(json.dumps(again))["rows"] == stored["rows"]
+
+
+def test_ctrl_c_keeps_finished_trials_and_says_how_to_continue(tmp_path):
+    out = tmp_path / "int"
+    cmd = [sys.executable, "-m", "scenarios.monte_carlo", "--study", "registration",
+           "--trials", "400", "--jobs", "2", "--seed", "2", "--out", str(out), "--repeats", "2",
+           "--no-recording"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    folder = out / "trials"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if folder.is_dir() and len(list(folder.glob("trial_*.json"))) >= 3:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr[-2000:]
+    assert "interrupted" in stderr and "run the same command again" in stderr
+    res = json.loads((out / "results.json").read_text())
+    n = len(list(folder.glob("trial_*.json")))
+    assert res["complete"] is False and res["trials"] == n >= 3
+    assert n < 400
+    for f in folder.glob("trial_*.json"):
+        json.loads(f.read_text())
