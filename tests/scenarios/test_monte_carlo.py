@@ -346,7 +346,7 @@ def test_ctrl_c_keeps_finished_trials_and_says_how_to_continue(tmp_path):
             break
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
-    stdout, stderr = proc.communicate(timeout=60)
+    _stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr[-2000:]
     assert "interrupted" in stderr and "run the same command again" in stderr
     res = json.loads((out / "results.json").read_text())
