@@ -120,3 +120,78 @@ def test_points_and_centroid_warns_only_where_mean_would():
         huge.mean(axis=0)
     with pytest.warns(RuntimeWarning, match="overflow"):
         _checks.points_and_centroid("source", huge)
+
+
+def _literal_characteristic_line(a, b, lines):
+    """Eqs. (1)-(12) as 4x4 matrix products of the printed factors (reference for the tests)."""
+    from calib.registration.characteristic_line import _step_factors
+
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    a_c, b_c = a - ca, b - cb
+
+    def line(p, ij):
+        return 0.5 * (p[ij[0]] + p[ij[1]]), p[ij[1]] - p[ij[0]]
+
+    (cas, vas), (cbs, vbs) = line(a_c, lines[0]), line(a_c, lines[1])
+    (cat, vat), (cbt, vbt) = line(b_c, lines[0]), line(b_c, lines[1])
+
+    def chain(center, axis, theta):
+        m = np.eye(4)
+        for f in _step_factors(center, axis, theta):
+            m = m @ f
+        return m
+
+    def turn(u, v):
+        c = np.cross(v, u)
+        return c, np.arctan2(np.linalg.norm(c), u @ v)
+
+    pts = np.array([cas, cas + vas, cbs, cbs + vbs])
+    total = np.eye(4)
+    for k in (1, 2):
+        u = pts[1] - pts[0] if k == 1 else pts[3] - pts[2]
+        axis, theta = turn(u, vat if k == 1 else vbt)
+        m = chain(pts[0] if k == 1 else pts[2], axis, theta)
+        total = m @ total
+        pts = pts @ m[:3, :3].T + m[:3, 3]
+    bvec = pts[3] - pts[2]
+    bhat = bvec / np.linalg.norm(bvec)
+    pa = (pts[1] - pts[0]) - ((pts[1] - pts[0]) @ bhat) * bhat
+    pt = vat - (vat @ bhat) * bhat
+    phi = np.arctan2(np.cross(pa, pt) @ bhat, pa @ pt)
+    total = chain(pts[2], bvec * (-1.0 if phi > 0 else 1.0), abs(phi)) @ total
+    r = total[:3, :3]
+    return r, (0.5 * (cat + cbt) + cb) - r @ (0.5 * (cas + cbs) + ca)
+
+
+def test_step_matrix_equals_product_of_printed_factors(rng):
+    from calib.registration.characteristic_line import _step_factors, step_matrix
+
+    for _ in range(200):
+        c = rng.normal(size=3) * 10.0 ** rng.uniform(-3, 3)
+        axis = rng.normal(size=3) * 10.0 ** rng.uniform(-6, 6)
+        if rng.uniform() < 0.2:
+            axis[1:] = 0.0  # the singular decomposition (axis along X)
+        theta = rng.uniform(0, np.pi)
+        m = np.eye(4)
+        for f in _step_factors(c, axis, theta):
+            m = m @ f
+        got, _, _ = step_matrix(c, axis, theta)
+        scale = 1.0 + np.abs(c).max()
+        assert np.abs(got[:3, :3] - m[:3, :3]).max() < 1e-15 * 8
+        assert np.abs(got[:3, 3] - m[:3, 3]).max() < 1e-15 * 8 * scale
+        assert np.array_equal(got[3], [0.0, 0.0, 0.0, 1.0])
+
+
+def test_characteristic_line_matches_literal_matrix_chain(rng):
+    from scipy.spatial.transform import Rotation
+
+    for _ in range(30):
+        n = int(rng.integers(4, 60))
+        p = rng.uniform(-1, 1, (n, 3)) * 10.0 ** rng.uniform(-3, 3)
+        r = Rotation.random(random_state=int(rng.integers(2**31))).as_matrix()
+        q = p @ r.T + rng.normal(size=3) + rng.normal(0, 1e-3, p.shape) * np.abs(p).max()
+        reg = register(p, q, "characteristic_line")
+        r_ref, t_ref = _literal_characteristic_line(p, q, reg.details["lines"])
+        scale = np.abs(q).max()
+        assert np.abs(reg.rotation - r_ref).max() < 1e-12
+        assert np.abs(reg.translation - t_ref).max() < 1e-12 * scale
