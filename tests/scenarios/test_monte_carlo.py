@@ -301,13 +301,21 @@ def test_cli_rejects_bad_input(tmp_path):
         run_study("nope", 1, out_dir=tmp_path)
 
 
-def test_calibration_study_runs_and_is_deterministic(tmp_path):
-    from scenarios.monte_carlo import calibration_study as cs
+@pytest.fixture(scope="module")
+def calibration_run(tmp_path_factory):
     from scenarios.monte_carlo import run_study
+
+    out = tmp_path_factory.mktemp("mc_cal")
+    run = run_study("calibration", 2, seed=1, jobs=2, out_dir=out, progress=False,
+                    options={"n_test": 5, "repeats": 5})
+    return out, run
+
+
+def test_calibration_study_runs_and_is_deterministic(calibration_run):
+    from scenarios.monte_carlo import calibration_study as cs
     from scenarios.regional_accuracy import ALL_METHODS
 
-    run = run_study("calibration", 2, seed=1, jobs=2, out_dir=tmp_path, progress=False,
-                    options={"n_test": 5, "repeats": 5})
+    tmp_path, run = calibration_run
     res = json.loads((tmp_path / "results.json").read_text())
     assert res["trials"] == 2 and res["complete"]
     groups = {(g["labels"]["method"], g["labels"]["identifier"]): g for g in res["summary"]}
@@ -330,6 +338,31 @@ def test_calibration_study_runs_and_is_deterministic(tmp_path):
     stored = json.loads(runner.trial_path(tmp_path, 1).read_text())["result"]
     again = cs.trial(cs.options(n_test=5, repeats=5), 1, runner.trial_seed_sequence(1, 1))
     assert json.loads(json.dumps(again))["rows"] == stored["rows"]
+
+
+
+def test_readme_section_and_regional_plot_from_the_studies(calibration_run, registration_runs,
+                                                           tmp_path):
+    from scenarios import figures
+
+    cal_dir, _ = calibration_run
+    reg_base = registration_runs[0]
+    bench = {"machine": {"cpu_model": "Test CPU", "logical_cores": 2, "usable_cores": 2,
+                         "memory_gb": 1.0, "python": "3", "versions": {"numpy": "x"}},
+             "quick": True, "sections": {}, "errors": {}}
+    cal = json.loads((cal_dir / "results.json").read_text())
+    reg = json.loads((reg_base / "a" / "results.json").read_text())
+    text = figures.readme_section(bench, reg, cal)
+    assert text.startswith("## What it shows")
+    assert "docs/cell_camera_view.png" in text and "docs/regional_accuracy_mc.png" in text
+    assert "Test CPU" in text and "delta_2 / delta_1" in text and "0.459" in text
+    assert "| Monte Carlo calibration, 2 trials" in text
+    data = figures.load_calibration_csv(cal_dir / "results.csv")
+    assert ("characteristic_line", "paper") in data and ("uncalibrated", "-") in data
+    assert data[("axis_rotation", "paper")]["O_rms_mm"].shape == (2,)
+    pytest.importorskip("matplotlib")  # the optional "plots" extra
+    png = figures.plot_regional_accuracy(data, tmp_path / "regional.png", trials=2)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_ctrl_c_keeps_finished_trials_and_says_how_to_continue(tmp_path):
