@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.registration._vec import eigvalsh as _eigvalsh
 from calib.registration._vec import svd as _svd
 
 __all__ = [
@@ -167,7 +168,7 @@ def as_covariance(name: str, cov: ArrayLike | None, shape: tuple[int, ...]) -> A
             f"{name}: matrix at index {idx} is not symmetric; a covariance must equal its "
             "transpose (symmetrise it with (C + C.T) / 2)"
         )
-    eig = np.linalg.eigvalsh(c)
+    eig = _eigvalsh(c)
     bad = eig[..., 0] <= 1e-15 * np.maximum(eig[..., -1], 0.0)
     if np.any(bad | (eig[..., -1] <= 0)):
         idx = np.argwhere(bad | (eig[..., -1] <= 0))[0].tolist()

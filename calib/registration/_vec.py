@@ -26,10 +26,13 @@ try:  # numpy >= 1.8 (numpy.linalg._umath_linalg); the public path below is the 
     _EIGVALSH = _ul.eigvalsh_lo
     _SOLVE1 = _ul.solve1
     _SOLVE = _ul.solve
+    _INV = _ul.inv
 except (ImportError, AttributeError):  # pragma: no cover - depends on the numpy build
     _ul = None
 
-__all__ = ["cross3", "eigh", "eigvalsh", "norm3", "solve", "svd", "svd_thin"]
+__all__ = [
+    "cross3", "eigh", "eigvalsh", "inv", "norm3", "skew", "solve", "solve_stack", "svd", "svd_thin",
+]
 
 Array = NDArray[np.float64]
 
@@ -102,3 +105,39 @@ def solve(a: Array, b: Array) -> Array:
         if _finite(x):
             return x
     return np.linalg.solve(a, b)
+
+
+def solve_stack(a: Array, b: Array) -> Array:
+    """``numpy.linalg.solve(a, b)`` for float64 stacks ``(..., K, K)`` and ``(..., K, M)``."""
+    if _ul is not None:
+        with np.errstate(all="ignore"):
+            x = _SOLVE(a, b, signature="dd->d")
+        if _finite(x):
+            return x
+    return np.linalg.solve(a, b)
+
+
+def inv(a: Array) -> Array:
+    """``numpy.linalg.inv(a)`` of float64 ``(..., K, K)``."""
+    if _ul is not None:
+        with np.errstate(all="ignore"):
+            x = _INV(a, signature="d->d")
+        if _finite(x):
+            return x
+    return np.linalg.inv(a)
+
+
+def skew(v: Array) -> Array:
+    """Cross-product matrices ``[v]x`` of float64 ``(..., 3)``, assembled in place.
+
+    The same numbers as ``calib.transforms.skew`` (copies and negations only).
+    """
+    out = np.zeros(v.shape + (3,))
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    out[..., 0, 1] = -z
+    out[..., 0, 2] = y
+    out[..., 1, 0] = z
+    out[..., 1, 2] = -x
+    out[..., 2, 0] = -y
+    out[..., 2, 1] = x
+    return out

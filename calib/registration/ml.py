@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from calib.registration._vec import inv, skew, solve_stack, svd
 
 __all__ = ["ml_batch"]
 
@@ -39,7 +40,7 @@ Array = NDArray[np.float64]
 
 def _weighted_svd(a: Array, b: Array, w: Array) -> Array:
     h = np.einsum("bn,bni,bnj->bij", w, a, b)
-    u, _, vt = np.linalg.svd(h)
+    u, _, vt = svd(h)
     d = np.sign(np.linalg.det(u) * np.linalg.det(vt))
     d = np.where(d == 0, 1.0, d)
     v = np.swapaxes(vt, -1, -2).copy()
@@ -103,12 +104,12 @@ def ml_batch(
         ra = an @ np.swapaxes(r, -1, -2)  # (B,N,3)
         res = bn - ra - t[:, None]
         m = sbn + r[:, None] @ san @ np.swapaxes(r, -1, -2)[:, None]
-        wi = np.linalg.inv(m)
-        j = np.concatenate([tf.skew(ra), np.broadcast_to(-eye, ra.shape + (3,))], axis=-1)
+        wi = inv(m)
+        j = np.concatenate([skew(ra), np.broadcast_to(-eye, ra.shape + (3,))], axis=-1)
         jtw = np.swapaxes(j, -1, -2) @ wi  # (B,N,6,3)
         nmat = np.sum(jtw @ j, axis=1)
         g = np.sum(jtw @ res[..., None], axis=1)[..., 0]
-        delta = -np.linalg.solve(nmat, g[..., None])[..., 0]
+        delta = -solve_stack(nmat, g[..., None])[..., 0]
         active = ~converged
         step = np.max(np.abs(delta), axis=-1)
         delta[~active] = 0.0
@@ -122,16 +123,16 @@ def ml_batch(
     ra = an @ np.swapaxes(r, -1, -2)
     res = bn - ra - t[:, None]
     m = sbn + r[:, None] @ san @ np.swapaxes(r, -1, -2)[:, None]
-    wi = np.linalg.inv(m)
-    j = np.concatenate([tf.skew(ra), np.broadcast_to(-eye, ra.shape + (3,))], axis=-1)
+    wi = inv(m)
+    j = np.concatenate([skew(ra), np.broadcast_to(-eye, ra.shape + (3,))], axis=-1)
     nmat = np.sum(np.swapaxes(j, -1, -2) @ wi @ j, axis=1)
     chi2 = np.einsum("bni,bnij,bnj->b", res, wi, res)
-    cov_n = np.linalg.inv(nmat)
+    cov_n = inv(nmat)
     # Back to the caller's frame: t = mb + s t' - R ma; dt = [R ma]x w + s dt'.
     t_out = mb + s[:, None] * t - np.einsum("bij,bj->bi", r, ma)
     jb = np.zeros((nb, 6, 6))
     jb[:, :3, :3] = eye
-    jb[:, 3:, :3] = tf.skew(np.einsum("bij,bj->bi", r, ma))
+    jb[:, 3:, :3] = skew(np.einsum("bij,bj->bi", r, ma))
     jb[:, 3:, 3:] = s[:, None, None] * eye
     cov = jb @ cov_n @ np.swapaxes(jb, -1, -2)
     dof = 3 * n - 6

@@ -195,3 +195,20 @@ def test_characteristic_line_matches_literal_matrix_chain(rng):
         scale = np.abs(q).max()
         assert np.abs(reg.rotation - r_ref).max() < 1e-12
         assert np.abs(reg.translation - t_ref).max() < 1e-12 * scale
+
+
+def test_batched_helpers_match_numpy_and_transforms(rng):
+    from calib import transforms as tf
+
+    m = rng.normal(size=(5, 7, 3, 3))
+    assert np.array_equal(_vec.inv(m), np.linalg.inv(m))
+    b = rng.normal(size=(5, 7, 3, 1))
+    assert np.array_equal(_vec.solve_stack(m, b), np.linalg.solve(m, b))
+    v = rng.normal(size=(5, 7, 3))
+    v[0, 0] = 0.0
+    assert np.array_equal(_vec.skew(v), tf.skew(v))
+    assert np.array_equal(np.signbit(_vec.skew(v)), np.signbit(tf.skew(v)))
+    with pytest.raises(np.linalg.LinAlgError):
+        _vec.inv(np.zeros((2, 3, 3)))
+    with pytest.raises(np.linalg.LinAlgError):
+        _vec.solve_stack(np.zeros((2, 3, 3)), np.ones((2, 3, 1)))
