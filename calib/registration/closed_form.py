@@ -153,7 +153,10 @@ def rodrigues_rotation(
     eig = eigvalsh(m)
     # The best-conditioned start (smallest angle left for R'); at 180 deg the identity start is
     # exactly singular (all a + R a are parallel to the axis).
-    ratio = eig[:, 0] / eig[:, 2]
+    # A start can have m = 0 exactly (mirrored data b = -F a: every a + F b vanishes); its ratio
+    # counts as 0, not 0/0.
+    hi = eig[:, 2]
+    ratio = np.where(hi > 0, eig[:, 0] / np.where(hi > 0, hi, 1.0), 0.0)
     k = int(np.flatnonzero(ratio >= (1 - 1e-9) * ratio.max())[0])  # ties: first, unit-free
     e_lo, _, e_hi = eig[k].tolist()
     if not e_lo > 1e-14 * e_hi:

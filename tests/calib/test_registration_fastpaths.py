@@ -212,3 +212,15 @@ def test_batched_helpers_match_numpy_and_transforms(rng):
         _vec.inv(np.zeros((2, 3, 3)))
     with pytest.raises(np.linalg.LinAlgError):
         _vec.solve_stack(np.zeros((2, 3, 3)), np.ones((2, 3, 1)))
+
+
+@pytest.mark.parametrize("flip", [(1, 1, -1), (1, -1, 1), (-1, 1, 1)])
+def test_rodrigues_exactly_mirrored_data_is_flagged_not_crashing(rng, flip):
+    # b = diag(flip) a = -F a for a half-turn F: one Cayley start has a zero normal matrix.
+    from calib.registration import MirroredDataWarning
+
+    p = rng.normal(size=(10, 3))
+    with pytest.warns(MirroredDataWarning):
+        reg = register(p, p * np.array(flip, float), "rodrigues")
+    assert reg.reflection
+    assert np.isclose(np.linalg.det(reg.rotation), 1.0)
