@@ -85,6 +85,8 @@ _MIRROR_MSG = (
 def _check_method(method: str, options: dict[str, Any]) -> None:
     if method not in _OPTIONS:
         raise ValueError(f"method: unknown {method!r}; choose one of {', '.join(METHODS)}")
+    if not options:
+        return
     extra = set(options) - _OPTIONS[method] - _COMMON
     if extra:
         allowed = sorted(_OPTIONS[method] | _COMMON)

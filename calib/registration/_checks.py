@@ -233,10 +233,12 @@ def geometry(
             neg = (_det3(u) < 0) != (_det3(vt) < 0)
             sse_ref = max(sa_f + sb_f - 2.0 * (s1 + s2 + s3), 0.0)
             refl = neg and s3 > _MIRROR_REL * s1 and 4.0 * s3 > 9.0 * sse_ref
-            return Geometry(
+            geo = object.__new__(Geometry)  # the frozen dataclass, without per-field setattr
+            geo.__dict__.update(
                 u=u, s=s, vt=vt, d=np.array(-1.0 if neg else 1.0),
                 condition=np.array((s1 + s2) / (s2 + s3)), reflection=np.array(refl), h=h,
             )
+            return geo
     else:
         h = np.swapaxes(a_c, -1, -2) @ b_c
         u, s, vt = _svd(h)

@@ -327,6 +327,15 @@ def _line(points: Array, idx: Sequence[int]) -> tuple[Vec, Vec, float]:
     return _vec(c), _vec(d * ext), ext
 
 
+def _pair_lines(rows: list[list[float]]) -> list[tuple[Vec, Vec, float]]:
+    """:func:`_line` of the pairs (rows 0, 1) and (rows 2, 3): ``[(centre, vector, length)]``."""
+    out = []
+    for (x0, y0, z0), (x1, y1, z1) in (rows[0:2], rows[2:4]):
+        vec = (x1 - x0, y1 - y0, z1 - z0)
+        out.append(((0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1)), vec, _norm(vec)))
+    return out
+
+
 def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     """The two characteristic lines chosen from the point set's extent.
 
@@ -429,8 +438,13 @@ def solve(
         else [i.tolist() for i in _parse_lines(lines, n)]
     )
     extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))
-    src = [_line(a_c, i) for i in idx]
-    tgt = [_line(b_c, i) for i in idx]
+    if len(idx[0]) == 2 and len(idx[1]) == 2:  # two point pairs: one row fetch per set
+        rows = idx[0] + idx[1]
+        src = _pair_lines(a_c[rows].tolist())
+        tgt = _pair_lines(b_c[rows].tolist())
+    else:
+        src = [_line(a_c, i) for i in idx]
+        tgt = [_line(b_c, i) for i in idx]
     for name, ls in (("source", src), ("target", tgt)):
         for k, (_, _, ext) in enumerate(ls):
             if not ext > min_line_fraction * extent:
