@@ -418,6 +418,7 @@ _PANELS = (
     ("translation_error_mm", "true translation error", "mm"),
     ("rotation_error_arcsec", "true rotation error", "arcsec"),
     ("tre_volume_rms_mm", "TRE over the working volume (RMS)", "mm"),
+    ("sensor_tre_volume_rms_mm", "the sensor's part of the TRE (RMS)", "mm"),
 )
 
 
@@ -425,14 +426,12 @@ def panels(records: Sequence[Mapping[str, Any]]) -> list[Panel]:
     """Box plot + histograms per sensor for the true errors and the TRE."""
     from scenarios.monte_carlo.summary import collect
 
-    data = collect(records)
+    data = {frozenset(k): v for k, v in collect(records).items()}  # label order irrelevant
     out = []
     for metric, title, unit in _PANELS:
         for sensor in SENSORS:
-            series = tuple(
-                (m, data[(("sensor", sensor), ("method", m))][metric])
-                for m in METHODS if (("sensor", sensor), ("method", m)) in data
-            )
+            keys = [(m, frozenset({("sensor", sensor), ("method", m)})) for m in METHODS]
+            series = tuple((m, data[k][metric]) for m, k in keys if k in data)
             out.append(Panel(name=f"{metric}_{sensor}", title=f"{title}, {sensor} ({unit})",
                              unit=unit, series=series))
     return out

@@ -32,8 +32,15 @@ __all__ = [
 GroupKey = tuple[tuple[str, str], ...]
 
 
-def _key(labels: Mapping[str, Any]) -> GroupKey:
-    return tuple((str(k), str(v)) for k, v in labels.items())
+def _key(labels: Mapping[str, Any], order: list[str]) -> GroupKey:
+    """The group key with the label names in ``order`` (first seen first).
+
+    Rows whose labels were stored in another order (an older trial file) land in the same group.
+    """
+    for k in labels:
+        if k not in order:
+            order.append(k)
+    return tuple((k, str(labels[k])) for k in order if k in labels)
 
 
 def group_label(key: GroupKey) -> str:
@@ -47,9 +54,10 @@ def collect(records: Sequence[Mapping[str, Any]]) -> dict[GroupKey, dict[str, np
     Groups and metrics keep the order of their first appearance.
     """
     keys: dict[GroupKey, dict[str, list[tuple[int, float]]]] = {}
+    order: list[str] = []
     for t, rec in enumerate(records):
         for row in rec["result"]["rows"]:
-            per = keys.setdefault(_key(row["labels"]), {})
+            per = keys.setdefault(_key(row["labels"], order), {})
             for name, value in row["metrics"].items():
                 per.setdefault(name, []).append((t, _num(value)))
     out: dict[GroupKey, dict[str, np.ndarray]] = {}
