@@ -143,6 +143,14 @@ def format_table(result: dict[str, Any]) -> str:
         paper = result["paper_ms"].get(m)
         paper_txt = "" if paper is None else f"{paper:g}"
         lines.append(f"{m:>20} | " + " | ".join(cells) + f" | {paper_txt:>9}")
+    lines.append("")
+    lines.append("Ratio of each median to align_vectors' median in the same run (issue 8 target: "
+                 "closed-form methods <= 1.5x and < 100 us at 80 points; ml < 5 ms)")
+    lines.append(f"{'method':>20} | " + " | ".join(f"{n:>22}" for n in names))
+    for m in METHODS:
+        ref = {n: timings[n]["align_vectors"]["median_us"] for n in names}
+        cells = [f"{timings[n][m]['median_us'] / ref[n]:.2f}x".rjust(22) for n in names]
+        lines.append(f"{m:>20} | " + " | ".join(cells))
     lines.append("align_vectors: scipy Rotation.align_vectors, pre-centred points, rotation only")
     lines.append("paper: Liu et al. 2016 Table 4 execution times on the 5 common points.")
     return "\n".join(lines)
