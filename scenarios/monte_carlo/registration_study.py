@@ -351,6 +351,10 @@ _TABLE_METRICS_2 = (
 )
 
 
+def _ratio(v: float) -> str:
+    return f"{v:.2f}" if abs(v) < 100 else f"{v:.0f}"
+
+
 def report(summary: list[dict], checks: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
     """The printed summary: distributions per sensor and method, the ``ml`` check, verdicts."""
     o = meta["options"]
@@ -386,8 +390,8 @@ def report(summary: list[dict], checks: Mapping[str, Any], meta: Mapping[str, An
                     f"{n['band_low']:.2f}..{n['band_high']:.2f}, "
                     f"{'consistent' if n['consistent'] else 'NOT consistent'}), "
                     f"{100 * n['fraction_within_95']:5.1f} % under the chi2(6) 95 % quantile; "
-                    f"spread ratio rotation {rot:.3g}, translation {tr:.3g}; TRE ratio "
-                    f"{e[label].get('tre_volume_rms_ratio', float('nan')):.3g}"
+                    f"spread ratio rotation {_ratio(rot)}, translation {_ratio(tr)}; TRE ratio "
+                    f"{_ratio(e[label].get('tre_volume_rms_ratio', float('nan')))}"
                 )
         lines.append("  (ml models the sensor's random noise only: the robot's own errors, "
                      "carried in by the nominal positions, and the rig's systematic "
