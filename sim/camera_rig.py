@@ -53,7 +53,13 @@ from numpy.typing import ArrayLike, NDArray
 from calib import transforms as tf
 from calib.triangulation import PinholeCamera, triangulate, undistort_pixels
 from sim.measurement import Measurement
-from sim.sensors_common import SENSOR_GEOM_GROUP, check_pose, line_of_sight, look_at
+from sim.sensors_common import (
+    SENSOR_GEOM_GROUP,
+    check_measure_args,
+    check_pose,
+    line_of_sight,
+    look_at,
+)
 
 __all__ = [
     "DEFAULT_WORKING_VOLUME",
@@ -577,23 +583,12 @@ class CameraRig:
             cameras used, ``n_sources`` their count, ``source_reasons`` (N, C) why a camera
             was not used.
         """
-        q = np.asarray(q_cmd, dtype=np.float64)
-        if q.ndim == 1:
-            q = q[None]
-        if q.ndim != 2 or q.shape[1] != 6 or not np.all(np.isfinite(q)):
-            raise ValueError(
-                f"q_cmd: expected finite joint angles of shape (N, 6) or (6,) in rad, got "
-                f"{np.shape(q_cmd)}"
-            )
-        if not isinstance(repeats, int | np.integer) or repeats < 1:
-            raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+        q = check_measure_args(q_cmd, repeats, rng, noise=noise)
         if isinstance(targets, str):
             targets = (targets,)
         for t in targets:
             if t not in robot.target_names:
                 raise ValueError(f"targets: {t!r} is not one of {robot.target_names}")
-        if noise and not isinstance(rng, np.random.Generator):
-            raise ValueError("rng: pass a numpy.random.Generator (or noise=False)")
         cfg = self.config
         sig = cfg.centroid_sigma_px
         n, c_n = q.shape[0], len(self.cameras)

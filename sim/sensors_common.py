@@ -19,7 +19,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 
-__all__ = ["RAY_GEOM_GROUPS", "SENSOR_GEOM_GROUP", "check_pose", "line_of_sight", "look_at"]
+__all__ = [
+    "RAY_GEOM_GROUPS",
+    "SENSOR_GEOM_GROUP",
+    "check_measure_args",
+    "check_pose",
+    "line_of_sight",
+    "look_at",
+]
 
 Array = NDArray[np.float64]
 
@@ -45,6 +52,38 @@ def check_pose(value: ArrayLike, name: str) -> Array:
             "0 0 0 1); build it with calib.transforms.homogeneous"
         )
     return t.copy()
+
+
+def check_measure_args(
+    q_cmd: ArrayLike, repeats: int, rng: np.random.Generator | None, *, noise: bool
+) -> Array:
+    """Validate the arguments every sensor's ``measure`` takes.
+
+    Args:
+        q_cmd: ``(N, 6)`` or ``(6,)`` commanded joint angles, rad.
+        repeats: readings (images) per point, an integer >= 1.
+        rng: random generator; required when ``noise`` is True.
+        noise: whether the measurement draws noise.
+
+    Returns:
+        ``(N, 6)`` float64 joint angles, rad (a single pose becomes ``N = 1``).
+
+    Raises:
+        ValueError: naming ``q_cmd``, ``repeats`` or ``rng``.
+    """
+    q = np.asarray(q_cmd, dtype=np.float64)
+    if q.ndim == 1:
+        q = q[None]
+    if q.ndim != 2 or q.shape[1] != 6 or not np.all(np.isfinite(q)):
+        raise ValueError(
+            f"q_cmd: expected finite joint angles of shape (N, 6) or (6,) in rad, got "
+            f"{np.shape(q_cmd)}"
+        )
+    if not isinstance(repeats, int | np.integer) or repeats < 1:
+        raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+    if noise and not isinstance(rng, np.random.Generator):
+        raise ValueError("rng: pass a numpy.random.Generator (or noise=False)")
+    return q
 
 
 def line_of_sight(

@@ -44,7 +44,12 @@ from numpy.typing import ArrayLike, NDArray
 from calib import transforms as tf
 from calib.uncertainty import spherical_to_cartesian_cov
 from sim.measurement import Measurement
-from sim.sensors_common import SENSOR_GEOM_GROUP, check_pose, line_of_sight
+from sim.sensors_common import (
+    SENSOR_GEOM_GROUP,
+    check_measure_args,
+    check_pose,
+    line_of_sight,
+)
 
 __all__ = [
     "LaserTracker",
@@ -287,20 +292,9 @@ class LaserTracker:
         Raises:
             ValueError: bad shapes, unknown target, station inside the robot, missing rng.
         """
-        q = np.asarray(q_cmd, dtype=np.float64)
-        if q.ndim == 1:
-            q = q[None]
-        if q.ndim != 2 or q.shape[1] != 6 or not np.all(np.isfinite(q)):
-            raise ValueError(
-                f"q_cmd: expected finite joint angles of shape (N, 6) or (6,) in rad, got "
-                f"{np.shape(q_cmd)}"
-            )
-        if not isinstance(repeats, int | np.integer) or repeats < 1:
-            raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+        q = check_measure_args(q_cmd, repeats, rng, noise=noise)
         if target not in robot.target_names:
             raise ValueError(f"target must be one of {robot.target_names}, got {target!r}")
-        if noise and not isinstance(rng, np.random.Generator):
-            raise ValueError("rng: pass a numpy.random.Generator (or noise=False)")
         self.check_station(robot)
         cfg = self.config
         n = q.shape[0]
