@@ -338,6 +338,11 @@ def _lm(
     history = [cost]
     lam = 1e-3
     it = 0
+
+    def _stop(converged: bool, reason: str) -> _SolveResult:
+        # the solver's state as it stands at the call (closure reads the current bindings)
+        return _SolveResult(model, offset, converged, reason, it, history, w)
+
     while it < max_iter:
         j = prob.jacobian(model, offset)
         sw = np.sqrt(w)[:, None]
@@ -347,7 +352,7 @@ def _lm(
         g = jw.T @ rw
         d = np.sqrt(np.maximum(np.diag(a), 1e-300))
         if not np.all(np.isfinite(a)) or not np.all(np.isfinite(g)):
-            return _SolveResult(model, offset, False, "non-finite Jacobian", it, history, w)
+            return _stop(False, "non-finite Jacobian")
         gnorm = float(np.max(np.abs(g / d)))
         if cost <= 1e-30 or gnorm <= gtol * max(np.sqrt(2 * cost), 1e-300):
             reason = (
@@ -355,7 +360,7 @@ def _lm(
                 if cost <= 1e-30
                 else f"scaled gradient {gnorm:.3g} <= gtol {gtol:g} * |r|"
             )
-            return _SolveResult(model, offset, True, reason, it, history, w)
+            return _stop(True, reason)
         while True:
             try:
                 dx = np.linalg.solve(a + lam * np.diag(np.diag(a)), g)
@@ -374,24 +379,13 @@ def _lm(
                 # No descent step exists: either a minimum (gradient tiny) or a failure.
                 pred = float(g @ np.linalg.lstsq(a, g, rcond=None)[0]) / 2
                 if pred <= max(ftol, 1e-12) * cost * 10:
-                    return _SolveResult(
-                        model,
-                        offset,
-                        True,
-                        "no step reduces the cost further (at a minimum to rounding)",
-                        it,
-                        history,
-                        w,
+                    return _stop(
+                        True, "no step reduces the cost further (at a minimum to rounding)"
                     )
-                return _SolveResult(
-                    model,
-                    offset,
+                return _stop(
                     False,
                     f"Levenberg-Marquardt stalled: damping reached 1e12 with the predicted "
                     f"reduction {pred:.3g} still > ftol * cost",
-                    it,
-                    history,
-                    w,
                 )
         it += 1
         lam = max(lam / 10.0, 1e-12)
@@ -400,36 +394,18 @@ def _lm(
         model, offset, r, w, cost = m_new, o_new, r_new, w_new, cost_new
         history.append(cost)
         if drop <= ftol * max(cost + drop, 1e-300):
-            return _SolveResult(
-                model,
-                offset,
+            return _stop(
                 True,
                 f"relative cost reduction {drop / max(cost + drop, 1e-300):.3g} <= ftol {ftol:g}",
-                it,
-                history,
-                w,
             )
         if step <= xtol * (1.0 + np.sqrt(2 * cost)):
-            return _SolveResult(
-                model,
-                offset,
-                True,
-                f"step {step:.3g} (scaled) <= xtol {xtol:g}",
-                it,
-                history,
-                w,
-            )
-    return _SolveResult(
-        model,
-        offset,
+            return _stop(True, f"step {step:.3g} (scaled) <= xtol {xtol:g}")
+    return _stop(
         False,
         f"maximum of {max_iter} iterations reached (last relative cost reduction "
         f"{(history[-2] - history[-1]) / max(history[-2], 1e-300):.3g})"
         if len(history) > 1
         else f"maximum of {max_iter} iterations reached",
-        it,
-        history,
-        w,
     )
 
 
@@ -446,37 +422,33 @@ def _gauss_newton_pinv(
     cost = 0.5 * float(np.sum(r**2))
     history = [cost]
     w = np.ones(r.shape[0])
-    for it in range(1, max_iter + 1):
+    it = 0
+
+    def _stop(converged: bool, reason: str) -> _SolveResult:
+        # the solver's state as it stands at the call (closure reads the current bindings)
+        return _SolveResult(model, offset, converged, reason, it, history, w)
+
+    while it < max_iter:
+        it += 1
         j = prob.jacobian(model, offset).reshape(-1, prob.idx.size)
         dx = np.linalg.pinv(j, rcond=rcond) @ r.reshape(-1)
         if not np.all(np.isfinite(dx)):
-            return _SolveResult(model, offset, False, "non-finite step", it, history, w)
+            return _stop(False, "non-finite step")
         model, offset = prob.apply(model, offset, dx)
         r = prob.residual(model, offset)
         cost = 0.5 * float(np.sum(r**2))
         history.append(cost)
         if not np.isfinite(cost):
-            return _SolveResult(model, offset, False, "the cost became non-finite", it, history, w)
+            return _stop(False, "the cost became non-finite")
         moved = float(np.sqrt(np.mean(np.sum((j @ dx).reshape(-1, 3) ** 2, axis=1))))
         if moved <= xtol:
-            return _SolveResult(
-                model,
-                offset,
-                True,
-                f"predicted position change of the last step {moved * 1e9:.3g} nm RMS <= xtol",
-                it,
-                history,
-                w,
+            return _stop(
+                True, f"predicted position change of the last step {moved * 1e9:.3g} nm RMS <= xtol"
             )
-    return _SolveResult(
-        model,
-        offset,
+    return _stop(
         False,
         f"maximum of {max_iter} Gauss-Newton iterations reached; last cost change "
         f"{history[-2] - history[-1]:.3g}",
-        max_iter,
-        history,
-        w,
     )
 
 
