@@ -246,6 +246,24 @@ def _signs(ind: Array, threshold: float) -> NDArray[np.int64]:
     return np.where(np.abs(ind) < threshold, 0, np.sign(ind)).astype(np.int64)
 
 
+def _raw_configuration(model: KinematicModel, q: Array) -> NDArray[np.int64]:
+    """Raw signs of the indicators at ``q`` (``(N, 3)``; all zero unless a 6-joint arm)."""
+    if model.n_joints != 6:
+        return np.zeros((q.shape[0], 3), dtype=np.int64)
+    return np.sign(_indicators(model.frames(q))).astype(np.int64)
+
+
+def _flange_points(flange: Array, p_flange: Array) -> Array:
+    """``(N, 3)`` point ``p_flange`` (flange frame, m) carried by ``(N, 4, 4)`` flange poses."""
+    return np.einsum("nij,j->ni", flange[:, :3, :3], p_flange) + flange[:, :3, 3]
+
+
+def _rotation_distance_m(a: Array, b: Array) -> Array:
+    """``(K, G)`` seed distance of orientations ``a[k]``, ``b[g]``: 0.3 m per rad of angle."""
+    tr = np.einsum("kij,gij->kg", a, b)
+    return 0.3 * np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
+
+
 # ---------------------------------------------------------------------- core LM
 def _residual(
     model: KinematicModel, q: Array, p_flange: Array, pos: Array, rot: Array | None
@@ -253,7 +271,7 @@ def _residual(
     """Residual ``(N, m)``, Jacobian ``(N, m, n)``, position and rotation errors, frames."""
     frames = model.frames(q)
     flange = frames[:, -1] @ model.tool
-    p = np.einsum("nij,j->ni", flange[:, :3, :3], p_flange) + flange[:, :3, 3]
+    p = _flange_points(flange, p_flange)
     z = frames[:, :-1, :3, 2]
     o = frames[:, :-1, :3, 3]
     jp = np.cross(z, p[:, None, :] - o).transpose(0, 2, 1)
@@ -479,11 +497,6 @@ def solve(
     ok_cfg = _config_ok(cfg, ref)
     conv = (perr <= tol) & (rerr <= tol)
 
-    def _cfg_of(qn: Array) -> NDArray[np.int64]:
-        if n != 6:
-            return np.zeros((qn.shape[0], 3), dtype=np.int64)
-        return np.sign(_indicators(model.frames(qn))).astype(np.int64)
-
     def _merge(
         idx: NDArray[np.int64], qn: Array, pn: Array, rn: Array, itn: Array, cn: Array
     ) -> None:
@@ -508,8 +521,7 @@ def solve(
                 break
             dist = np.linalg.norm(pos[idx, None] - pos[None, good], axis=2)
             if rot is not None:
-                tr = np.einsum("kij,gij->kg", rot[idx], rot[good])
-                dist = dist + 0.3 * np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
+                dist = dist + _rotation_distance_m(rot[idx], rot[good])
             for row, k in enumerate(idx):
                 for j in tried.get(int(k), ()):
                     at = np.searchsorted(good, j)
@@ -532,7 +544,7 @@ def solve(
                 tol=tol,
                 max_iter=max_iter,
             )
-            _merge(idx, qn, pn, rn, itn, _cfg_of(qn))
+            _merge(idx, qn, pn, rn, itn, _raw_configuration(model, qn))
             bad = ~conv | (~ok_cfg if check_cfg else False)
         bad = ~conv | (~ok_cfg if check_cfg else False)
     if np.any(bad) and not chain:
@@ -548,7 +560,7 @@ def solve(
             tol,
             max_iter,
         )
-        _merge(idx, qc, pc, rc, ic, _cfg_of(qc))
+        _merge(idx, qc, pc, rc, ic, _raw_configuration(model, qc))
 
     bad = ~conv | (~ok_cfg if check_cfg else False)
     if np.any(bad) and not chain:
@@ -662,7 +674,7 @@ def _continuation(
 ) -> tuple[Array, Array, Array, NDArray[np.int64]]:
     """Track targets moved in ``steps`` stages from the seeds' poses to the real ones."""
     start = model.forward(seeds)
-    p0 = np.einsum("nij,j->ni", start[:, :3, :3], pf) + start[:, :3, 3]
+    p0 = _flange_points(start, pf)
     w0 = None
     if rot is not None:
         w0 = _log_rotation(rot @ np.swapaxes(start[:, :3, :3], 1, 2))
@@ -717,15 +729,14 @@ def _multistart(
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
     frames = model.frames(grid)
     if check_cfg:
-        sig = np.sign(_indicators(frames)).astype(np.int64)
-        grid, frames = grid[_config_ok(sig, ref)], frames[_config_ok(sig, ref)]
+        keep = _config_ok(np.sign(_indicators(frames)).astype(np.int64), ref)
+        grid, frames = grid[keep], frames[keep]
     flange = frames[:, -1] @ model.tool
-    pts = np.einsum("nij,j->ni", flange[:, :3, :3], pf) + flange[:, :3, 3]
+    pts = _flange_points(flange, pf)
     n_t = pos.shape[0]
     dist = np.linalg.norm(pts[None] - pos[:, None], axis=2)
     if rot is not None:
-        tr = np.einsum("kij,nij->kn", rot, flange[:, :3, :3])
-        dist = dist + 0.3 * np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
+        dist = dist + _rotation_distance_m(rot, flange[:, :3, :3])
     k = min(n_starts, grid.shape[0])
     near = np.argsort(dist, axis=1)[:, :k]
     starts = grid[near].reshape(-1, n)
@@ -734,10 +745,7 @@ def _multistart(
     q, perr, rerr, it, _ = _lm(
         model, starts, pf, rep_pos, rep_rot, limits=limits, tol=tol, max_iter=max_iter
     )
-    if n == 6:
-        cfg = np.sign(_indicators(model.frames(q))).astype(np.int64)
-    else:
-        cfg = np.zeros((q.shape[0], 3), dtype=np.int64)
+    cfg = _raw_configuration(model, q)
     ok = _config_ok(cfg, ref) | (not check_cfg)
     conv = (perr <= tol) & (rerr <= tol)
     score = np.where(conv & ok, 0.0, np.where(conv, 1.0, 2.0)) + np.minimum(perr + rerr, 0.5)
