@@ -111,9 +111,7 @@ def open_recording(
     Returns:
         The stream; log with ``rec.log(...)`` and finish with :func:`close_recording`.
     """
-    rec = rr.RecordingStream(
-        app_id, recording_id=recording_id(app_id, seed), send_properties=False
-    )
+    rec = rr.RecordingStream(app_id, recording_id=recording_id(app_id, seed), send_properties=False)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
     sinks: list[rr.FileSink | rr.GrpcSink] = [rr.FileSink(str(Path(path)))]
@@ -195,6 +193,16 @@ def log_frame(
     )
 
 
+#: Rerun archetype and fixed arguments of each kind of geom :func:`log_robot_shapes` draws, in
+#: logging order (``<body path>/<kind>``).
+_SHAPE_ARCHETYPES: dict[str, tuple[type, dict[str, str]]] = {
+    "capsules": (rr.Capsules3D, {}),
+    "cylinders": (rr.Cylinders3D, {}),
+    "boxes": (rr.Boxes3D, {"fill_mode": "solid"}),
+    "ellipsoids": (rr.Ellipsoids3D, {"fill_mode": "solid"}),
+}
+
+
 def log_robot_shapes(
     rec: rr.RecordingStream,
     model: mujoco.MjModel,
@@ -226,10 +234,7 @@ def log_robot_shapes(
         path = f"{root}/{name}"
         paths[int(b)] = path
         geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b]
-        caps: dict[str, list] = {"len": [], "rad": [], "pos": [], "quat": [], "col": []}
-        boxes: dict[str, list] = {"half": [], "pos": [], "quat": [], "col": []}
-        cyls: dict[str, list] = {"len": [], "rad": [], "pos": [], "quat": [], "col": []}
-        ells: dict[str, list] = {"half": [], "pos": [], "quat": [], "col": []}
+        shapes: dict[str, dict[str, list]] = {kind: {} for kind in _SHAPE_ARCHETYPES}
         for g in geoms:
             gtype = model.geom_type[g]
             size = model.geom_size[g]
@@ -244,80 +249,29 @@ def log_robot_shapes(
                 if not np.allclose(rgba, [0.5, 0.5, 0.5, 1.0])
                 else color
             )
-            quat = wxyz_to_xyzw(quat_wxyz)
             if gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                caps["len"].append(2 * size[1])
-                caps["rad"].append(size[0])
-                caps["pos"].append(pos - size[1] * z_axis)
-                caps["quat"].append(quat)
-                caps["col"].append(col)
+                kind = "capsules"
+                fields = {
+                    "lengths": 2 * size[1],
+                    "radii": size[0],
+                    "translations": pos - size[1] * z_axis,
+                }
             elif gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
-                cyls["len"].append(2 * size[1])
-                cyls["rad"].append(size[0])
-                cyls["pos"].append(pos)
-                cyls["quat"].append(quat)
-                cyls["col"].append(col)
+                kind = "cylinders"
+                fields = {"lengths": 2 * size[1], "radii": size[0], "centers": pos}
             elif gtype == mujoco.mjtGeom.mjGEOM_BOX:
-                boxes["half"].append(size[:3])
-                boxes["pos"].append(pos)
-                boxes["quat"].append(quat)
-                boxes["col"].append(col)
+                kind, fields = "boxes", {"half_sizes": size[:3], "centers": pos}
             elif gtype in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID):
-                half = (
-                    np.full(3, size[0]) if gtype == mujoco.mjtGeom.mjGEOM_SPHERE else size[:3]
-                )
-                ells["half"].append(half)
-                ells["pos"].append(pos)
-                ells["quat"].append(quat)
-                ells["col"].append(col)
-        if caps["len"]:
-            rec.log(
-                f"{path}/capsules",
-                rr.Capsules3D(
-                    lengths=caps["len"],
-                    radii=caps["rad"],
-                    translations=caps["pos"],
-                    quaternions=caps["quat"],
-                    colors=caps["col"],
-                ),
-                static=True,
-            )
-        if cyls["len"]:
-            rec.log(
-                f"{path}/cylinders",
-                rr.Cylinders3D(
-                    lengths=cyls["len"],
-                    radii=cyls["rad"],
-                    centers=cyls["pos"],
-                    quaternions=cyls["quat"],
-                    colors=cyls["col"],
-                ),
-                static=True,
-            )
-        if boxes["half"]:
-            rec.log(
-                f"{path}/boxes",
-                rr.Boxes3D(
-                    half_sizes=boxes["half"],
-                    centers=boxes["pos"],
-                    quaternions=boxes["quat"],
-                    colors=boxes["col"],
-                    fill_mode="solid",
-                ),
-                static=True,
-            )
-        if ells["half"]:
-            rec.log(
-                f"{path}/ellipsoids",
-                rr.Ellipsoids3D(
-                    half_sizes=ells["half"],
-                    centers=ells["pos"],
-                    quaternions=ells["quat"],
-                    colors=ells["col"],
-                    fill_mode="solid",
-                ),
-                static=True,
-            )
+                half = np.full(3, size[0]) if gtype == mujoco.mjtGeom.mjGEOM_SPHERE else size[:3]
+                kind, fields = "ellipsoids", {"half_sizes": half, "centers": pos}
+            else:
+                continue
+            fields |= {"quaternions": wxyz_to_xyzw(quat_wxyz), "colors": col}
+            for key, value in fields.items():
+                shapes[kind].setdefault(key, []).append(value)
+        for kind, (archetype, extra) in _SHAPE_ARCHETYPES.items():
+            if shapes[kind]:
+                rec.log(f"{path}/{kind}", archetype(**shapes[kind], **extra), static=True)
     return paths
 
 
