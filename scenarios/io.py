@@ -27,7 +27,7 @@ import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -44,6 +44,7 @@ __all__ = [
     "split_timing",
     "to_jsonable",
     "versions",
+    "write_results",
 ]
 
 #: Significant digits kept for floats in canonical JSON. 10 digits resolve 1 nm at 10 m and keep
@@ -236,6 +237,32 @@ def atomic_write_json(
         The final path.
     """
     return atomic_write_text(path, canonical_json(obj, digits=digits))
+
+
+def write_results(
+    out_dir: str | os.PathLike[str],
+    results: Any,
+    json_path: str | None,
+    stream: TextIO,
+) -> dict[str, Path]:
+    """Write a scenario's ``results.json`` into ``out_dir`` and the copy its ``--json`` asks for.
+
+    Args:
+        out_dir: the run's output folder; ``results.json`` goes there.
+        results: the JSON-able results (written with :func:`atomic_write_json`).
+        json_path: ``"-"``: also print the canonical JSON to ``stream``; a path: also write it
+            there; ``None`` or ``""``: nothing more.
+        stream: text stream for ``json_path == "-"``.
+
+    Returns:
+        ``{"results": path}``, plus ``"json": path`` when a copy was written to a file.
+    """
+    files = {"results": atomic_write_json(Path(out_dir) / "results.json", results)}
+    if json_path == "-":
+        stream.write(canonical_json(results))
+    elif json_path:
+        files["json"] = atomic_write_json(Path(json_path), results)
+    return files
 
 
 def atomic_write_csv(

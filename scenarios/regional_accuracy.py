@@ -797,11 +797,7 @@ def run(
         "note": "wall-clock figures vary between runs; everything outside 'timing' is "
         "byte-identical for the same seed",
     }
-    files["results"] = sio.atomic_write_json(out_dir / "results.json", results)
-    if config.json_path == "-":
-        stream.write(sio.canonical_json(results))
-    elif config.json_path:
-        files["json"] = sio.atomic_write_json(Path(config.json_path), results)
+    files.update(sio.write_results(out_dir, results, config.json_path, stream))
     run_data.files = files
     if not config.quiet:
         stream.write(report.text())
