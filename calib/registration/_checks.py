@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NoReturn
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -64,22 +65,34 @@ def as_points(name: str, points: ArrayLike, *, batch: bool = False) -> Array:
     try:
         p = np.asarray(points, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: cannot be read as a float array of points ({exc})") from None
+        _raise_unreadable(name, exc)
     want = 3 if batch else 2
     shape_txt = "(B, N, 3)" if batch else "(N, 3)"
     if p.ndim != want or p.shape[-1] != 3:
-        raise ValueError(
-            f"{name}: expected shape {shape_txt} (corresponding 3-D points), got {p.shape}; "
-            "stack the points row by row"
-        )
+        _raise_bad_shape(name, shape_txt, p.shape)
     if p.shape[-2] < 3:
-        raise ValueError(
-            f"{name}: {p.shape[-2]} points given; a rigid transform needs at least 3 "
-            "non-collinear corresponding points"
-        )
+        _raise_too_few(name, p.shape[-2])
     if not np.isfinite(p).all():
         _raise_not_finite(name, p)
     return p
+
+
+def _raise_unreadable(name: str, exc: Exception) -> NoReturn:
+    raise ValueError(f"{name}: cannot be read as a float array of points ({exc})") from None
+
+
+def _raise_bad_shape(name: str, shape_txt: str, shape: tuple[int, ...]) -> NoReturn:
+    raise ValueError(
+        f"{name}: expected shape {shape_txt} (corresponding 3-D points), got {shape}; "
+        "stack the points row by row"
+    )
+
+
+def _raise_too_few(name: str, n: int) -> NoReturn:
+    raise ValueError(
+        f"{name}: {n} points given; a rigid transform needs at least 3 "
+        "non-collinear corresponding points"
+    )
 
 
 def _raise_not_finite(name: str, p: Array) -> None:
@@ -104,19 +117,13 @@ def points_and_centroid(name: str, points: ArrayLike) -> tuple[Array, Array]:
     try:
         p = np.asarray(points, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: cannot be read as a float array of points ({exc})") from None
+        _raise_unreadable(name, exc)
     shape = p.shape
     if len(shape) != 2 or shape[1] != 3:
-        raise ValueError(
-            f"{name}: expected shape (N, 3) (corresponding 3-D points), got {shape}; "
-            "stack the points row by row"
-        )
+        _raise_bad_shape(name, "(N, 3)", shape)
     n = shape[0]
     if n < 3:
-        raise ValueError(
-            f"{name}: {n} points given; a rigid transform needs at least 3 "
-            "non-collinear corresponding points"
-        )
+        _raise_too_few(name, n)
     with np.errstate(over="ignore", invalid="ignore"):
         col = np.add.reduce(p, axis=0)
     x, y, z = col.tolist()
