@@ -51,10 +51,10 @@ from calib import transforms as tf
 from calib.identifiability import (
     OFFSET_PARAMETER_NAMES,
     IdentifiabilityReport,
+    _column_indices,
     analyse,
     candidate_parameters,
     full_jacobian,
-    full_parameter_names,
     is_angle,
     paper_parameters,
 )
@@ -586,22 +586,20 @@ def identify(
     rank_rtol = float(options.get("rank_rtol", 1e-6))
 
     start = model if method == "paper" else hayati_model(model)
-    names_all = full_parameter_names(start)
     cand = (
         paper_parameters(start)
         if method == "paper"
         else candidate_parameters(start, estimate_base=estimate_base)
     )
-    cidx = np.array([names_all.index(c) for c in cand], dtype=np.intp)
+    cidx = _column_indices(start, cand)
     prob = _Problem(q=q, y=y, winv=winv, idx=cidx, n=start.n_joints)
     j0 = prob.jacobian(start, off0).reshape(-1, cidx.size)
     ident = analyse(start, q, off0, cand, rank_rtol=rank_rtol, jacobian=j0)
     explain = {}
+    dep_text = {}
     for g in ident.groups:
         for nm in g.parameters:
             explain[nm] = g.explanation
-    dep_text = {}
-    for g in ident.groups:
         for line in g.dependencies:
             dep_text[line.split("]", 1)[0][2:]] = line
     if method == "paper":
@@ -620,7 +618,7 @@ def identify(
             f"{q.shape[0]} poses give {n_meas} equations for {need} identifiable parameters: "
             f"need at least {need // 3 + 1} poses (more, well spread, for a useful fit)"
         )
-    idx = np.array([names_all.index(c) for c in est], dtype=np.intp)
+    idx = _column_indices(start, est)
     prob.idx = idx
     base0 = start.base.copy()
     v0 = parameter_values(start, off0, est, reference_base=base0)
