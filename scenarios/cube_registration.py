@@ -1498,7 +1498,7 @@ def write_recording(
                 static=True,
             )
         srec.log_frame(rec, "world/camera_rig", rig.T_world_rig, axis_length=0.25)
-        t_rig_world = tf.inverse(rig.T_world_rig)
+        t_rig_world = rig.T_rig_world
         for k, cam in enumerate(cams):
             srec.log_pinhole(
                 rec,

@@ -357,7 +357,7 @@ def _evaluate(
     meas_base = tf.apply(T_base_tracker, measured_tracker)  # NaN rows stay NaN
     truth_world = cell.robot.target_positions(q, frame="world")["smr"]
     truth_base = tf.apply(tf.inverse(cell.T_world_base), truth_world)
-    truth_tracker = tf.apply(tf.inverse(cell.tracker.T_world_tracker), truth_world)
+    truth_tracker = cell.truth_in(cell.tracker, truth_world)
     nf = tf.apply(T_base_tracker, truth_tracker)
     return Evaluation(
         q=q,
@@ -569,7 +569,7 @@ def run(
     cell = build_cell(config.cell, config.seed)
     nominal = cell.nominal
     pose_rng, truth_rng = cell.rngs["scenario"].spawn(2)
-    T_true = tf.inverse(cell.T_world_base) @ cell.tracker.T_world_tracker  # T_base_tracker
+    T_true = cell.T_base(cell.tracker)  # T_base_tracker
     facing = tf.apply(tf.inverse(cell.T_world_base), cell.tracker.head_position)
     visible = poses_mod.tracker_visibility(cell.robot, cell.tracker)
 
