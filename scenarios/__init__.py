@@ -2,3 +2,5 @@
 
 The only package that imports rerun.
 """
+
+__all__: list[str] = []
