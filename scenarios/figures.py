@@ -216,8 +216,11 @@ def plot_regional_accuracy(data: dict[tuple[str, str], dict[str, np.ndarray]], p
         ax.set_ylabel("position error RMS [mm]")
         ax.set_title(title, fontsize=10)
         ax.set_yscale("log")
-        ax.yaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: f"{v:g}"))
-        ax.yaxis.set_minor_formatter(plt.FuncFormatter(lambda v, _: f"{v:g}"))
+        from matplotlib.ticker import FuncFormatter, LogLocator
+
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.yaxis.set_minor_locator(LogLocator(base=10, subs=(2.0, 5.0)))
+        ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
         ax.grid(True, which="both", axis="y", alpha=0.3)
     axes[1].set_xticks(np.arange(len(REGIONS)), REGIONS)
     axes[1].set_xlabel("region (200 mm balls; calibration in O)")
@@ -312,6 +315,19 @@ def readme_section(bench: dict[str, Any], reg: dict[str, Any] | None,
                 f"{_f(ch['paper_delta_ratio'])} (45.8 % better); delta_2 < delta_1 in "
                 f"{100 * dr['share_below_1']:.0f} % of the cells."
             )
+        if cl and ax and dr and dr.get("share_below_1") is not None and dr["share_below_1"] < 0.5:
+            cm, am = cl["metrics"], ax["metrics"]
+            out.append(
+                "- Why the order is the paper's reversed here: the cube registrations pair the "
+                "robot's *nominal* positions with the measurements, so the robot's own geometric "
+                "errors and gravity sag go into the base frame (true base-frame error, median: "
+                f"characteristic line {_f(cm['registration_translation_error_mm']['p50'])} mm / "
+                f"{_f(cm['registration_rotation_error_arcsec']['p50'], '.0f')} arcsec, method "
+                f"[19] {_f(am['registration_translation_error_mm']['p50'])} mm / "
+                f"{_f(am['registration_rotation_error_arcsec']['p50'], '.0f')} arcsec), and an "
+                "identification with the base held fixed cannot take them out again; method [19] "
+                "finds the base from the robot's actual joint axes."
+            )
         growth = ch.get("regions_worse_than_O", {}).get("paper", {})
         if growth:
             out.append(
@@ -345,6 +361,17 @@ def readme_section(bench: dict[str, Any], reg: dict[str, Any] | None,
             out.append(f"- {sensor}: true translation / rotation error of the base frame and "
                        f"target registration error over the working volume: "
                        + "; ".join(parts) + ".")
+        for sensor in ("tracker", "camera_rig"):
+            c = _group(s, sensor=sensor, method="characteristic_line")
+            v = _group(s, sensor=sensor, method="svd")
+            if c and v:
+                key = "sensor_tre_volume_rms_mm"
+                ratio = c["metrics"][key]["p50"] / v["metrics"][key]["p50"]
+                out.append(
+                    f"- {sensor}: the characteristic line builds the frame from two characteristic "
+                    f"lines (the cube's diagonals), so the sensor noise it passes into the base "
+                    f"frame is x{ratio:.1f} what svd (all 80 points, least squares) passes."
+                )
         mc = ch.get("ml_covariance", {})
         for sensor in ("tracker", "camera_rig"):
             if sensor not in mc:
@@ -352,12 +379,16 @@ def readme_section(bench: dict[str, Any], reg: dict[str, Any] | None,
             e = mc[sensor]
             nn = e["against_noise_free_reference"]["nees"]
             nt = e["against_truth"]["nees"]
+            why = "" if nn["consistent"] or sensor != "camera_rig" else (
+                " (the rig's systematic calibration error, common to all points, is not in the "
+                "per-point covariance ml weights with)"
+            )
             out.append(
                 f"- ml's predicted covariance, {sensor}: NEES of the sensor-caused error mean "
                 f"{nn['mean']:.3g} (chi-square(6) band {nn['band_low']:.2f}..{nn['band_high']:.2f}:"
-                f" {'consistent' if nn['consistent'] else 'not consistent'}); against the truth "
-                f"{nt['mean']:.3g}: the robot's own errors, which the nominal positions carry "
-                f"into every registration, are outside any sensor covariance."
+                f" {'consistent' if nn['consistent'] else 'not consistent'}{why}); against the "
+                f"truth {nt['mean']:.3g}: the robot's own errors, which the nominal positions "
+                f"carry into every registration, are outside any sensor covariance."
             )
         out.append("")
     out += [
