@@ -97,7 +97,11 @@ def options(**overrides: Any) -> dict[str, Any]:
 
 
 def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[str, Any]:
-    """Trial ``k``: the regional-accuracy scenario on a new cell (module docstring)."""
+    """Trial ``k``: the regional-accuracy scenario on a new cell (module docstring).
+
+    A cell the scenario rejects with a ``ValueError`` (a region without enough feasible poses,
+    a sweep the tracker cannot follow) gives no rows and ``"failed"``: the reason.
+    """
     from scenarios import regional_accuracy as regional
     from scenarios.cell import CellConfig
 
@@ -118,7 +122,11 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
             recording=False,
             quiet=True,
         )
-        res = regional.run(cfg).results
+        try:
+            res = regional.run(cfg).results
+        except ValueError as exc:  # e.g. a region without enough feasible test poses
+            return {"rows": [], "failed": f"{type(exc).__name__}: {exc}",
+                    "cell": {"seed": cell_seed}}
     return {"rows": _rows(res), "cell": {"seed": cell_seed},
             "headline": {k: res["headline"][k] for k in
                          ("delta_1_mm", "delta_2_mm", "improvement_percent",

@@ -189,7 +189,12 @@ def _error_vector(r_hat: np.ndarray, t_hat: np.ndarray, r: np.ndarray, t: np.nda
 
 # ----------------------------------------------------------------------------- the trial
 def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[str, Any]:
-    """Trial ``k`` (module docstring); returns ``{"rows": [...], "ml": {...}, "cell": {...}}``."""
+    """Trial ``k`` (module docstring); returns ``{"rows": [...], "ml": {...}, "cell": {...}}``.
+
+    A cell whose measurements cannot be registered (a ``ValueError`` of the cube scenario's
+    measurement and analysis, e.g. fewer than 3 points seen) gives no rows and ``"failed"``:
+    the reason; the study counts it instead of stopping.
+    """
     from scenarios import cube_registration as cube
     from scenarios.cell import CellConfig, build_cell
 
@@ -203,10 +208,19 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
         tracker_noise=opts["noise"], camera_noise=opts["noise"],
         tracker_pose=tuple(map(tuple, t_trk)), rig_pose=tuple(map(tuple, t_rig)),
     )
-    cell = build_cell(cfg, cell_seed)
     cube_cfg = cube.CubeConfig(repeats=opts["repeats"], timing_calls=1, recording=False,
                                quiet=True, camera_target=camera_target)
-    sensors = cube._measure_cube(cell, cube_cfg, np.asarray(q_cmd), time.perf_counter)
+    cell_info = {
+        "seed": cell_seed,
+        "tracker_station_world_m": t_trk[:3, 3].tolist(),
+        "rig_origin_world_m": t_rig[:3, 3].tolist(),
+        "camera_target": camera_target,
+    }
+    try:
+        cell = build_cell(cfg, cell_seed)  # a rig that sees nothing of the volume raises here
+        sensors = cube._measure_cube(cell, cube_cfg, np.asarray(q_cmd), time.perf_counter)
+    except ValueError as exc:  # a cell the sensors cannot register (too few points seen ...)
+        return {"rows": [], "failed": f"{type(exc).__name__}: {exc}", "cell": cell_info}
     grid = working_volume_grid(opts["grid"])
     rows: list[dict[str, Any]] = []
     ml_extra: dict[str, Any] = {}
@@ -248,16 +262,7 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
                     "covariance": cov.tolist(),
                 }
             rows.append({"labels": {"sensor": name, "method": method}, "metrics": m})
-    return {
-        "rows": rows,
-        "ml": ml_extra,
-        "cell": {
-            "seed": cell_seed,
-            "tracker_station_world_m": t_trk[:3, 3].tolist(),
-            "rig_origin_world_m": t_rig[:3, 3].tolist(),
-            "camera_target": camera_target,
-        },
-    }
+    return {"rows": rows, "ml": ml_extra, "cell": cell_info}
 
 
 # ----------------------------------------------------------------------------- analysis
@@ -303,6 +308,8 @@ def analyse(records: Sequence[Mapping[str, Any]], summary: list[dict],
             means = {g["labels"]["method"]: g["metrics"][metric]["mean"]
                      for g in summary if g["labels"]["sensor"] == sensor}
             order = sorted(means, key=lambda m: means[m])
+            if len(order) < 2:
+                continue
             best[metric] = {
                 "best": order[0],
                 "best_mean": means[order[0]],
@@ -398,6 +405,8 @@ def report(summary: list[dict], checks: Mapping[str, Any], meta: Mapping[str, An
                      "calibration error are outside its covariance)")
         lines.append("")
     for sensor, best in checks.get("best_method", {}).items():
+        if "tre_volume_rms_mm" not in best:
+            continue
         b = best["tre_volume_rms_mm"]
         t = best["translation_error_mm"]
         lines.append(

@@ -133,7 +133,13 @@ def run_study(
     meta = {"study": study, "seed": int(seed), "trials": len(records),
             "trials_requested": int(trials), "options": opts}
     checks = spec.analyse(records, summary, opts) if records else {}
+    failed = [{"trial": r["trial"], "reason": r["result"]["failed"]}
+              for r in records if r["result"].get("failed")]
     text = spec.report(summary, checks, meta) if records else "no finished trials"
+    if failed:
+        text += (f"\n{len(failed)} of {len(records)} trials gave no result (kept as failures, "
+                 f"left out of the statistics), e.g. trial {failed[0]['trial']}: "
+                 f"{failed[0]['reason']}")
     results: dict[str, Any] = {
         "study": study,
         "description": spec.description,
@@ -147,6 +153,7 @@ def run_study(
         "seeding": "trial k: numpy.random.SeedSequence(seed, spawn_key=(k,))",
         "summary": summary,
         "checks": checks,
+        "failed_trials": failed,
     }
     files: dict[str, Path] = {}
     if records:

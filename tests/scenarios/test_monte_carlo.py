@@ -388,3 +388,15 @@ def test_ctrl_c_keeps_finished_trials_and_says_how_to_continue(tmp_path):
     assert n < 400
     for f in folder.glob("trial_*.json"):
         json.loads(f.read_text())
+
+
+def test_a_cell_that_cannot_be_measured_is_counted_not_fatal(tmp_path):
+    from scenarios.monte_carlo import run_study
+
+    # a rig moved 5 m away sees nothing of the working volume: each trial fails, none stops
+    run = run_study("registration", 2, seed=0, jobs=1, out_dir=tmp_path, progress=False,
+                    recording=False, options={"rig_shift_mm": 5000.0, "repeats": 1})
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert [f["trial"] for f in res["failed_trials"]] == [0, 1]
+    assert "sees nothing" in res["failed_trials"][0]["reason"]
+    assert "2 of 2 trials gave no result" in run.summary_text
