@@ -520,8 +520,13 @@ class CameraRig:
             ``(mask (N, C), why (N, C) str, points_world (N, 3))``; ``why`` is ``""`` where
             visible, else e.g. ``"occluded by link4"``, ``"outside image"``.
         """
-        pos_w = robot.target_positions(q_cmd, frame="world")[target]
-        nrm_w = robot.target_normals(q_cmd, frame="world")[target]
+        positions, normals = robot.target_positions_and_normals(q_cmd, frame="world")
+        return self._visibility(robot, q_cmd, target, positions[target], normals[target])
+
+    def _visibility(
+        self, robot: object, q_cmd: Array, target: str, pos_w: Array, nrm_w: Array
+    ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
+        """:meth:`visibility` given the target's true world positions and normals ``(N, 3)``."""
         gid = robot.target_geom_id(target)
         n = pos_w.shape[0]
         c_n = len(self.cameras)
@@ -593,8 +598,11 @@ class CameraRig:
         sig = cfg.centroid_sigma_px
         n, c_n = q.shape[0], len(self.cameras)
         out: dict[str, Measurement] = {}
+        positions, normals = robot.target_positions_and_normals(q, frame="world")
         for target in targets:
-            mask, why, pos_w = self.visibility(robot, q, target)
+            mask, why, pos_w = self._visibility(
+                robot, q, target, positions[target], normals[target]
+            )
             pr = tf.apply(self.T_rig_world, pos_w)
             pix = np.zeros((n, c_n, 2))
             for c, cam in enumerate(self.cameras):

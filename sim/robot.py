@@ -341,27 +341,40 @@ class SimRobot:
         Returns:
             ``{name: (N, 3)}`` metres (``(3,)`` each for a single command).
         """
-        self._check_frame(frame)
-        _, pos, _, single = self._poses(q_cmd)
-        if frame == "base":
-            pos = (
-                np.einsum("ij,ntj->nti", self.T_base_world[:3, :3], pos) + self.T_base_world[:3, 3]
-            )
-        return {
-            name: (pos[0, k] if single else pos[:, k]).copy()
-            for k, name in enumerate(self.target_names)
-        }
+        return self.target_positions_and_normals(q_cmd, frame)[0]
 
     def target_normals(self, q_cmd: ArrayLike, frame: Frame = "world") -> dict[str, Array]:
         """Unit directions the targets face, ``{name: (N, 3)}``, in ``frame``."""
+        return self.target_positions_and_normals(q_cmd, frame)[1]
+
+    def target_positions_and_normals(
+        self, q_cmd: ArrayLike, frame: Frame = "world"
+    ) -> tuple[dict[str, Array], dict[str, Array]]:
+        """:meth:`target_positions` and :meth:`target_normals` from one gravity-sag solve.
+
+        Args:
+            q_cmd: ``(N, 6)`` or ``(6,)`` commanded joint angles, rad.
+            frame: ``"world"`` or ``"base"``.
+
+        Returns:
+            ``({name: (N, 3)} positions in m, {name: (N, 3)} unit normals)`` in ``frame``
+            (``(3,)`` each for a single command). A sensor needs both at every pose it
+            measures: one deflection solve and kinematics pass serves them.
+        """
         self._check_frame(frame)
-        _, _, normal, single = self._poses(q_cmd)
+        _, pos, normal, single = self._poses(q_cmd)
         if frame == "base":
-            normal = np.einsum("ij,ntj->nti", self.T_base_world[:3, :3], normal)
-        return {
-            name: (normal[0, k] if single else normal[:, k]).copy()
-            for k, name in enumerate(self.target_names)
-        }
+            rot, shift = self.T_base_world[:3, :3], self.T_base_world[:3, 3]
+            pos = np.einsum("ij,ntj->nti", rot, pos) + shift
+            normal = np.einsum("ij,ntj->nti", rot, normal)
+
+        def per_target(values: Array) -> dict[str, Array]:
+            return {
+                name: (values[0, k] if single else values[:, k]).copy()
+                for k, name in enumerate(self.target_names)
+            }
+
+        return per_target(pos), per_target(normal)
 
     def flange_pose(self, q_cmd: ArrayLike, frame: Frame = "world") -> Array:
         """True flange poses ``T_frame_flange``: ``(N, 4, 4)`` (or ``(4, 4)``), metres."""

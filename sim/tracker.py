@@ -298,8 +298,8 @@ class LaserTracker:
         self.check_station(robot)
         cfg = self.config
         n = q.shape[0]
-        pos_w = robot.target_positions(q, frame="world")[target]
-        nrm_w = robot.target_normals(q, frame="world")[target]
+        positions, normals = robot.target_positions_and_normals(q, frame="world")
+        pos_w, nrm_w = positions[target], normals[target]
         gid = robot.target_geom_id(target)
         head = self.head_position
         reasons = np.full(n, "", dtype=object)

@@ -59,6 +59,24 @@ def test_unperturbed_matches_calib_kinematics_1000_configs(rigid_nominal):
         np.testing.assert_allclose(normals[t.name], rot @ t.normal, rtol=0, atol=1e-12)
 
 
+def test_positions_and_normals_in_one_pass_match_calib_kinematics(rigid_nominal):
+    q = random_q(50, seed=3)
+    t_wb = rigid_nominal.T_world_base
+    fwd = NOMINAL.forward(q)
+    for frame, t in (("base", np.eye(4)), ("world", t_wb)):
+        pos, nrm = rigid_nominal.target_positions_and_normals(q, frame=frame)
+        assert set(pos) == set(nrm) == {"smr", "photo_0", "photo_1", "photo_2", "photo_3"}
+        for tgt in FIXTURE_TARGETS:
+            expected = tf.apply(t, NOMINAL.point(q, tgt.offset))
+            np.testing.assert_allclose(pos[tgt.name], expected, rtol=0, atol=1e-9)
+            expected_n = (t[:3, :3] @ fwd[:, :3, :3]) @ tgt.normal
+            np.testing.assert_allclose(nrm[tgt.name], expected_n, rtol=0, atol=1e-12)
+    one_pos, one_nrm = rigid_nominal.target_positions_and_normals(q[0])
+    assert one_pos["smr"].shape == one_nrm["smr"].shape == (3,)
+    with pytest.raises(ValueError, match="frame"):
+        rigid_nominal.target_positions_and_normals(q, frame="tool")
+
+
 def test_single_configuration_shapes(rigid_nominal):
     p = rigid_nominal.target_positions(HOME_Q, frame="base")
     assert p["smr"].shape == (3,)
