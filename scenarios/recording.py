@@ -140,10 +140,11 @@ def wxyz_to_xyzw(q: ArrayLike) -> Array:
     return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
 
 
-def _rotation_to_xyzw(r: Array) -> Array:
+def _transform3d(rotation: Array, translation: ArrayLike) -> rr.Transform3D:
+    """Rerun transform of a rotation matrix ``(3, 3)`` and a translation ``(3,)`` (m)."""
     quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(r, dtype=np.float64).reshape(9))
-    return wxyz_to_xyzw(quat)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, dtype=np.float64).reshape(9))
+    return rr.Transform3D(translation=translation, quaternion=wxyz_to_xyzw(quat))
 
 
 def magnitude_colors(values: ArrayLike, vmax: float) -> NDArray[np.uint8]:
@@ -187,7 +188,7 @@ def log_frame(
     t = np.asarray(transform, dtype=np.float64)
     rec.log(
         path,
-        rr.Transform3D(translation=t[:3, 3], quaternion=_rotation_to_xyzw(t[:3, :3])),
+        _transform3d(t[:3, :3], t[:3, 3]),
         rr.TransformAxes3D(axis_length),
         static=static,
     )
@@ -297,7 +298,7 @@ def log_body_poses(
         mujoco.mju_quat2Mat(rot, data.xquat[b])
         r = t_pw[:3, :3] @ rot.reshape(3, 3)
         p = t_pw[:3, :3] @ data.xpos[b] + t_pw[:3, 3]
-        rec.log(path, rr.Transform3D(translation=p, quaternion=_rotation_to_xyzw(r)))
+        rec.log(path, _transform3d(r, p))
 
 
 def log_pinhole(
@@ -327,7 +328,7 @@ def log_pinhole(
     t = np.asarray(T_parent_camera, dtype=np.float64)
     rec.log(
         path,
-        rr.Transform3D(translation=t[:3, 3], quaternion=_rotation_to_xyzw(t[:3, :3])),
+        _transform3d(t[:3, :3], t[:3, 3]),
         rr.Pinhole(
             image_from_camera=np.asarray(K, dtype=np.float64),
             resolution=[float(resolution[0]), float(resolution[1])],
