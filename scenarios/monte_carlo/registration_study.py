@@ -18,7 +18,7 @@ One trial (lean: the cube scenario's own functions, without its report, files or
    is solved once per worker process and reused).
 3. **Measure and register**: both sensors measure the cube (``repeats`` per point) and every
    method of :data:`calib.registration.METHODS` registers the robot's nominal positions to the
-   measurements (:func:`scenarios.cube_registration` ``_measure_cube``/``analyse_sensor``),
+   measurements (:func:`scenarios.cube_registration.analyse_sensor`),
    together with the same method on noise-free measurements of the same robot (the reference
    that isolates what the sensor contributes).
 
@@ -188,6 +188,34 @@ def _error_vector(r_hat: np.ndarray, t_hat: np.ndarray, r: np.ndarray, t: np.nda
 
 
 # ----------------------------------------------------------------------------- the trial
+def _measure(cell: Any, q_cmd: np.ndarray, camera_target: str, repeats: int) -> dict[str, Any]:
+    """Both sensors measure the cube; every method registers it (the cube scenario's analysis).
+
+    As the cube scenario does it (nominal target positions against each sensor's measurement,
+    :func:`scenarios.cube_registration.analyse_sensor` for every method and its noise-free
+    reference), with the camera rig measuring only ``camera_target``.
+    """
+    from scenarios import cube_registration as cube
+
+    robot = cell.robot
+    nominal = robot.nominal_target_positions(q_cmd)
+    truth_world = robot.target_positions(q_cmd, frame="world")
+    meas = {
+        "tracker": cell.measure_tracker(q_cmd, repeats=repeats),
+        "camera_rig": cell.measure_camera(q_cmd, repeats=repeats,
+                                          targets=(camera_target,))[camera_target],
+    }
+    sensors = {"tracker": (cell.tracker, "smr"), "camera_rig": (cell.camera_rig, camera_target)}
+    return {
+        name: cube.analyse_sensor(
+            name, target, meas[name], nominal[target],
+            cell.truth_in(sensor, truth_world[target]), cell.T_sensor_base(sensor),
+            timing_calls=1, clock=time.perf_counter,
+        )
+        for name, (sensor, target) in sensors.items()
+    }
+
+
 def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[str, Any]:
     """Trial ``k`` (module docstring); returns ``{"rows": [...], "ml": {...}, "cell": {...}}``.
 
@@ -195,7 +223,6 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
     measurement and analysis, e.g. fewer than 3 points seen) gives no rows and ``"failed"``:
     the reason; the study counts it instead of stopping.
     """
-    from scenarios import cube_registration as cube
     from scenarios.cell import CellConfig, build_cell
 
     del k
@@ -208,8 +235,6 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
         tracker_noise=opts["noise"], camera_noise=opts["noise"],
         tracker_pose=tuple(map(tuple, t_trk)), rig_pose=tuple(map(tuple, t_rig)),
     )
-    cube_cfg = cube.CubeConfig(repeats=opts["repeats"], timing_calls=1, recording=False,
-                               quiet=True, camera_target=camera_target)
     cell_info = {
         "seed": cell_seed,
         "tracker_station_world_m": t_trk[:3, 3].tolist(),
@@ -218,7 +243,7 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
     }
     try:
         cell = build_cell(cfg, cell_seed)  # a rig that sees nothing of the volume raises here
-        sensors = cube._measure_cube(cell, cube_cfg, np.asarray(q_cmd), time.perf_counter)
+        sensors = _measure(cell, np.asarray(q_cmd), camera_target, opts["repeats"])
     except ValueError as exc:  # a cell the sensors cannot register (too few points seen ...)
         return {"rows": [], "failed": f"{type(exc).__name__}: {exc}", "cell": cell_info}
     grid = working_volume_grid(opts["grid"])
