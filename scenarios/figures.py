@@ -406,7 +406,8 @@ def readme_section(bench: dict[str, Any], reg: dict[str, Any] | None,
         if res is not None and res.get("timing", {}).get("trials_run"):
             t = res["timing"]
             out.append(
-                f"| Monte Carlo {label}, {t['trials_run']} trials, {t['jobs']} processes | "
+                f"| Monte Carlo {label}, {t['trials_run']} trials, {t['jobs']} processes "
+                f"(one run) | "
                 f"{t['trials_wall_s']:.1f} | | | s | {t['trials_per_s']:.2f} trials/s; target "
                 f"< {target:g} s |"
             )
