@@ -54,11 +54,12 @@ from calib import transforms as tf
 from calib.triangulation import PinholeCamera, triangulate, undistort_pixels
 from sim.measurement import Measurement
 from sim.sensors_common import (
-    SENSOR_GEOM_GROUP,
+    add_sensor_body,
     check_measure_args,
     check_pose,
     line_of_sight,
     look_at,
+    make_display_only,
 )
 
 __all__ = [
@@ -397,9 +398,9 @@ class CameraRig:
         for k in range(len(self.cameras)):
             t = self.T_world_camera(k)
             r_mj = t[:3, :3] @ _OPENCV_TO_MUJOCO
-            body = spec.worldbody.add_body(name=f"{self.camera_names[k]}_body")
-            body.pos = t[:3, 3]
-            body.quat = tf.matrix_to_quaternion(r_mj)
+            body = add_sensor_body(
+                spec, f"{self.camera_names[k]}_body", tf.homogeneous(r_mj, t[:3, 3])
+            )
             cam = body.add_camera(name=self.camera_names[k])
             cam.fovy = fovy
             housing = body.add_geom(name=f"{self.camera_names[k]}_housing")
@@ -407,10 +408,7 @@ class CameraRig:
             housing.pos = [0.0, 0.0, 0.08]
             housing.size = [0.045, 0.045, 0.06]
             housing.rgba = [0.1, 0.1, 0.1, 1.0]
-            housing.group = SENSOR_GEOM_GROUP
-            housing.contype = 0
-            housing.conaffinity = 0
-            housing.mass = 0.0
+            make_display_only(housing)
         g = spec.visual.global_
         g.offwidth = max(int(g.offwidth), self.config.width_px)
         g.offheight = max(int(g.offheight), self.config.height_px)

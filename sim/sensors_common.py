@@ -22,10 +22,12 @@ from calib import transforms as tf
 __all__ = [
     "RAY_GEOM_GROUPS",
     "SENSOR_GEOM_GROUP",
+    "add_sensor_body",
     "check_measure_args",
     "check_pose",
     "line_of_sight",
     "look_at",
+    "make_display_only",
 ]
 
 Array = NDArray[np.float64]
@@ -34,6 +36,23 @@ Array = NDArray[np.float64]
 SENSOR_GEOM_GROUP = 3
 #: Geom groups a line of sight is tested against (floor 0, robot and fixture 2).
 RAY_GEOM_GROUPS = np.array([1, 0, 1, 0, 0, 0], dtype=np.uint8)
+
+
+def add_sensor_body(spec: mujoco.MjSpec, name: str, T_world_body: ArrayLike) -> mujoco.MjsBody:
+    """Add a fixed body named ``name`` at pose ``T_world_body`` (``(4, 4)``, world frame, m)."""
+    t = np.asarray(T_world_body, dtype=np.float64)
+    body = spec.worldbody.add_body(name=name)
+    body.pos = t[:3, 3]
+    body.quat = tf.matrix_to_quaternion(t[:3, :3])
+    return body
+
+
+def make_display_only(geom: mujoco.MjsGeom) -> None:
+    """Display-only sensor geom: :data:`SENSOR_GEOM_GROUP` (never ray-cast), no contact or mass."""
+    geom.group = SENSOR_GEOM_GROUP
+    geom.contype = 0
+    geom.conaffinity = 0
+    geom.mass = 0.0
 
 
 def check_pose(value: ArrayLike, name: str) -> Array:

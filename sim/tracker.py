@@ -45,10 +45,11 @@ from calib import transforms as tf
 from calib.uncertainty import spherical_to_cartesian_cov
 from sim.measurement import Measurement
 from sim.sensors_common import (
-    SENSOR_GEOM_GROUP,
+    add_sensor_body,
     check_measure_args,
     check_pose,
     line_of_sight,
+    make_display_only,
 )
 
 __all__ = [
@@ -206,9 +207,7 @@ class LaserTracker:
     # ------------------------------------------------------------------ scene
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
         """Scene decorator: add the tracker head and its stand (display only, never ray-cast)."""
-        body = spec.worldbody.add_body(name=self.name)
-        body.pos = self.T_world_tracker[:3, 3]
-        body.quat = tf.matrix_to_quaternion(self.T_world_tracker[:3, :3])
+        body = add_sensor_body(spec, self.name, self.T_world_tracker)
         head = body.add_geom(name=f"{self.name}_head")
         head.type = mujoco.mjtGeom.mjGEOM_SPHERE
         head.size = [0.09, 0.0, 0.0]
@@ -226,10 +225,7 @@ class LaserTracker:
             stand.size = [0.03, height / 2, 0.0]
             stand.rgba = [0.2, 0.2, 0.2, 1.0]
         for g in body.geoms:
-            g.group = SENSOR_GEOM_GROUP
-            g.contype = 0
-            g.conaffinity = 0
-            g.mass = 0.0
+            make_display_only(g)
 
     # ------------------------------------------------------------------ checks
     def check_station(self, robot: object) -> None:
