@@ -98,15 +98,24 @@ def ml_batch(
     r = _weighted_svd(an, bn, w)
     t = np.zeros((nb, 3))
     eye = np.eye(3)
+
+    def linearise(r: Array, t: Array) -> tuple[Array, Array, Array, Array]:
+        """Linearisation at ``(R, t)`` (normalised units).
+
+        Returns residuals ``b - R a - t`` ``(B,N,3)``, their inverse covariances
+        ``W = (S_b + R S_a R^T)^-1`` ``(B,N,3,3)``, the Jacobian ``J`` of ``R a + t`` in
+        ``(w, t)`` ``(B,N,3,6)`` and ``J^T W`` ``(B,N,6,3)``.
+        """
+        ra = an @ np.swapaxes(r, -1, -2)  # (B,N,3)
+        res = bn - ra - t[:, None]
+        wi = inv(sbn + r[:, None] @ san @ np.swapaxes(r, -1, -2)[:, None])
+        j = np.concatenate([skew(ra), np.broadcast_to(-eye, ra.shape + (3,))], axis=-1)
+        return res, wi, j, np.swapaxes(j, -1, -2) @ wi
+
     iters = np.zeros(nb, dtype=np.int64)
     converged = np.zeros(nb, dtype=bool)
     for _ in range(max_iter):
-        ra = an @ np.swapaxes(r, -1, -2)  # (B,N,3)
-        res = bn - ra - t[:, None]
-        m = sbn + r[:, None] @ san @ np.swapaxes(r, -1, -2)[:, None]
-        wi = inv(m)
-        j = np.concatenate([skew(ra), np.broadcast_to(-eye, ra.shape + (3,))], axis=-1)
-        jtw = np.swapaxes(j, -1, -2) @ wi  # (B,N,6,3)
+        res, wi, j, jtw = linearise(r, t)
         nmat = np.sum(jtw @ j, axis=1)
         g = np.sum(jtw @ res[..., None], axis=1)[..., 0]
         delta = -solve_stack(nmat, g[..., None])[..., 0]
@@ -120,12 +129,8 @@ def ml_batch(
         if np.all(converged):
             break
     # Final statistics at the solution.
-    ra = an @ np.swapaxes(r, -1, -2)
-    res = bn - ra - t[:, None]
-    m = sbn + r[:, None] @ san @ np.swapaxes(r, -1, -2)[:, None]
-    wi = inv(m)
-    j = np.concatenate([skew(ra), np.broadcast_to(-eye, ra.shape + (3,))], axis=-1)
-    nmat = np.sum(np.swapaxes(j, -1, -2) @ wi @ j, axis=1)
+    res, wi, j, jtw = linearise(r, t)
+    nmat = np.sum(jtw @ j, axis=1)
     chi2 = np.einsum("bni,bnij,bnj->b", res, wi, res)
     cov_n = inv(nmat)
     # Back to the caller's frame: t = mb + s t' - R ma; dt = [R ma]x w + s dt'.
@@ -136,13 +141,11 @@ def ml_batch(
     jb[:, 3:, 3:] = s[:, None, None] * eye
     cov = jb @ cov_n @ np.swapaxes(jb, -1, -2)
     dof = 3 * n - 6
+    chi2_out = chi2  # with given covariances, cov is already in m^2 and rad^2
     if unknown_scale:
         factor = chi2 / dof if dof > 0 else np.full(nb, np.nan)
         cov = cov * factor[:, None, None]
         chi2_out = None
-    else:
-        cov = cov  # already in m^2 and rad^2
-        chi2_out = chi2
     return {
         "rotation": r,
         "translation": t_out,
