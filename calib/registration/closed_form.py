@@ -73,6 +73,19 @@ def _horn_matrix(h: Array) -> Array:
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
+def _unit_quaternion_matrix(qw: float, qx: float, qy: float, qz: float) -> Array:
+    """``(3, 3)`` rotation of a unit quaternion ``(w, x, y, z)``, in scalars.
+
+    Not renormalised (unlike :func:`calib.transforms.quaternion_to_matrix`): an eigenvector
+    from ``eigh`` is unit already.
+    """
+    return np.array([
+        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+        [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+        [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+    ])
+
+
 def quaternion_rotation(
     a_c: Array, b_c: Array, h: Array | None = None
 ) -> tuple[Array, Array]:
@@ -98,13 +111,7 @@ def quaternion_rotation(
         scale_f = max(abs(x) for row in rows for x in row)
         if scale_f > 0:  # (all-zero N: numpy's 0/0 below, with its warning and NaN)
             w, v = eigh(np.array([[x / scale_f for x in row] for row in rows]))
-            qw, qx, qy, qz = v[:, 3].tolist()
-            r = np.array([
-                [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
-                [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
-                [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
-            ])
-            return r, w * scale_f
+            return _unit_quaternion_matrix(*v[:, 3].tolist()), w * scale_f
         n = np.array(rows)
     else:
         n = _horn_matrix(h)
@@ -112,13 +119,7 @@ def quaternion_rotation(
     w, v = np.linalg.eigh(n / scale)
     q = v[..., :, 3]
     if q.ndim == 1:
-        qw, qx, qy, qz = q.tolist()
-        r = np.array([
-            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
-            [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
-            [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
-        ])
-        return r, w * scale[..., 0]
+        return _unit_quaternion_matrix(*q.tolist()), w * scale[..., 0]
     return tf.quaternion_to_matrix(q), w * scale[..., 0]
 
 
