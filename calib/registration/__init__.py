@@ -104,6 +104,14 @@ def _check_pair(a: Array, b: Array) -> None:
         )
 
 
+def _check_covariances_wanted(method: str, source_cov: object, target_cov: object) -> None:
+    if method != "ml" and (source_cov is not None or target_cov is not None):
+        raise ValueError(
+            f"source_cov/target_cov: used only by method='ml'; method {method!r} weights all "
+            "points equally (drop the covariances or use method='ml')"
+        )
+
+
 def register(
     source: ArrayLike,
     target: ArrayLike,
@@ -144,11 +152,7 @@ def register(
     b, cb = points_and_centroid("target", target)
     _check_pair(a, b)
     n = a.shape[0]
-    if method != "ml" and (source_cov is not None or target_cov is not None):
-        raise ValueError(
-            f"source_cov/target_cov: used only by method='ml'; method {method!r} weights all "
-            "points equally (drop the covariances or use method='ml')"
-        )
+    _check_covariances_wanted(method, source_cov, target_cov)
     collinear_tol = options.pop("collinear_tol", COLLINEAR_TOL)
     a_c = a - ca
     b_c = b - cb
@@ -248,11 +252,7 @@ def register_batch(
     b = as_points("targets", targets, batch=True)
     _check_pair(a, b)
     nb, n, _ = a.shape
-    if method != "ml" and (source_cov is not None or target_cov is not None):
-        raise ValueError(
-            f"source_cov/target_cov: used only by method='ml'; method {method!r} weights all "
-            "points equally"
-        )
+    _check_covariances_wanted(method, source_cov, target_cov)
     if method not in ("svd", "quaternion", "ml"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", MirroredDataWarning)
