@@ -14,6 +14,7 @@ from sim.camera_rig import (
 )
 from sim.perturbation import Perturbation, PerturbationConfig
 from sim.robot import SimRobot
+from tests.sim.readings import assert_readings_follow
 
 PHOTO_1 = next(t for t in FIXTURE_TARGETS if t.name == "photo_1")
 CUBE = np.array([[0.9, 0.0, 0.8], [1.1, 0.2, 1.0], [1.0, 0.1, 0.9], [0.75, 0.0, 1.0]])
@@ -107,11 +108,7 @@ def test_statistics_match_covariance(cell, preset):
     )["photo_1"]
     tr = tf.apply(rig.T_rig_world, robot.target_positions(q)["photo_1"])
     for i in range(2):
-        e = m.raw[i] - tr[i]
-        single = m.cov[i] * m.n_repeats
-        assert np.trace(np.cov(e.T)) == pytest.approx(np.trace(single), rel=0.05)
-        _, p, ok = chi2_consistency(e, single)
-        assert ok, p
+        assert_readings_follow(m.raw[i] - tr[i], m.cov[i] * m.n_repeats)
     # means of 20 repeats: 2000 of them
     qq = np.repeat(q[:1], 2000, axis=0)
     mm = rig.measure(robot, qq, np.random.default_rng(6), targets=("photo_1",))["photo_1"]

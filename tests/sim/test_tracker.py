@@ -8,6 +8,7 @@ from models.kr5_arc import SMR_OFFSET
 from sim.perturbation import Perturbation, PerturbationConfig
 from sim.robot import SimRobot
 from sim.tracker import LaserTracker, TrackerConfig, default_tracker_pose, second_station_pose
+from tests.sim.readings import assert_readings_follow
 
 # a pose found by seeded search (sim report): the SMR faces the default station but the upper
 # arm (link2) lies across the beam
@@ -75,9 +76,7 @@ def test_statistics_single_readings_and_anisotropy(cell, station):
     for i in range(2):
         e = m.raw[i] - truth[i]
         single = m.cov[i] * m.n_repeats
-        assert np.trace(np.cov(e.T)) == pytest.approx(np.trace(single), rel=0.05)
-        _, p, ok = chi2_consistency(e, single)
-        assert ok, p
+        assert_readings_follow(e, single)
         r = np.linalg.norm(truth[i])
         u = truth[i] / r
         along = e @ u
