@@ -1521,24 +1521,16 @@ def _log_recording(
         srec.log_points(
             rec, f"world/tests/{name}/targets", origins, color=(220, 220, 220), radius=0.003
         )
-        srec.log_arrows(
-            rec,
-            f"world/tests/{name}/errors",
-            origins,
-            (ev.measured_base - tgt) @ R_wb.T,
-            magnify=config.arrow_magnify,
-            vmax=vmax * 1e-3,
-            radius=0.0025,
-        )
-        srec.log_arrows(
-            rec,
-            f"world/tests/{name}/true_errors",
-            origins,
-            (ev.truth_base - tgt) @ R_wb.T,
-            magnify=config.arrow_magnify,
-            vmax=vmax * 1e-3,
-            radius=0.0025,
-        )
+        for entity, reached_base in (("errors", ev.measured_base), ("true_errors", ev.truth_base)):
+            srec.log_arrows(
+                rec,
+                f"world/tests/{name}/{entity}",
+                origins,
+                (reached_base - tgt) @ R_wb.T,
+                magnify=config.arrow_magnify,
+                vmax=vmax * 1e-3,
+                radius=0.0025,
+            )
     rec.log(
         "plots/region_rms",
         rr.BarChart([s["rms_mm"] for s in stats.values()], color=[40, 200, 90]),
