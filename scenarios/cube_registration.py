@@ -1474,7 +1474,8 @@ def write_recording(
     rig = cell.camera_rig
     cams = _camera_views(rig)
     cam_target = sensors["camera_rig"].target
-    cam_world = robot.target_positions(q_cmd, frame="world")[cam_target]
+    truth_world = robot.target_positions(q_cmd, frame="world")
+    cam_world = truth_world[cam_target]
     rec = srec.open_recording(
         SCENARIO,
         config.seed,
@@ -1547,7 +1548,7 @@ def write_recording(
         # per pose: robot, beam, projected targets, residual per point
         render = _renderer(robot, rig, config.render)
         trk_meas = sensors["tracker"].measurement
-        smr_world = robot.target_positions(q_cmd, frame="world")["smr"]
+        smr_world = truth_world["smr"]
         row_of = {s: {int(i): j for j, i in enumerate(srun.index)} for s, srun in sensors.items()}
         for k in range(len(q_cmd)):
             rec.set_time("pose", sequence=k)
