@@ -333,11 +333,6 @@ def _registration_error(T_base_tracker: Array, T_true: Array) -> tuple[float, fl
     return float(tf.rotation_angle(d[:3, :3])), float(np.linalg.norm(d[:3, 3]))
 
 
-def _measure(cell: Cell, q: Array, repeats: int) -> Any:
-    """Tracker measurement with the cell's noise preset and tracker stream."""
-    return cell.measure_tracker(q, repeats=repeats)
-
-
 def _evaluate(
     cell: Cell,
     q: Array,
@@ -353,7 +348,7 @@ def _evaluate(
     ``measured_tracker`` reuses existing tracker readings ``(N, 3)`` instead of measuring.
     """
     if measured_tracker is None:
-        measured_tracker = _measure(cell, q, repeats).points
+        measured_tracker = cell.measure_tracker(q, repeats=repeats).points
     meas_base = tf.apply(T_base_tracker, measured_tracker)  # NaN rows stay NaN
     truth_world = cell.robot.target_positions(q, frame="world")["smr"]
     truth_base = tf.apply(tf.inverse(cell.T_world_base), truth_world)
@@ -416,7 +411,7 @@ def _axis_rotation(
     for j in config.sweep_axes:
         centre = float(np.clip(q_ref[j - 1], lo[j - 1] + half, hi[j - 1] - half))
         q = axis_sweep(q_ref, j, centre + np.linspace(-half, half, config.sweep_points))
-        m = _measure(cell, q, config.repeats)
+        m = cell.measure_tracker(q, repeats=config.repeats)
         pts, cov, idx = m.valid_points()
         if idx.size < 4:
             raise ValueError(
@@ -582,7 +577,7 @@ def run(
     orientation = cube.tool_orientation(cell, cube_pts, sensors=(cell.tracker,))
     cube_plan = cube.plan_cube(cell, cube_pts, orientation)
     noise_states = {"cube": copy.deepcopy(cell.rngs["tracker"].bit_generator.state)}
-    cube_meas = _measure(cell, cube_plan.q, config.repeats)
+    cube_meas = cell.measure_tracker(cube_plan.q, repeats=config.repeats)
     cube_nominal = nominal.point(cube_plan.q, SMR_OFFSET)
     cube_truth = cell.truth_in(
         cell.tracker, cell.robot.target_positions(cube_plan.q, frame="world")["smr"]
@@ -625,7 +620,7 @@ def run(
     # -- 4. calibration measurements and identification per method
     t = clock()
     noise_states["calibration"] = copy.deepcopy(cell.rngs["tracker"].bit_generator.state)
-    cal_meas = _measure(cell, chosen.q, config.repeats)
+    cal_meas = cell.measure_tracker(chosen.q, repeats=config.repeats)
     cal_meas.require_all_valid()
     q_cal = chosen.q
     y_tr, c_tr = cal_meas.points, cal_meas.cov
