@@ -625,7 +625,7 @@ class CameraRig:
             )
             raw = tri.points.reshape(n, repeats, 3)
             valid &= np.all(tri.valid.reshape(n, repeats), axis=1)
-            mean = np.where(valid[:, None], raw.mean(axis=1) if repeats else raw[:, 0], np.nan)
+            mean = np.where(valid[:, None], raw.mean(axis=1), np.nan)
             cov_r = np.full((n, 3, 3), np.nan)
             cov_s = np.full((n, 3, 3), np.nan)
             if np.any(valid):
