@@ -655,12 +655,13 @@ def region_test_poses(
 def tracker_visibility(robot: object, tracker: object) -> VisibilityFn:
     """A :data:`VisibilityFn` asking the tracker itself (line of sight, acceptance, range).
 
-    Calls ``tracker.measure(robot, q, None, repeats=1, noise=False)`` (no random numbers are
-    drawn) and returns its ``valid`` flags and ``reasons``.
+    Calls :meth:`sim.tracker.LaserTracker.visibility` (the test its ``measure`` applies; no
+    random numbers are drawn, no readings simulated) and returns its ``valid`` flags and
+    ``reasons``.
     """
 
     def visible(q: Array) -> tuple[NDArray[np.bool_], NDArray[np.str_]]:
-        m = tracker.measure(robot, q, None, repeats=1, noise=False)  # type: ignore[attr-defined]
-        return np.asarray(m.valid, dtype=bool), np.asarray(m.reasons, dtype=str)
+        valid, reasons, _ = tracker.visibility(robot, q)  # type: ignore[attr-defined]
+        return np.asarray(valid, dtype=bool), np.asarray(reasons, dtype=str)
 
     return visible

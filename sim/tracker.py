@@ -257,6 +257,67 @@ class LaserTracker:
         s_r, s_t = self.sigmas_at(p)
         return spherical_to_cartesian_cov(p, s_r, s_t) / float(repeats)
 
+    # ------------------------------------------------------------------ visibility
+    def visibility(
+        self, robot: object, q_cmd: ArrayLike, target: str = "smr"
+    ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
+        """Whether the beam can lock on ``target`` at each commanded pose; draws no numbers.
+
+        In order: the reflector's acceptance angle, the usable range, then the line of sight
+        (:func:`sim.sensors_common.line_of_sight`). The same test :meth:`measure` applies.
+
+        Args:
+            robot: a :class:`sim.robot.SimRobot` (its scene is ray-cast, its truth is read).
+            q_cmd: ``(N, 6)`` or ``(6,)`` commanded joint angles, rad.
+            target: fixture target (the SMR).
+
+        Returns:
+            ``(valid (N,), reasons (N,) str, points_world (N, 3))``: ``reasons`` is ``""``
+            where valid, else e.g. ``"beam blocked by link4"``; the targets' true centres in
+            the world frame, m.
+
+        Raises:
+            ValueError: bad ``q_cmd``, unknown target, station inside the robot or the floor.
+        """
+        q = check_measure_args(q_cmd, 1, None, noise=False)
+        return self._visibility(robot, q, target)
+
+    def _visibility(
+        self, robot: object, q: Array, target: str
+    ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
+        """:meth:`visibility` for checked ``(N, 6)`` commands."""
+        if target not in robot.target_names:
+            raise ValueError(f"target must be one of {robot.target_names}, got {target!r}")
+        self.check_station(robot)
+        cfg = self.config
+        n = q.shape[0]
+        positions, normals = robot.target_positions_and_normals(q, frame="world")
+        pos_w, nrm_w = positions[target], normals[target]
+        gid = robot.target_geom_id(target)
+        head = self.head_position
+        reasons = np.full(n, "", dtype=object)
+        for i in range(n):
+            to_head = head - pos_w[i]
+            dist = float(np.linalg.norm(to_head))
+            cos_a = float(np.dot(nrm_w[i], to_head) / dist)
+            angle = np.degrees(np.arccos(np.clip(cos_a, -1.0, 1.0)))
+            if angle > cfg.acceptance_angle_deg:
+                reasons[i] = (
+                    f"{target} faces away ({angle:.1f} deg > {cfg.acceptance_angle_deg:g} deg)"
+                )
+                continue
+            if not cfg.min_range_m <= dist <= cfg.max_range_m:
+                reasons[i] = (
+                    f"out of range ({dist:.2f} m, usable {cfg.min_range_m:g} to "
+                    f"{cfg.max_range_m:g} m)"
+                )
+                continue
+            robot.set_configuration(q[i])
+            blocker = line_of_sight(robot.model, robot.data, head, pos_w[i], gid)
+            if blocker:
+                reasons[i] = f"beam blocked by {blocker}"
+        return reasons == "", reasons.astype(str), pos_w
+
     # ------------------------------------------------------------------ measure
     def measure(
         self,
@@ -289,37 +350,9 @@ class LaserTracker:
             ValueError: bad shapes, unknown target, station inside the robot, missing rng.
         """
         q = check_measure_args(q_cmd, repeats, rng, noise=noise)
-        if target not in robot.target_names:
-            raise ValueError(f"target must be one of {robot.target_names}, got {target!r}")
-        self.check_station(robot)
+        valid, reasons, pos_w = self._visibility(robot, q, target)
         cfg = self.config
         n = q.shape[0]
-        positions, normals = robot.target_positions_and_normals(q, frame="world")
-        pos_w, nrm_w = positions[target], normals[target]
-        gid = robot.target_geom_id(target)
-        head = self.head_position
-        reasons = np.full(n, "", dtype=object)
-        for i in range(n):
-            to_head = head - pos_w[i]
-            dist = float(np.linalg.norm(to_head))
-            cos_a = float(np.dot(nrm_w[i], to_head) / dist)
-            angle = np.degrees(np.arccos(np.clip(cos_a, -1.0, 1.0)))
-            if angle > cfg.acceptance_angle_deg:
-                reasons[i] = (
-                    f"{target} faces away ({angle:.1f} deg > {cfg.acceptance_angle_deg:g} deg)"
-                )
-                continue
-            if not cfg.min_range_m <= dist <= cfg.max_range_m:
-                reasons[i] = (
-                    f"out of range ({dist:.2f} m, usable {cfg.min_range_m:g} to "
-                    f"{cfg.max_range_m:g} m)"
-                )
-                continue
-            robot.set_configuration(q[i])
-            blocker = line_of_sight(robot.model, robot.data, head, pos_w[i], gid)
-            if blocker:
-                reasons[i] = f"beam blocked by {blocker}"
-        valid = reasons == ""
         p_true = tf.apply(self.T_tracker_world, pos_w)
         # systematic drift (unknown to the user): range scale and azimuth creep
         t_h = (start_time_s + cfg.seconds_per_point * np.arange(n)) / 3600.0
@@ -350,7 +383,7 @@ class LaserTracker:
             points=mean,
             cov=cov,
             valid=valid,
-            reasons=reasons.astype(str),
+            reasons=reasons,
             frame=self.frame,
             sensor=self.name,
             n_repeats=int(repeats),

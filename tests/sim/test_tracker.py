@@ -128,6 +128,28 @@ def test_arm_blocks_beam(cell):
     assert np.degrees(np.arccos(n @ to_head / np.linalg.norm(to_head))) < 30.0
 
 
+def test_visibility_is_measure_s_test_without_readings(cell):
+    robot, trk, *_ = cell
+    q = _poses(robot, trk, CUBE[:2])
+    q_away = q[:1].copy()
+    q_away[0, 4] += np.radians(60)
+    q_all = np.vstack([q, q_away, Q_BLOCKED[None]])
+    valid, reasons, pts = trk.visibility(robot, q_all)
+    assert valid.tolist() == [True, True, False, False]
+    assert reasons[0] == reasons[1] == ""
+    assert "smr faces away" in reasons[2]
+    assert reasons[3].startswith("beam blocked by link"), reasons[3]
+    np.testing.assert_array_equal(pts, robot.target_positions(q_all)["smr"])
+    m = trk.measure(robot, q_all, np.random.default_rng(0))
+    assert m.valid.tolist() == valid.tolist() and m.reasons.tolist() == reasons.tolist()
+    one_valid, one_reason, _ = trk.visibility(robot, q[0])
+    assert one_valid.tolist() == [True] and one_reason.tolist() == [""]
+    with pytest.raises(ValueError, match="q_cmd"):
+        trk.visibility(robot, np.zeros((2, 5)))
+    with pytest.raises(ValueError, match="target"):
+        trk.visibility(robot, q, target="laser")
+
+
 def test_drift_is_systematic_and_off_by_default(cell):
     robot, trk, *_ = cell
     q = np.repeat(_poses(robot, trk, CUBE[:1]), 40, axis=0)
