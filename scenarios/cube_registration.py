@@ -168,7 +168,8 @@ class CubeConfig:
         monte_carlo: station-transfer trials with fresh tracker noise for the verdict.
         timing_calls: calls per method for the median time per call.
         out_dir: output folder.
-        json_path: extra copy of the results (``"-"``: standard output), or ``None``.
+        json_path: extra copy of the results (``"-"``: standard output, which then carries
+            the JSON alone: no report is printed), or ``None``.
         recording: write the Rerun recording.
         recording_path: ``.rrd`` path; ``None`` for ``<out_dir>/cube_registration.rrd``.
         viewer: extra viewer sinks (:class:`scenarios.recording.ViewerSinks`) or ``None``.
@@ -674,7 +675,7 @@ def run(
         "byte-identical for the same seed",
     }
     files.update(sio.write_results(out_dir, results, config.json_path, stream))
-    if not config.quiet:
+    if not config.quiet and config.json_path != "-":  # "-": standard output is the JSON's
         stream.write(report.text())
         stream.write(_files_footer(files))
         stream.flush()
@@ -1823,7 +1824,7 @@ def config_from_args(args: argparse.Namespace) -> CubeConfig:
         recording_path=cli.recording_path_from_args(args, out.absolute(), SCENARIO),
         viewer=cli.viewer_from_args(args),
         render=True if args.render else None,
-        quiet=args.quiet or args.json == "-",
+        quiet=args.quiet,
     )
 
 

@@ -171,7 +171,8 @@ class RegionalConfig:
             of a rank-22 problem should.
         arrow_magnify: error arrows are drawn this many times longer than the error.
         out_dir: output folder.
-        json_path: extra copy of the results (``"-"``: standard output), or ``None``.
+        json_path: extra copy of the results (``"-"``: standard output, which then carries
+            the JSON alone: no report is printed), or ``None``.
         recording: write the Rerun recording.
         recording_path: ``.rrd`` path; ``None`` for ``<out_dir>/regional_accuracy.rrd``.
         viewer: extra viewer sinks (:class:`scenarios.recording.ViewerSinks`) or ``None``.
@@ -794,7 +795,7 @@ def run(
     }
     files.update(sio.write_results(out_dir, results, config.json_path, stream))
     run_data.files = files
-    if not config.quiet:
+    if not config.quiet and config.json_path != "-":  # "-": standard output is the JSON's
         stream.write(report.text())
         stream.write(_files_footer(files, phases["total"]))
         stream.flush()

@@ -322,3 +322,9 @@ def test_cli_parses_flags(tmp_path: Path) -> None:
         parser.print_help(out)
         raise SystemExit(0)
     assert "--sweep-span" in out.getvalue()
+
+
+def test_json_dash_prints_only_the_results(tmp_path) -> None:
+    stream = io.StringIO()
+    ra.run(_small(tmp_path, quiet=False, recording=False, json_path="-"), stream=stream)
+    assert json.loads(stream.getvalue()) == json.loads((tmp_path / "results.json").read_text())
