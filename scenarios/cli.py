@@ -28,6 +28,7 @@ from pathlib import Path
 
 import rerun as rr
 
+from scenarios import io as sio
 from scenarios.cell import NOISE_PRESETS, CellConfig
 from scenarios.recording import ViewerSinks
 
@@ -219,5 +220,5 @@ def viewer_from_args(args: argparse.Namespace) -> ViewerSinks:
 
 def recording_path_from_args(args: argparse.Namespace, out_dir: Path, scenario: str) -> Path:
     """``--save`` if given, else ``<out_dir>/<scenario>.rrd``."""
-    return Path(args.save).expanduser().absolute() if args.save else out_dir / f"{scenario}.rrd"
+    return sio.recording_path(args.save or None, out_dir, scenario)
 

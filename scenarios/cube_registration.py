@@ -576,12 +576,6 @@ class CubeRun:
     q_cmd: Array
 
 
-def _recording_path(config: CubeConfig, out_dir: Path) -> Path:
-    if config.recording_path is not None:
-        return Path(config.recording_path).expanduser().absolute()
-    return out_dir / f"{SCENARIO}.rrd"
-
-
 def run(
     config: CubeConfig | None = None,
     *,
@@ -610,7 +604,7 @@ def run(
     stream = sys.stdout if stream is None else stream
     t_start = clock()
     out_dir = sio.ensure_writable_dir(config.out_dir)
-    rec_path = _recording_path(config, out_dir)
+    rec_path = sio.recording_path(config.recording_path, out_dir, SCENARIO)
     if config.recording:
         sio.ensure_writable_dir(rec_path.parent, argument="--save")
 

@@ -41,6 +41,7 @@ __all__ = [
     "atomic_write_text",
     "canonical_json",
     "ensure_writable_dir",
+    "recording_path",
     "split_timing",
     "to_jsonable",
     "versions",
@@ -237,6 +238,24 @@ def atomic_write_json(
         The final path.
     """
     return atomic_write_text(path, canonical_json(obj, digits=digits))
+
+
+def recording_path(
+    path: str | os.PathLike[str] | None, out_dir: str | os.PathLike[str], scenario: str
+) -> Path:
+    """Where a scenario writes its ``.rrd`` recording.
+
+    Args:
+        path: the asked-for path (``--save``, a config's ``recording_path``) or ``None``.
+        out_dir: the run's output folder.
+        scenario: the scenario's name (the default file name).
+
+    Returns:
+        ``path`` with ``~`` expanded, made absolute; ``<out_dir>/<scenario>.rrd`` without it.
+    """
+    if path is not None:
+        return Path(path).expanduser().absolute()
+    return Path(out_dir) / f"{scenario}.rrd"
 
 
 def write_results(

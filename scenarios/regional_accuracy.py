@@ -554,11 +554,7 @@ def run(
     t0 = clock()
     phases: dict[str, float] = {}
     out_dir = sio.ensure_writable_dir(config.out_dir)
-    rec_path = (
-        Path(config.recording_path).expanduser().absolute()
-        if config.recording_path is not None
-        else out_dir / f"{SCENARIO}.rrd"
-    )
+    rec_path = sio.recording_path(config.recording_path, out_dir, SCENARIO)
     if config.recording:
         sio.ensure_writable_dir(rec_path.parent, argument="--save")
 
