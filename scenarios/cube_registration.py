@@ -1828,7 +1828,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(None if argv is None else list(argv))
     try:
         run(config_from_args(args))
-    except (UnreachableCubeError, sio.OutputFolderError, ValueError) as exc:
+    except ValueError as exc:  # also UnreachableCubeError and sio.OutputFolderError
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if args.serve:
