@@ -623,6 +623,8 @@ def identify(
     base0 = start.base.copy()
     v0 = parameter_values(start, off0, est, reference_base=base0)
 
+    huber_c = None
+    robust_scale = 1.0
     if method == "paper":
         res = _gauss_newton_pinv(
             prob,
@@ -632,8 +634,6 @@ def identify(
             xtol=float(options.get("xtol", 1e-12)),
             rcond=float(options.get("pinv_rcond", 1e-6)),
         )
-        huber_c = None
-        robust_scale = 1.0
     else:
         lm_opts = {
             "max_iter": max_iter,
@@ -643,8 +643,6 @@ def identify(
         }
         res = _lm(prob, start, off0, huber=None, **lm_opts)
         robust = options.get("robust")
-        huber_c = None
-        robust_scale = 1.0
         if robust not in (None, "huber"):
             raise IdentificationError(f"robust={robust!r} is unknown; use None or 'huber'")
         if robust == "huber":
@@ -670,7 +668,7 @@ def identify(
     chi2 = float(np.sum(res.weights[:, None] * r_w**2))
     red = chi2 / dof
     cov_p = (
-        np.linalg.pinv(a, rcond=1e-12, hermitian=True) if method == "paper" else (np.linalg.inv(a))
+        np.linalg.pinv(a, rcond=1e-12, hermitian=True) if method == "paper" else np.linalg.inv(a)
     )
     if winv is None:
         # No measurement covariance: unit (or robust-scale) weights, so scale C by the
