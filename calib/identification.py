@@ -623,7 +623,6 @@ def identify(
     base0 = start.base.copy()
     v0 = parameter_values(start, off0, est, reference_base=base0)
 
-    huber_c = None
     robust_scale = 1.0
     if method == "paper":
         res = _gauss_newton_pinv(
