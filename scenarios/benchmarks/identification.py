@@ -26,7 +26,6 @@ Run ``python -m scenarios.benchmarks.identification [--quick]``.
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -37,6 +36,7 @@ from calib.dataset import Dataset
 from calib.identifiability import full_parameter_names, is_angle
 from calib.identification import identify, parameter_values
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET, nominal_model
+from scenarios.benchmarks.timing import time_calls
 
 __all__ = ["make_problem", "run", "side_by_side"]
 
@@ -111,15 +111,10 @@ def side_by_side(problem: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _time(fn: Callable[[], Any], warmup: int, repeats: int) -> tuple[float, float, float, Any]:
-    out = None
-    for _ in range(warmup):
-        out = fn()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter_ns()
-        out = fn()
-        ts.append((time.perf_counter_ns() - t0) / 1e6)
-    return float(np.median(ts)), float(np.min(ts)), float(np.max(ts)), out
+    """``(median, min, max)`` wall-clock ms of ``fn`` and its last result."""
+    ns, out = time_calls(fn, warmup=warmup, repeats=repeats)
+    ms = ns / 1e6
+    return float(np.median(ms)), float(np.min(ms)), float(np.max(ms)), out
 
 
 def _scipy_problem(problem: dict[str, Any], names: tuple[str, ...], weighted: bool):

@@ -15,7 +15,6 @@ Run ``python -m scenarios.benchmarks.registration [--quick]``.
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -23,6 +22,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from calib.registration import METHODS, register
+from scenarios.benchmarks.timing import time_calls
 
 __all__ = ["PAPER_TIMES_MS", "TABLE4_STATION1_MM", "TABLE4_STATION2_MM", "datasets", "run"]
 
@@ -77,14 +77,8 @@ def datasets(rng: np.random.Generator) -> dict[str, tuple[np.ndarray, np.ndarray
 
 
 def _time(fn: Callable[[], object], repeats: int, warmup: int) -> dict[str, float]:
-    for _ in range(warmup):
-        fn()
-    ns = np.empty(repeats)
-    for i in range(repeats):
-        t0 = time.perf_counter_ns()
-        fn()
-        ns[i] = time.perf_counter_ns() - t0
-    us = ns * 1e-3
+    """``median_us``, ``min_us``, ``max_us`` wall-clock of ``fn``."""
+    us = time_calls(fn, warmup=warmup, repeats=repeats)[0] * 1e-3
     return {"median_us": float(np.median(us)), "min_us": float(us.min()), "max_us": float(us.max())}
 
 
