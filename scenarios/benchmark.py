@@ -22,6 +22,9 @@ output folder (default ``out/benchmark/``). Sections:
     both identifiers of :mod:`calib.identification` on 60 poses beside
     :func:`scipy.optimize.least_squares` with finite differences on the same problem, measured by
     :mod:`scenarios.benchmarks.identification` (its own ``run``).
+``sensors``
+    ``LaserTracker.measure`` and ``CameraRig.measure`` on the cube's poses, measured by
+    :mod:`scenarios.benchmarks.sensors` (its own ``run``).
 ``scenarios``
     each scenario end to end with its defaults, each run in its own subprocess: wall time and
     peak resident memory (``ru_maxrss`` of that child from ``os.wait4``, measured through a
@@ -72,6 +75,7 @@ SECTIONS: tuple[str, ...] = (
     "registration_batch",
     "forward_kinematics",
     "identification",
+    "sensors",
     "scenarios",
 )
 
@@ -171,8 +175,9 @@ def time_call(
     Args:
         fn: the work, without arguments.
         repeats: timed samples (the median is over these).
-        warmup: untimed calls first (imports, caches, allocations).
-        number: calls per sample (for calls too short to time one by one).
+        warmup: untimed samples first (imports, caches, allocations).
+        number: calls per sample (for calls too short to time one by one); the samples are
+            timed by :func:`scenarios.benchmarks.timing.time_calls`.
         per: items per call for a per-item figure (default 1: per call).
 
     Returns:
@@ -182,15 +187,14 @@ def time_call(
         raise ValueError(
             f"repeats and number must be >= 1 and warmup >= 0, got {repeats}, {number}, {warmup}"
         )
-    for _ in range(warmup):
-        fn()
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+    from scenarios.benchmarks.timing import time_calls
+
+    def sample() -> None:
         for _ in range(number):
             fn()
-        samples.append(time.perf_counter() - t0)
-    return summarise_times(samples, per=number * (per or 1.0))
+
+    ns, _ = time_calls(sample, warmup=warmup, repeats=repeats)
+    return summarise_times(ns * 1e-9, per=number * (per or 1.0))
 
 
 #: A small Python launcher that runs the measured command as *its* child and reports that
@@ -429,6 +433,13 @@ def bench_identification(quick: bool) -> dict[str, Any]:
     return id_bench.run(quick=quick)
 
 
+def bench_sensors(quick: bool) -> dict[str, Any]:
+    """Sensor measurement time: the sensors benchmark module's own measurement."""
+    from scenarios.benchmarks import sensors as sensor_bench
+
+    return sensor_bench.run(quick=quick)
+
+
 def bench_scenarios(
     quick: bool, *, scenarios: Sequence[str] | None = None, workdir: Path | None = None
 ) -> dict[str, Any]:
@@ -496,6 +507,15 @@ def format_table(results: dict[str, Any], *, markdown: bool = False) -> str:
     ident = sec.get("identification")
     if isinstance(ident, dict):
         rows += _identification_rows(ident)
+    sens = sec.get("sensors")
+    if isinstance(sens, dict):
+        for key, label in (("tracker_measure_ms", "LaserTracker.measure"),
+                           ("rig_measure_ms", "CameraRig.measure, 1 target")):
+            t = sens.get(key)
+            if t:
+                rows.append([f"{label}, {sens.get('n_poses')} poses x 20 repeats",
+                             f"{t['median']:,.2f}", f"{t['min']:,.2f}", f"{t['max']:,.2f}",
+                             "ms/call", "ray casts, noise, averaging included"])
     scen = sec.get("scenarios")
     if isinstance(scen, dict):
         for name, r in scen.items():
@@ -641,6 +661,7 @@ def run(
         "registration_batch": lambda: bench_registration_batch(quick, rng),
         "forward_kinematics": lambda: bench_forward_kinematics(quick, rng),
         "identification": lambda: bench_identification(quick),
+        "sensors": lambda: bench_sensors(quick),
         "scenarios": lambda: bench_scenarios(quick),
     }
     for name in chosen:

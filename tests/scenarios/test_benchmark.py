@@ -12,7 +12,8 @@ import pytest
 from scenarios import benchmark
 
 REPO = Path(__file__).resolve().parents[2]
-FAST_SECTIONS = ("registration", "registration_batch", "forward_kinematics", "identification")
+FAST_SECTIONS = ("registration", "registration_batch", "forward_kinematics", "identification",
+                 "sensors")
 
 
 def _is_timing(d):
@@ -70,6 +71,9 @@ def test_quick_benchmark_sections_are_well_formed(quick_run):
     assert fk["max_position_difference_m"]["mj_kinematics_vs_numpy"] < 1e-9
     assert fk["max_position_difference_m"]["mujoco_batch_vs_numpy"] < 1e-9
     assert sec["identification"]
+    for key in ("tracker_measure_ms", "rig_measure_ms"):
+        t = sec["sensors"][key]
+        assert 0 < t["min"] <= t["median"] <= t["max"]
 
 
 def test_subprocess_measurement_reports_that_child_alone(tmp_path):
