@@ -14,7 +14,7 @@ output folder (default ``out/benchmark/``). Sections:
 ``forward_kinematics``
     flange poses of 100 000 random in-limit configurations: the numpy batch of
     :meth:`calib.kinematics.KinematicModel.forward`, a Python loop over ``mujoco.mj_kinematics``
-    (on a subset; the cost is per configuration), and ``mujoco.batch.Batch.forward`` up to the
+    (over all of them; a subset in quick mode), and ``mujoco.batch.Batch.forward`` up to the
     position stage with contacts and constraints disabled (API-NOTES: its position stage
     includes collision), all per configuration; the largest difference between the numpy and
     MuJoCo flange positions is reported as a check that the three compute the same thing.
@@ -365,7 +365,7 @@ def bench_forward_kinematics(quick: bool, rng: np.random.Generator) -> dict[str,
     from sim.robot import SimRobot
 
     n = 10_000 if quick else 100_000
-    n_loop = 2_000 if quick else 20_000
+    n_loop = 2_000 if quick else n  # the loop also over all 100 000 in the full run
     repeats = 3 if quick else 7
     lo, hi = JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]
     q = rng.uniform(lo, hi, (n, 6))
