@@ -43,6 +43,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.kinematics import KinematicModel
+from sim import camera_rig as cam_mod
+from sim import tracker as trk_mod
+from sim.measurement import Measurement
 from sim.perturbation import Perturbation, PerturbationConfig
 from sim.robot import SimRobot
 
@@ -225,8 +228,8 @@ class Cell:
     seed: int
     robot: SimRobot
     perturbation: Perturbation
-    tracker: Any
-    camera_rig: Any
+    tracker: trk_mod.LaserTracker
+    camera_rig: cam_mod.CameraRig
     rngs: dict[str, np.random.Generator]
 
     @property
@@ -252,11 +255,11 @@ class Cell:
         q_cmd: ArrayLike,
         *,
         repeats: int = 20,
-        tracker: Any = None,
+        tracker: trk_mod.LaserTracker | None = None,
         rng: np.random.Generator | None = None,
         target: str = "smr",
         return_raw: bool = False,
-    ) -> Any:
+    ) -> Measurement:
         """Measure ``target`` at each commanded pose with the tracker (its noise preset applied).
 
         Args:
@@ -289,7 +292,7 @@ class Cell:
         targets: tuple[str, ...] = ("photo_0", "photo_1", "photo_2", "photo_3"),
         rng: np.random.Generator | None = None,
         return_raw: bool = False,
-    ) -> dict[str, Any]:
+    ) -> dict[str, Measurement]:
         """Image and triangulate photogrammetry targets at each commanded pose with the rig.
 
         With ``camera_noise="off"`` the centroids are exact and the rig perfectly calibrated.
@@ -346,20 +349,17 @@ def build_cell(config: CellConfig | None = None, seed: int = 0) -> Cell:
     Raises:
         ValueError: invalid configuration or seed (the message names the field).
     """
-    from sim import camera_rig as cam_mod
-    from sim import tracker as trk_mod
-
     config = CellConfig() if config is None else config
     if not isinstance(config, CellConfig):
         raise ValueError(f"config must be a CellConfig, got {type(config).__name__}")
     rngs = {name: stream_generator(seed, name) for name in STREAMS}
     perturbation = Perturbation.draw(config.effective_perturbation(), rngs["perturbation"])
     tracker = trk_mod.LaserTracker(
-        _tracker_config(trk_mod, config.tracker_noise),
+        _tracker_config(config.tracker_noise),
         _pose(config.tracker_pose, trk_mod.default_tracker_pose()),
     )
     rig = cam_mod.CameraRig(
-        _rig_config(cam_mod, config.camera_noise),
+        _rig_config(config.camera_noise),
         _pose(config.rig_pose, cam_mod.default_rig_pose()),
         rng=rngs["camera_calibration"],
     )
@@ -380,7 +380,7 @@ def build_cell(config: CellConfig | None = None, seed: int = 0) -> Cell:
     )
 
 
-def _tracker_config(trk_mod: Any, preset: str) -> Any:
+def _tracker_config(preset: str) -> trk_mod.TrackerConfig:
     """The tracker's configuration for a noise preset: every MPE figure scaled.
 
     ``off`` keeps the default figures (the covariance stays the model's); the noise itself is
@@ -397,7 +397,7 @@ def _tracker_config(trk_mod: Any, preset: str) -> Any:
     )
 
 
-def _rig_config(cam_mod: Any, preset: str) -> Any:
+def _rig_config(preset: str) -> cam_mod.CameraRigConfig:
     """The rig's configuration for a noise preset.
 
     ``off`` gives a perfectly calibrated rig; its centroid noise is switched off when measuring
