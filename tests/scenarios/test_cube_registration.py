@@ -17,23 +17,14 @@ from calib.registration import METHODS
 from scenarios import cube_registration as cr
 from scenarios import io as sio
 from scenarios.cell import STREAMS, CellConfig, build_cell, stream_generator
+from tests.scenarios.rrd import column_rows
 
 # ----------------------------------------------------------------------------- helpers
 
 
 def _column(path: Path, entity: str, column: str) -> tuple[list, list]:
     """All values of ``column`` logged on ``entity``, with their ``pose`` index (None: static)."""
-    rows = []
-    for chunk in RrdReader(path).stream().to_chunks():
-        if chunk.entity_path != entity:
-            continue
-        rb = chunk.to_record_batch()
-        if column not in rb.schema.names:
-            continue
-        values = rb.column(column).to_pylist()
-        poses = rb.column("pose").to_pylist() if "pose" in rb.schema.names else [None] * len(values)
-        rows += list(zip(poses, values, strict=True))
-    rows.sort(key=lambda r: -1 if r[0] is None else r[0])
+    rows = column_rows(path, entity, column)
     return [r[0] for r in rows], [r[1] for r in rows]
 
 

@@ -18,6 +18,7 @@ from calib.registration import METHODS
 from scenarios import regional_accuracy as ra
 from scenarios.cell import CellConfig
 from scenarios.io import OutputFolderError
+from tests.scenarios.rrd import column_rows
 
 SMALL = {
     "repeats": 2,
@@ -44,21 +45,6 @@ def _without_timing(path: Path) -> bytes:
 
 def _entities(path: Path) -> set[str]:
     return {c.entity_path.lstrip("/") for c in RrdReader(path).stream().to_chunks()}
-
-
-def _column(path: Path, entity: str, column: str, index: str = "pose") -> list:
-    rows = []
-    for chunk in RrdReader(path).stream().to_chunks():
-        if chunk.entity_path.lstrip("/") != entity:
-            continue
-        rb = chunk.to_record_batch()
-        if column not in rb.schema.names:
-            continue
-        vals = rb.column(column).to_pylist()
-        idx = rb.column(index).to_pylist() if index in rb.schema.names else [None] * len(vals)
-        rows += list(zip(idx, vals, strict=True))
-    rows.sort(key=lambda r: -1 if r[0] is None else r[0])
-    return rows
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +136,7 @@ def test_small_run_recording(small_run: ra.RegionalRun) -> None:
     reader = RrdReader(path)
     assert len(reader.blueprints()) >= 1
     # one beam per commanded pose on the pose timeline: calibration, then each region's tests
-    beams = [r for r in _column(path, "world/beam", "LineStrips3D:strips") if r[0] is not None]
+    beams = [r for r in column_rows(path, "world/beam", "LineStrips3D:strips") if r[0] is not None]
     assert len(beams) == 30 + 2 * 8
     assert [r[0] for r in beams] == list(range(46))
     # the error arrows are the errors magnified by the stated factor (float32 storage)
@@ -158,19 +144,19 @@ def test_small_run_recording(small_run: ra.RegionalRun) -> None:
     tgt = small_run.tests["O"].positions
     mag = 100.0
     assert ra.RegionalConfig().arrow_magnify == mag
-    arrows = _column(path, "world/tests/O/errors", "Arrows3D:vectors")[0][1]
+    arrows = column_rows(path, "world/tests/O/errors", "Arrows3D:vectors")[0][1]
     np.testing.assert_allclose(np.array(arrows), (ev.measured_base - tgt) * mag, atol=2e-6)
-    arrows = _column(path, "world/tests/O/true_errors", "Arrows3D:vectors")[0][1]
+    arrows = column_rows(path, "world/tests/O/true_errors", "Arrows3D:vectors")[0][1]
     np.testing.assert_allclose(np.array(arrows), (ev.truth_base - tgt) * mag, atol=2e-6)
     # the cost plot carries every iteration of the paper identifier (log10 of the cost)
     ident = small_run.calibrated["characteristic_line/paper"].identification
-    cost = _column(path, "plots/cost/paper", "BarChart:values")[0][1]
+    cost = column_rows(path, "plots/cost/paper", "BarChart:values")[0][1]
     tensor = cost[0] if isinstance(cost, list) else cost
     assert tensor["shape"] == [len(ident.cost_history)]
     np.testing.assert_allclose(
         tensor["buffer"], np.log10(np.asarray(ident.cost_history)), rtol=1e-9
     )
-    doc = _column(path, "report", "TextDocument:text")[0][1]
+    doc = column_rows(path, "report", "TextDocument:text")[0][1]
     assert "Table 3" in str(doc)
 
 
