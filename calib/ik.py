@@ -294,7 +294,7 @@ def _lm(
     limits: Array | None,
     tol: float,
     max_iter: int,
-) -> tuple[Array, Array, Array, NDArray[np.int64], Array]:
+) -> tuple[Array, Array, Array, NDArray[np.int64]]:
     """Batched projected LM from ``q0``; returns q, position err, rotation err, iterations."""
     n_t, n = q0.shape
     q = q0.copy()
@@ -348,7 +348,7 @@ def _lm(
         # Stalled: damping so large that the step is nil, or a step below round-off.
         stalled = (lam[idx] > 1e8) | (np.abs(dq).max(axis=1) < 1e-15)
         active[idx[stalled]] = False
-    return q, perr, rerr, iters, cost
+    return q, perr, rerr, iters
 
 
 # ---------------------------------------------------------------------- validation
@@ -480,7 +480,7 @@ def solve(
     if chain:
         q, perr, rerr, iters = _solve_chained(model, seeds[0], pf, pos, rot, limits, tol, max_iter)
     else:
-        q, perr, rerr, iters, _ = _lm(
+        q, perr, rerr, iters = _lm(
             model, seeds, pf, pos, rot, limits=limits, tol=tol, max_iter=max_iter
         )
     if n == 6:
@@ -534,7 +534,7 @@ def solve(
             idx, src = idx[fresh], good[pick[fresh]]
             for k, j in zip(idx, src, strict=True):
                 tried.setdefault(int(k), set()).add(int(j))
-            qn, pn, rn, itn, _ = _lm(
+            qn, pn, rn, itn = _lm(
                 model,
                 q[src],
                 pf,
@@ -686,7 +686,7 @@ def _continuation(
         last = s == steps
         ps = p0 + f * (pos - p0)
         rs = None if rot is None else tf.rotvec_to_matrix(f * w0) @ start[:, :3, :3]
-        q, perr, rerr, it, _ = _lm(
+        q, perr, rerr, it = _lm(
             model,
             q,
             pf,
@@ -742,7 +742,7 @@ def _multistart(
     starts = grid[near].reshape(-1, n)
     rep_pos = np.repeat(pos, k, axis=0)
     rep_rot = None if rot is None else np.repeat(rot, k, axis=0)
-    q, perr, rerr, it, _ = _lm(
+    q, perr, rerr, it = _lm(
         model, starts, pf, rep_pos, rep_rot, limits=limits, tol=tol, max_iter=max_iter
     )
     cfg = _raw_configuration(model, q)
@@ -770,7 +770,7 @@ def _solve_chained(
     prev = seed[None]
     for k in range(n_t):
         rk = None if rot is None else rot[k : k + 1]
-        qk, pk, rrk, ik, _ = _lm(
+        qk, pk, rrk, ik = _lm(
             model, prev, pf, pos[k : k + 1], rk, limits=limits, tol=tol, max_iter=max_iter
         )
         if not (pk[0] <= tol and rrk[0] <= tol):
