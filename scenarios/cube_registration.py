@@ -644,8 +644,7 @@ def run(
             rec_path, config, cell, cube, q_cmd, sensors, transfer, report, results
         )
     t_end = clock()
-    results["files"] = {k: _rel(v, out_dir) for k, v in sorted(files.items())}
-    results["files"]["results"] = "results.json"
+    results["files"] = sio.files_listing(files, out_dir)
     def sig(x: float) -> float:
         return float(f"{x:.4g}")
 
@@ -1317,13 +1316,6 @@ def _write_dataset(out_dir: Path, srun: SensorRun, q_cmd: Array) -> Path:
     with sio.atomic_path(final) as tmp:  # normal file permissions, atomic like the rest
         ds.to_csv(tmp)
     return final
-
-
-def _rel(path: Path, root: Path) -> str:
-    try:
-        return str(Path(path).relative_to(root))
-    except ValueError:
-        return str(path)
 
 
 def _files_footer(files: dict[str, Path]) -> str:

@@ -41,6 +41,7 @@ __all__ = [
     "atomic_write_text",
     "canonical_json",
     "ensure_writable_dir",
+    "files_listing",
     "recording_path",
     "split_timing",
     "to_jsonable",
@@ -256,6 +257,34 @@ def recording_path(
     if path is not None:
         return Path(path).expanduser().absolute()
     return Path(out_dir) / f"{scenario}.rrd"
+
+
+def files_listing(
+    files: Mapping[str, str | os.PathLike[str]], out_dir: str | os.PathLike[str]
+) -> dict[str, str]:
+    """The ``"files"`` entry of a scenario's results: ``{key: path}`` relative to ``out_dir``.
+
+    Paths inside ``out_dir`` (compared with symbolic links resolved) are written relative to it,
+    others as given, so that the results of the same seed are byte-identical wherever the
+    output folder lies; ``results.json`` itself (written last, by :func:`write_results`) is
+    listed too.
+
+    Args:
+        files: the files written so far, by key.
+        out_dir: the run's output folder.
+
+    Returns:
+        ``{key: path}`` sorted by key, plus ``"results": "results.json"``.
+    """
+    base = Path(out_dir).resolve()
+    listing: dict[str, str] = {}
+    for key, path in sorted(files.items()):
+        try:
+            listing[key] = str(Path(path).resolve().relative_to(base))
+        except ValueError:
+            listing[key] = str(path)
+    listing["results"] = "results.json"
+    return listing
 
 
 def write_results(

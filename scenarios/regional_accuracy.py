@@ -782,8 +782,7 @@ def run(
         files["recording"] = write_recording(rec_path, config, run_data, extras)
     phases["files_and_recording"] = clock() - t
     phases["total"] = clock() - t0
-    results["files"] = {k: _rel(v, out_dir) for k, v in sorted(files.items())}
-    results["files"]["results"] = "results.json"
+    results["files"] = sio.files_listing(files, out_dir)
     results["timing"] = {
         "phases_s": phases,
         "note": "wall-clock figures vary between runs; everything outside 'timing' is "
@@ -796,13 +795,6 @@ def run(
         stream.write(_files_footer(files, phases["total"]))
         stream.flush()
     return run_data
-
-
-def _rel(path: Path, base: Path) -> str:
-    try:
-        return str(Path(path).resolve().relative_to(base.resolve()))
-    except ValueError:
-        return str(path)
 
 
 def _files_footer(files: dict[str, Path], total_s: float) -> str:
