@@ -1679,6 +1679,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if getattr(args, "serve", False):
+        import rerun as rr
+
+        rr.script_teardown(args)  # keeps the --serve web viewer up until interrupted
     return 0
 
 
