@@ -400,3 +400,18 @@ def test_a_cell_that_cannot_be_measured_is_counted_not_fatal(tmp_path):
     assert [f["trial"] for f in res["failed_trials"]] == [0, 1]
     assert "sees nothing" in res["failed_trials"][0]["reason"]
     assert "2 of 2 trials gave no result" in run.summary_text
+
+
+@pytest.mark.slow
+def test_ml_covariance_matches_the_tracker_noise_over_300_cells(tmp_path):
+    """ml's predicted covariance is the tracker's: NEES of the sensor-caused error ~ chi2(6)."""
+    from scenarios.monte_carlo import run_study
+
+    run = run_study("registration", 300, seed=7, out_dir=tmp_path, progress=False,
+                    recording=False)
+    e = run.results["checks"]["ml_covariance"]["tracker"]["against_noise_free_reference"]
+    assert e["nees"]["consistent"], e["nees"]
+    assert abs(e["nees"]["fraction_within_95"] - 0.95) < 0.04
+    for comp in e["spread"].values():
+        assert 0.8 < comp["ratio"] < 1.25
+    assert 0.8 < e["tre_volume_rms_ratio"] < 1.25
