@@ -60,6 +60,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.registration._checks import DegenerateGeometryError
+from calib.registration._vec import eigh as _eigh
 from calib.registration._vec import svd_thin
 
 __all__ = [
@@ -82,6 +83,8 @@ _DIRS = np.array(
 
 _DIRS_T = np.ascontiguousarray(_DIRS.T)
 _DIRS_T.flags.writeable = False
+_ADD = np.add.reduce  # ufunc reductions without the ndarray.sum/max wrappers
+_MAX = np.maximum.reduce
 # Index pairs (i < j) of m candidates: (iu, ju) arrays and lists, by m.
 _PAIRS: dict[int, tuple[NDArray[np.intp], NDArray[np.intp], list[int], list[int]]] = {}
 
@@ -340,14 +343,22 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     """The two characteristic lines chosen from the point set's extent.
 
     Candidates are the extreme points of the centred set along 13 directions of its principal
-    frame (3 axes, 6 face diagonals, 4 space diagonals: for a cube these are its corners and
-    edge/face extremes). Line A is the longest candidate pair (a diagonal of the cloud); line B
-    the pair maximising ``|B x A_hat|``, the extent across A (another diagonal), so the two lines
-    are long and far from parallel, as the paper's cube diagonals are. Ties (within 1e-9
-    relative) go to the longer pair, then to the lower point indices.
+    frame (3 axes, 6 face diagonals, 4 space diagonals, both senses: for a cube these are its
+    corners and edge/face extremes). Line A is the longest candidate pair (a diagonal of the
+    cloud); line B the pair maximising ``|B x A_hat|``, the extent across A (another diagonal), so
+    the two lines are long and far from parallel, as the paper's cube diagonals are.
+
+    The principal frame is the eigenvector basis of the 3x3 scatter ``S = A^T A`` (the right
+    singular vectors of the centred set up to sign and order, neither of which changes the set
+    of 26 signed directions, so the candidates follow the cloud through any rigid motion; one
+    3x3 ``eigh`` instead of an ``N x 3`` thin SVD). The extreme point along each direction is
+    numpy's first ``argmax``/``argmin``. Pairs whose length (or extent across A) is within
+    ``1e-9`` relative of the best are equivalent: then the longer pair, then the first in index
+    order wins, so near-ties (a cube's four equal diagonals) are decided by indices, not by
+    rounding, and the choice does not depend on the unit.
     """
-    _, _, vt = svd_thin(a_c)
-    proj = a_c @ (vt.T @ _DIRS_T)
+    _, v = _eigh(a_c.T @ a_c)
+    proj = a_c @ (v @ _DIRS_T)  # (N, 13): projections on the 13 directions
     cand = sorted(set(proj.argmax(axis=0).tolist() + proj.argmin(axis=0).tolist()))
     m = len(cand)
     pairs = _PAIRS.get(m)
@@ -357,16 +368,15 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     iu, ju, iu_l, ju_l = pairs
     p = a_c[cand]
     diff = p[ju] - p[iu]  # (P, 3): the vector from candidate i to candidate j
-    length2 = np.add.reduce(diff * diff, axis=1)
+    length2 = _ADD(diff * diff, axis=1)
     # Near-ties (a cube has four equal diagonals) are broken by index order, then by length, so
     # the choice does not depend on rounding and hence not on the unit.
-    tie = 1e-9
-    first = int((length2 >= (1 - tie) * length2.max()).argmax())  # the first such pair
-    ahat = diff[first] / math.sqrt(float(length2[first]))
-    along = diff @ ahat
-    across = length2 - along * along
-    score = np.where(across >= (1 - tie) * across.max(), length2, -1.0)
-    best = int((score >= (1 - tie) * score.max()).argmax())
+    tie = 1.0 - 1e-9
+    first = int((length2 >= tie * float(_MAX(length2))).argmax())  # the first such pair
+    along = diff @ diff[first]
+    across = length2 - along * along / float(length2[first])
+    score = np.where(across >= tie * float(_MAX(across)), length2, -1.0)
+    best = int((score >= tie * float(_MAX(score))).argmax())
     ii, jj, kk, ll = (cand[x] for x in (iu_l[first], ju_l[first], iu_l[best], ju_l[best]))
     return (min(ii, jj), max(ii, jj)), (min(kk, ll), max(kk, ll))
 
