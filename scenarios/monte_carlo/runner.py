@@ -16,8 +16,10 @@ the trials whose files exist and runs only the missing ones; a folder that holds
 options is refused, so results of different configurations never mix.
 
 Parallelism: ``jobs`` worker processes of a :class:`concurrent.futures.ProcessPoolExecutor`
-(``jobs = 1`` runs in this process). Workers ignore SIGINT, so on Ctrl-C the parent cancels the
-trials not yet started and waits for the running ones to finish and be written.
+(``jobs = 1`` runs in this process), fed ``2 jobs`` trials at a time (waiting on a few futures
+costs the parent little; waiting on all of them at every completion would cost it time the
+workers need). Workers ignore SIGINT, so on Ctrl-C the parent stops submitting and waits for
+the running trials to finish and be written.
 """
 
 from __future__ import annotations
@@ -317,9 +319,17 @@ def _run_pool(
     )
     pending: dict[Future, int] = {}
     failure: BaseException | None = None
-    try:
-        for k in todo:
+    queue = iter(todo)
+    in_flight = 2 * jobs  # enough to keep every worker busy; few to wait on and to cancel
+
+    def top_up() -> None:
+        for k in queue:
             pending[pool.submit(_run_one, fn, study, options, seed, k, str(out_dir), cid)] = k
+            if len(pending) >= in_flight:
+                break
+
+    try:
+        top_up()
         while pending:
             finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for fut in finished:
@@ -331,6 +341,7 @@ def _run_pool(
                 done[k] = fut.result()
                 outcome.ran.append(k)
                 bar.update()
+            top_up()
     except BaseException:
         # Ctrl-C or a failed trial: start nothing new, let the running trials finish (their
         # workers ignore SIGINT and write their own files), keep what they return.
