@@ -450,8 +450,8 @@ def solve(
     extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))
     if len(idx[0]) == 2 and len(idx[1]) == 2:  # two point pairs: one row fetch per set
         rows = idx[0] + idx[1]
-        src = _pair_lines(a_c[rows].tolist())
-        tgt = _pair_lines(b_c[rows].tolist())
+        src = _pair_lines(a_c.take(rows, axis=0).tolist())
+        tgt = _pair_lines(b_c.take(rows, axis=0).tolist())
     else:
         src = [_line(a_c, i) for i in idx]
         tgt = [_line(b_c, i) for i in idx]
@@ -477,28 +477,24 @@ def solve(
     (ca_t, va_t, _), (cb_t, vb_t, _) = tgt
     cav = _vec(ca)
 
-    steps: list[CoincidenceStep] = []
-    new_step = CoincidenceStep._trusted
+    raw: list[tuple[str, Vec, Vec, float, float, float, Mat, Vec]] = []
 
-    def step(k: int, line: str, axis: Vec, center: Vec, theta: float) -> tuple[Mat, Vec]:
+    def step(line: str, axis: Vec, center: Vec, theta: float) -> tuple[Mat, Vec]:
         r, t, alpha, beta = _step(center, axis, theta)
         # T(ca) Trt T(-ca): the same step in the caller's coordinates.
-        t_user = _add(t, _sub(cav, _matvec(r, cav)))
-        steps.append(new_step(
-            index=k, line=line, center=np.array(_add(center, cav)), axis=np.array(axis),
-            alpha=alpha, beta=beta, theta=theta, matrix=_h4(r, t_user),
-        ))
+        raw.append((line, _add(center, cav), axis, alpha, beta, theta, r,
+                    _add(t, _sub(cav, _matvec(r, cav)))))
         return r, t
 
     # The line features of M_k are tracked as A's vector, B's vector and B's start point.
     # Step 1: A onto A' (eqs. 1-9).
     axis, center, theta = _align_step(va_s, va_t, ca_s, None)
-    r1, t1 = step(1, "A", axis, center, theta)
+    r1, t1 = step("A", axis, center, theta)
     va1, vb1 = _matvec(r1, va_s), _matvec(r1, vb_s)
     pb1 = _add(_matvec(r1, cb_s), t1)
     # Step 2: B of M1 onto B' (eq. 10); in the anti-parallel case turn about A' (keeps A || A').
     axis, center, theta = _align_step(vb1, vb_t, pb1, va_t)
-    r2, t2 = step(2, "B", axis, center, theta)
+    r2, t2 = step("B", axis, center, theta)
     va2, bvec = _matvec(r2, va1), _matvec(r2, vb1)
     pb2 = _add(_matvec(r2, pb1), t2)
     # Step 3: about line B of M2 by the angle between A and A' seen along B (eq. 11).
@@ -507,7 +503,7 @@ def solve(
     pt = _sub(va_t, _scale(_dot(va_t, bhat), bhat))
     phi = math.atan2(_dot(_cross(pa, pt), bhat), _dot(pa, pt))  # turn of pa onto pt about +B
     axis3 = _scale(-1.0 if phi > 0 else 1.0, bvec)
-    r3, _ = step(3, "A", axis3, pb2, abs(phi))
+    r3, _ = step("A", axis3, pb2, abs(phi))
     total_r = _matmul(r3, _matmul(r2, r1))
 
     # Eq. (12): the translation that makes the line centres coincide.
@@ -518,8 +514,28 @@ def solve(
     else:
         c_src, c_tgt = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     t = _sub(_add(c_tgt, _vec(cb)), _matvec(total_r, _add(c_src, cav)))
-    return np.array(total_r), np.array(t), {
-        "steps": tuple(steps), "lines": tuple(tuple(i) for i in idx),
+    # Every array of the result from one np.fromiter call (numpy's per-call cost dominates
+    # here), then views: the rotation (9) and translation (3), the three steps' 4x4 matrices
+    # (16 each, row-major), then per step its centre (3) and axis (3).
+    vals = [*total_r[0], *total_r[1], *total_r[2], *t]
+    for _, _, _, _, _, _, (m0, m1, m2), tu in raw:
+        vals += (*m0, tu[0], *m1, tu[1], *m2, tu[2], 0.0, 0.0, 0.0, 1.0)
+    for _, c, ax, *_ in raw:
+        vals += (*c, *ax)
+    out = np.fromiter(vals, np.float64, 12 + 3 * 16 + 3 * 6)
+    mats = out[12:60].reshape(3, 4, 4)
+    vecs = out[60:].reshape(3, 2, 3)
+    new_step = CoincidenceStep._trusted
+    steps = (
+        new_step(index=1, line=raw[0][0], center=vecs[0, 0], axis=vecs[0, 1], alpha=raw[0][3],
+                 beta=raw[0][4], theta=raw[0][5], matrix=mats[0]),
+        new_step(index=2, line=raw[1][0], center=vecs[1, 0], axis=vecs[1, 1], alpha=raw[1][3],
+                 beta=raw[1][4], theta=raw[1][5], matrix=mats[1]),
+        new_step(index=3, line=raw[2][0], center=vecs[2, 0], axis=vecs[2, 1], alpha=raw[2][3],
+                 beta=raw[2][4], theta=raw[2][5], matrix=mats[2]),
+    )
+    return out[:9].reshape(3, 3), out[9:12], {
+        "steps": steps, "lines": tuple(tuple(i) for i in idx),
         "translation_from": translation_from,
     }
 
