@@ -6,8 +6,15 @@ method is timed as the user calls it (``calib.registration.register``, validatio
 diagnostics included), beside ``scipy.spatial.transform.Rotation.align_vectors`` on the centred
 points measured in the same run, and beside the paper's execution times (Table 4: 21 to 203 ms).
 
-Timing: ``warmup`` untimed calls, then ``repeats`` single calls timed with
-``time.perf_counter_ns``; the median, min and max are reported in microseconds.
+Timing: per data set, every method and ``align_vectors`` are timed in alternating blocks:
+``warmup`` untimed calls of each, then rounds in which each function in turn makes one untimed
+call and ``block`` timed ones (:func:`scenarios.benchmarks.timing.time_calls`, single calls
+timed with ``time.perf_counter_ns``), until ``repeats`` calls of each are timed. Within a block
+the calls run back to back (warm caches, as a loop of registrations runs); spreading the blocks
+over the whole run makes the ratios to ``align_vectors`` compare calls made in the same
+stretches of time, so bursts of load from other processes on a shared machine do not favour
+whichever function happened to be timed in a quiet moment. The median, min and max are
+reported in microseconds.
 
 Run ``python -m scenarios.benchmarks.registration [--quick]``.
 """
@@ -76,10 +83,30 @@ def datasets(rng: np.random.Generator) -> dict[str, tuple[np.ndarray, np.ndarray
     return out
 
 
-def _time(fn: Callable[[], object], repeats: int, warmup: int) -> dict[str, float]:
-    """``median_us``, ``min_us``, ``max_us`` wall-clock of ``fn``."""
-    us = time_calls(fn, warmup=warmup, repeats=repeats)[0] * 1e-3
+def _summary(us: np.ndarray) -> dict[str, float]:
+    """``median_us``, ``min_us``, ``max_us`` of per-call times in microseconds."""
     return {"median_us": float(np.median(us)), "min_us": float(us.min()), "max_us": float(us.max())}
+
+
+def _time_interleaved(
+    fns: dict[str, Callable[[], object]], repeats: int, warmup: int, block: int = 20
+) -> dict[str, dict[str, float]]:
+    """Time ``repeats`` calls of every ``fn``, in alternating blocks of ``block`` calls.
+
+    Each block is one untimed call then ``block`` timed ones of the same function; the blocks
+    of the functions take turns until each has ``repeats`` timed calls.
+    """
+    names = list(fns)
+    for name in names:
+        time_calls(fns[name], warmup=warmup, repeats=1)
+    chunks: dict[str, list[np.ndarray]] = {name: [] for name in names}
+    done = 0
+    while done < repeats:
+        k = min(block, repeats - done)
+        for name in names:
+            chunks[name].append(time_calls(fns[name], warmup=1, repeats=k)[0])
+        done += k
+    return {name: _summary(np.concatenate(chunks[name]) * 1e-3) for name in names}
 
 
 def run(quick: bool = False, *, seed: int = 0) -> dict[str, Any]:
@@ -99,20 +126,16 @@ def run(quick: bool = False, *, seed: int = 0) -> dict[str, Any]:
     timings: dict[str, dict[str, dict[str, float]]] = {}
     for name, (src, tgt) in datasets(rng).items():
         n = src.shape[0]
-        row: dict[str, dict[str, float]] = {}
         cov_s = np.broadcast_to((10e-6) ** 2 * np.eye(3), (n, 3, 3))
         cov_t = np.broadcast_to((5e-6) ** 2 * np.eye(3), (n, 3, 3))
+        fns: dict[str, Callable[[], object]] = {}
         for method in METHODS:
             kw = {"source_cov": cov_s, "target_cov": cov_t} if method == "ml" else {}
-            row[method] = _time(
-                lambda s=src, g=tgt, m=method, k=kw: register(s, g, m, **k), repeats, warmup
-            )
+            fns[method] = lambda s=src, g=tgt, m=method, k=kw: register(s, g, m, **k)
         a_c = src - src.mean(axis=0)
         b_c = tgt - tgt.mean(axis=0)
-        row["align_vectors"] = _time(
-            lambda a=a_c, b=b_c: Rotation.align_vectors(b, a), repeats, warmup
-        )
-        timings[name] = row
+        fns["align_vectors"] = lambda a=a_c, b=b_c: Rotation.align_vectors(b, a)
+        timings[name] = _time_interleaved(fns, repeats, warmup)
     return {"timings": timings, "paper_ms": dict(PAPER_TIMES_MS), "repeats": repeats,
             "warmup": warmup}
 
@@ -125,7 +148,7 @@ def format_table(result: dict[str, Any]) -> str:
     head = f"{'method':>20} | " + " | ".join(f"{n:>22}" for n in names) + " | paper (ms)"
     lines = [
         f"Registration time per call, us: median (min-max) of {result['repeats']} calls after "
-        f"{result['warmup']} warm-up calls",
+        f"{result['warmup']} warm-up calls, methods timed in alternating blocks of 20 calls",
         head,
         "-" * len(head),
     ]
