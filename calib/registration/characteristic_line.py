@@ -359,24 +359,24 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     """
     _, v = _eigh(a_c.T @ a_c)
     proj = a_c @ (v @ _DIRS_T)  # (N, 13): projections on the 13 directions
-    cand = sorted(set(proj.argmax(axis=0).tolist() + proj.argmin(axis=0).tolist()))
+    cand = sorted({*proj.argmax(axis=0).tolist(), *proj.argmin(axis=0).tolist()})
     m = len(cand)
     pairs = _PAIRS.get(m)
     if pairs is None:  # the pairs (i < j) in row-major order of the upper triangle
         iu, ju = np.triu_indices(m, 1)
         pairs = _PAIRS.setdefault(m, (iu, ju, iu.tolist(), ju.tolist()))
     iu, ju, iu_l, ju_l = pairs
-    p = a_c[cand]
-    diff = p[ju] - p[iu]  # (P, 3): the vector from candidate i to candidate j
+    p = a_c.take(cand, axis=0)
+    diff = p.take(ju, axis=0) - p.take(iu, axis=0)  # (P, 3): from candidate i to candidate j
     length2 = _ADD(diff * diff, axis=1)
     # Near-ties (a cube has four equal diagonals) are broken by index order, then by length, so
     # the choice does not depend on rounding and hence not on the unit.
     tie = 1.0 - 1e-9
-    first = int((length2 >= tie * float(_MAX(length2))).argmax())  # the first such pair
-    along = diff @ diff[first]
-    across = length2 - along * along / float(length2[first])
-    score = np.where(across >= tie * float(_MAX(across)), length2, -1.0)
-    best = int((score >= tie * float(_MAX(score))).argmax())
+    first = int((length2 >= tie * _MAX(length2)).argmax())  # the first such pair
+    along = diff @ (diff[first] / math.sqrt(length2[first]))
+    across = length2 - along * along
+    score = np.where(across >= tie * _MAX(across), length2, -1.0)
+    best = int((score >= tie * _MAX(score)).argmax())
     ii, jj, kk, ll = (cand[x] for x in (iu_l[first], ju_l[first], iu_l[best], ju_l[best]))
     return (min(ii, jj), max(ii, jj)), (min(kk, ll), max(kk, ll))
 
