@@ -11,6 +11,7 @@ vectorised over a leading batch axis.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -18,7 +19,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration._checks import DegenerateGeometryError, Geometry
-from calib.registration._vec import cross3, eigh, eigvalsh, norm3, solve
+from calib.registration._vec import eigh, eigvalsh, norm3, solve
 
 __all__ = [
     "quaternion_rotation",
@@ -191,27 +192,35 @@ def three_point_indices(a_c: Array) -> tuple[int, int, int]:
     return i, j, k
 
 
-def _frame(p: Array, name: str, tol: float) -> Array:
-    """Orthonormal frame (columns) of a triangle: x along p1->p2, z its normal."""
-    d = p[1:] - p[0]  # rows: x = p1 - p0, y0 = p2 - p0
-    x, y0 = d
-    lx = norm3(x)
-    z = cross3(x, y0)
-    lz = norm3(z)
-    if not (lx > 0) or lz <= tol * max(lx, norm3(y0)) ** 2:
+_Vec = tuple[float, float, float]
+
+
+def _frame(p: list[list[float]], name: str, tol: float) -> tuple[_Vec, _Vec, _Vec, _Vec]:
+    """Centroid and orthonormal frame axes ``x, y, z`` of a triangle (three rows, scalars).
+
+    ``x`` along ``p1 - p0``, ``z`` the normal ``x x (p2 - p0)``, ``y = z x x``; the arithmetic on
+    the triangle's centred corners, in Python floats (numpy's per-call cost on 3-vectors is many
+    times the arithmetic).
+    """
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = p
+    m0, m1, m2 = (a0 + b0 + c0) / 3.0, (a1 + b1 + c1) / 3.0, (a2 + b2 + c2) / 3.0
+    # x = (p1 - c) - (p0 - c), y0 = (p2 - c) - (p0 - c): the edges of the centred triangle
+    p00, p01, p02 = a0 - m0, a1 - m1, a2 - m2
+    x0, x1, x2 = (b0 - m0) - p00, (b1 - m1) - p01, (b2 - m2) - p02
+    y0, y1, y2 = (c0 - m0) - p00, (c1 - m1) - p01, (c2 - m2) - p02
+    lx = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    z0, z1, z2 = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
+    lz = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    if not (lx > 0) or lz <= tol * max(lx, math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)) ** 2:
         raise DegenerateGeometryError(
             f"three_point: the chosen {name} points are (nearly) collinear (|cross| / |edge|^2 = "
             f"{lz / max(lx, 1e-300) ** 2:.3g}); choose a triple that spans a triangle "
             "(option indices=(i, j, k))"
         )
-    x0, x1, x2 = (x / lx).tolist()
-    z0, z1, z2 = (z / lz).tolist()
-    # columns x, z x x, z (z x x in scalars, as cross3)
-    return np.array([
-        [x0, z1 * x2 - z2 * x1, z0],
-        [x1, z2 * x0 - z0 * x2, z1],
-        [x2, z0 * x1 - z1 * x0, z2],
-    ])
+    x0, x1, x2 = x0 / lx, x1 / lx, x2 / lx
+    z0, z1, z2 = z0 / lz, z1 / lz, z2 / lz
+    y = (z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0)
+    return (m0, m1, m2), (x0, x1, x2), y, (z0, z1, z2)
 
 
 def three_point_frames(
@@ -237,12 +246,10 @@ def three_point_frames(
                 f"indices: expected three distinct point indices in [0, {n}), got {indices!r}"
             )
     sel = list(idx)
-    pa, pb = a[sel], b[sel]
-    p0, p1, p2 = pa
-    cs = (p0 + p1 + p2) / 3.0
-    p0, p1, p2 = pb
-    ct = (p0 + p1 + p2) / 3.0
-    fs = _frame(pa - cs, "source", tol)
-    ft = _frame(pb - ct, "target", tol)
-    r = ft @ fs.T
-    return r, ct - r @ cs, {"indices": idx}
+    cs, xs, ys, zs = _frame(a.take(sel, axis=0).tolist(), "source", tol)
+    ct, xt, yt, zt = _frame(b.take(sel, axis=0).tolist(), "target", tol)
+    # R = F_t F_s^T with F = [x, y, z] (columns): R_ij = xt_i xs_j + yt_i ys_j + zt_i zs_j.
+    r = [[xt[i] * xs[j] + yt[i] * ys[j] + zt[i] * zs[j] for j in range(3)] for i in range(3)]
+    t = [ct[i] - (r[i][0] * cs[0] + r[i][1] * cs[1] + r[i][2] * cs[2]) for i in range(3)]
+    out = np.array([*r, t])
+    return out[:3], out[3], {"indices": idx}
