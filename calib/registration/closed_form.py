@@ -39,6 +39,7 @@ _FLIPS = (
     np.diag([-1.0, -1.0, 1.0]),
 )
 _FLIP_STACK = np.stack(_FLIPS)
+_FLIP_SIGNS = tuple(tuple(np.diag(f).tolist()) for f in _FLIPS)
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
 
@@ -138,7 +139,9 @@ def rodrigues_rotation(
     Rz(pi)}``: these multiply the quaternion by ``1, i, j, k``, permuting its components, so one
     of them leaves ``|w| >= 1/2`` (angle <= 120 deg, ``|u| <= sqrt(3)``). The start whose normal
     matrix is best conditioned (largest ratio of smallest to largest eigenvalue) is used and
-    ``R = R' F``.
+    ``R = R' F``, with the Cayley transform in closed form,
+    ``R' = I + 2 ([u]x + [u]x^2) / (1 + |u|^2)`` (``|u| <= sqrt(3)`` here, so it is well
+    conditioned).
 
     The sums are formed from 3x3 moments: with ``S_a = A^T A``, ``S_b = B^T B`` and
     ``H = A^T B``, ``sum c c^T = S_a + S_b + H + H^T`` and ``sum c x d = 2 sum a x b =
@@ -157,22 +160,32 @@ def rodrigues_rotation(
     # exactly singular (all a + R a are parallel to the axis).
     # A start can have m = 0 exactly (mirrored data b = -F a: every a + F b vanishes); its ratio
     # counts as 0, not 0/0.
-    hi = eig[:, 2]
-    ratio = np.where(hi > 0, eig[:, 0] / np.where(hi > 0, hi, 1.0), 0.0)
-    k = int(np.flatnonzero(ratio >= (1 - 1e-9) * ratio.max())[0])  # ties: first, unit-free
-    e_lo, _, e_hi = eig[k].tolist()
+    eig_l = eig.tolist()
+    ratio = [lo / hi if hi > 0 else 0.0 for lo, _, hi in eig_l]
+    best = (1 - 1e-9) * max(ratio)
+    k = next(i for i, x in enumerate(ratio) if x >= best)  # ties: first, unit-free
+    e_lo, _, e_hi = eig_l[k]
     if not e_lo > 1e-14 * e_hi:
         raise DegenerateGeometryError(
             "rodrigues: the Cayley normal matrix is singular for every half-turn start "
-            f"(eigenvalues {eig[k].tolist()}); add non-collinear points"
+            f"(eigenvalues {eig_l[k]}); add non-collinear points"
         )
     (_, h01, h02), (h10, _, h12), (h20, h21, _) = hf[k].tolist()
     rhs = np.array([2.0 * (h12 - h21), 2.0 * (h20 - h02), 2.0 * (h01 - h10)])
     u = solve(m[k], rhs)
     u0, u1, u2 = u.tolist()
-    s = np.array([[0.0, -u2, u1], [u2, 0.0, -u0], [-u1, u0, 0.0]])  # [u]x, as tf.skew(u)
-    r_prime = solve(_EYE3 - s, _EYE3 + s)
-    return r_prime @ _FLIPS[k], {"cayley_vector": u, "half_turn": ("none", "x", "y", "z")[k]}
+    # R' = (I - [u]x)^-1 (I + [u]x) = I + 2 ([u]x + [u]x^2) / (1 + |u|^2) with
+    # [u]x^2 = u u^T - |u|^2 I (the Cayley transform in closed form), then R = R' F: F's
+    # diagonal signs multiply the columns.
+    n2 = u0 * u0 + u1 * u1 + u2 * u2
+    f = 2.0 / (1.0 + n2)
+    s0, s1, s2 = _FLIP_SIGNS[k]
+    r = np.array([
+        [(1.0 + f * (u0 * u0 - n2)) * s0, f * (u0 * u1 - u2) * s1, f * (u0 * u2 + u1) * s2],
+        [f * (u1 * u0 + u2) * s0, (1.0 + f * (u1 * u1 - n2)) * s1, f * (u1 * u2 - u0) * s2],
+        [f * (u2 * u0 - u1) * s0, f * (u2 * u1 + u0) * s1, (1.0 + f * (u2 * u2 - n2)) * s2],
+    ])
+    return r, {"cayley_vector": u, "half_turn": ("none", "x", "y", "z")[k]}
 
 
 def three_point_indices(a_c: Array) -> tuple[int, int, int]:
