@@ -339,7 +339,9 @@ def _pair_lines(rows: list[list[float]]) -> list[tuple[Vec, Vec, float]]:
     return out
 
 
-def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
+def default_lines(
+    a_c: Array, frame: Array | None = None
+) -> tuple[tuple[int, int], tuple[int, int]]:
     """The two characteristic lines chosen from the point set's extent.
 
     Candidates are the extreme points of the centred set along 13 directions of its principal
@@ -351,13 +353,23 @@ def default_lines(a_c: Array) -> tuple[tuple[int, int], tuple[int, int]]:
     The principal frame is the eigenvector basis of the 3x3 scatter ``S = A^T A`` (the right
     singular vectors of the centred set up to sign and order, neither of which changes the set
     of 26 signed directions, so the candidates follow the cloud through any rigid motion; one
-    3x3 ``eigh`` instead of an ``N x 3`` thin SVD). The extreme point along each direction is
-    numpy's first ``argmax``/``argmin``. Pairs whose length (or extent across A) is within
-    ``1e-9`` relative of the best are equivalent: then the longer pair, then the first in index
-    order wins, so near-ties (a cube's four equal diagonals) are decided by indices, not by
-    rounding, and the choice does not depend on the unit.
+    3x3 ``eigh`` instead of an ``N x 3`` thin SVD), or ``frame`` if given: ``register`` passes
+    the left singular vectors ``U`` of the cross-covariance ``H = A^T B = U S V^T`` it has
+    already decomposed; ``H H^T = S^2`` for noise-free data, so ``U`` is the same principal
+    frame, and with noise it stays a frame that moves with the source cloud (the choice remains
+    rotation-equivariant). The extreme point along each direction is numpy's first
+    ``argmax``/``argmin``. Pairs whose length (or extent across A) is within ``1e-9`` relative
+    of the best are equivalent: then the longer pair, then the first in index order wins, so
+    near-ties (a cube's four equal diagonals) are decided by indices, not by rounding, and the
+    choice does not depend on the unit. (Measurement noise above that tolerance decides which
+    two of a cube's four space diagonals are taken; they are always two of them.)
+
+    Args:
+        a_c: ``(N, 3)`` centred source points.
+        frame: optional ``(3, 3)`` orthonormal frame (columns) used instead of the scatter's
+            eigenvectors.
     """
-    _, v = _eigh(a_c.T @ a_c)
+    v = _eigh(a_c.T @ a_c)[1] if frame is None else frame
     proj = a_c @ (v @ _DIRS_T)  # (N, 13): projections on the 13 directions
     cand = sorted({*proj.argmax(axis=0).tolist(), *proj.argmin(axis=0).tolist()})
     m = len(cand)
@@ -414,6 +426,7 @@ def solve(
     translation_from: str = "lines",
     min_line_fraction: float = 1e-6,
     parallel_tol: float = 1e-6,
+    frame: Array | None = None,
 ) -> tuple[Array, Array, dict[str, Any]]:
     """Characteristic-line coincidence (eqs. 1-12). See the module docstring.
 
@@ -431,6 +444,8 @@ def solve(
         min_line_fraction: a line shorter than this fraction of the point set's extent is
             rejected as too short.
         parallel_tol: lines whose directions' sine is below this are rejected as parallel.
+        frame: passed to :func:`default_lines` (``register`` gives the cross-covariance's
+            ``U``); unused when ``lines`` is given.
 
     Returns:
         ``(R, t, details)``; ``details["steps"]`` is a tuple of three :class:`CoincidenceStep`.
@@ -444,7 +459,7 @@ def solve(
         )
     n = a.shape[0]
     idx: list[list[int]] = (
-        [list(x) for x in default_lines(a_c)] if lines is None
+        [list(x) for x in default_lines(a_c, frame)] if lines is None
         else [i.tolist() for i in _parse_lines(lines, n)]
     )
     extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))

@@ -39,3 +39,22 @@ def test_default_lines_are_cube_space_diagonals_in_any_pose_and_unit(shape, expe
         reg = register(ps, q, "characteristic_line")
         assert reg.details["lines"] == expected
         assert np.abs(reg.rotation - r).max() < 1e-10
+
+
+@pytest.mark.parametrize("shape", [(2, 2, 2), (4, 4, 5), (5, 5, 5)])
+def test_noisy_cube_lines_are_two_space_diagonals_with_either_frame(shape):
+    # register hands default_lines the cross-covariance's U as the frame; with 10 um noise on a
+    # 200 mm cube it must still take two different space diagonals, the same as the scatter's
+    # own eigenvectors give.
+    p0 = _grid(*shape) + np.array([0.9, 0.03, 0.875])
+    diag = np.linalg.norm(np.ptp(p0, axis=0))
+    rng = np.random.default_rng(9)
+    for _ in range(100):
+        r = Rotation.random(random_state=int(rng.integers(2**31))).as_matrix()
+        p = p0 + rng.normal(0.0, 1e-5, p0.shape)
+        q = p0 @ r.T + rng.normal(size=3) + rng.normal(0.0, 1e-5, p0.shape)
+        lines = register(p, q, "characteristic_line").details["lines"]
+        assert lines == default_lines(p - p.mean(axis=0))
+        assert set(lines[0]) != set(lines[1])
+        for i, j in lines:
+            assert np.linalg.norm(p0[j] - p0[i]) == pytest.approx(diag, rel=1e-12)
