@@ -462,7 +462,10 @@ def solve(
         [list(x) for x in default_lines(a_c, frame)] if lines is None
         else [i.tolist() for i in _parse_lines(lines, n)]
     )
-    extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))
+    # The set's extent is 2 max_i |a_i|. It is needed only for a line not longer than
+    # min_line_fraction times its upper bound 2 sqrt(sum_i |a_i|^2) (one dot product).
+    bound = min_line_fraction * 2.0 * math.sqrt(float(np.vdot(a_c, a_c)))
+    extent = None
     if len(idx[0]) == 2 and len(idx[1]) == 2:  # two point pairs: one row fetch per set
         rows = idx[0] + idx[1]
         src = _pair_lines(a_c.take(rows, axis=0).tolist())
@@ -472,6 +475,10 @@ def solve(
         tgt = [_line(b_c, i) for i in idx]
     for name, ls in (("source", src), ("target", tgt)):
         for k, (_, _, ext) in enumerate(ls):
+            if ext > bound:
+                continue
+            if extent is None:
+                extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))
             if not ext > min_line_fraction * extent:
                 raise DegenerateGeometryError(
                     f"characteristic_line: line {'AB'[k]} ({idx[k]}) is too short in the "
