@@ -83,6 +83,8 @@ _DIRS = np.array(
 
 _DIRS_T = np.ascontiguousarray(_DIRS.T)
 _DIRS_T.flags.writeable = False
+_DIRS_PM_T = np.ascontiguousarray(np.concatenate([_DIRS_T, -_DIRS_T], axis=1))  # (3, 26)
+_DIRS_PM_T.flags.writeable = False
 _ADD = np.add.reduce  # ufunc reductions without the ndarray.sum/max wrappers
 _MAX = np.maximum.reduce
 # Index pairs (i < j) of m candidates: (iu, ju) arrays and lists, by m.
@@ -370,8 +372,9 @@ def default_lines(
             eigenvectors.
     """
     v = _eigh(a_c.T @ a_c)[1] if frame is None else frame
-    proj = a_c @ (v @ _DIRS_T)  # (N, 13): projections on the 13 directions
-    cand = sorted({*proj.argmax(axis=0).tolist(), *proj.argmin(axis=0).tolist()})
+    # (N, 26): projections on the 13 directions and their opposites (exact negations, so the
+    # argmax of an opposite is the first argmin along the direction)
+    cand = sorted(set((a_c @ (v @ _DIRS_PM_T)).argmax(axis=0).tolist()))
     m = len(cand)
     pairs = _PAIRS.get(m)
     if pairs is None:  # the pairs (i < j) in row-major order of the upper triangle
