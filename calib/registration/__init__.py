@@ -186,8 +186,9 @@ def register(
         details = {"iterations": int(out["iterations"][0]), "converged": bool(out["converged"][0]),
                    "variance_factor_estimated": out["chi2"] is None}
     residuals = b - (a @ r.T + t)
-    # sqrt(mean_i |r_i|^2), with the reductions np.mean(np.sum(., axis=1)) performs.
-    rms = math.sqrt(float(np.add.reduce(np.add.reduce(residuals * residuals, axis=1)) / n))
+    # sqrt(mean_i |r_i|^2): one dot product of the flattened residuals (equal to
+    # np.mean(np.sum(r * r, axis=1)) up to the order of the additions).
+    rms = math.sqrt(float(np.vdot(residuals, residuals)) / n)
     reflection = bool(geo.reflection)
     warns: tuple[str, ...] = ()
     if reflection:
