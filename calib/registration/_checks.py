@@ -192,15 +192,17 @@ class Geometry:
     """Cross-covariance SVD and derived diagnostics (leading batch axis optional).
 
     ``h`` is the cross-covariance ``H = A^T B`` itself (``U S V^T = H``), kept so that methods
-    that need it (Horn's matrix, the Cayley moments) do not form it again.
+    that need it (Horn's matrix, the Cayley moments) do not form it again. For a single problem
+    ``d``, ``condition`` and ``reflection`` are Python ``float``/``float``/``bool``; with a batch
+    axis they are arrays.
     """
 
     u: Array
     s: Array
     vt: Array
-    d: Array
-    condition: Array
-    reflection: Array
+    d: Array | float
+    condition: Array | float
+    reflection: Array | bool
     h: Array | None = None
 
 
@@ -241,9 +243,9 @@ def geometry(
             sse_ref = max(sa_f + sb_f - 2.0 * (s1 + s2 + s3), 0.0)
             refl = neg and s3 > _MIRROR_REL * s1 and 4.0 * s3 > 9.0 * sse_ref
             geo = object.__new__(Geometry)  # the frozen dataclass, without per-field setattr
-            geo.__dict__.update(
-                u=u, s=s, vt=vt, d=np.array(-1.0 if neg else 1.0),
-                condition=np.array((s1 + s2) / (s2 + s3)), reflection=np.array(refl), h=h,
+            geo.__dict__.update(  # scalars as Python numbers: callers read them as float/bool
+                u=u, s=s, vt=vt, d=-1.0 if neg else 1.0,
+                condition=(s1 + s2) / (s2 + s3), reflection=bool(refl), h=h,
             )
             return geo
     else:
