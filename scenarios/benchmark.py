@@ -470,7 +470,7 @@ def _us(s: float) -> str:
 
 
 def _row(name: str, t: dict[str, Any], unit: str, scale: float, note: str = "") -> list[str]:
-    fmt = (lambda v: f"{v * scale:,.3g}") if scale != 1e6 else _us
+    fmt = (lambda v: f"{v * scale:,.2f}") if scale != 1e6 else _us
     return [name, fmt(t["median_s"]), fmt(t["min_s"]), fmt(t["max_s"]), unit, note]
 
 
@@ -483,7 +483,9 @@ def format_table(results: dict[str, Any], *, markdown: bool = False) -> str:
         rows += _registration_rows(reg)
     bat = sec.get("registration_batch")
     if isinstance(bat, dict) and "methods" in bat:
-        for method, r in bat["methods"].items():
+        order = [m for m in BATCH_METHODS if m in bat["methods"]]
+        for method in order + [m for m in bat["methods"] if m not in order]:
+            r = bat["methods"][method]
             if "skipped" in r:
                 continue
             rows.append(
@@ -611,7 +613,9 @@ def _identification_rows(ident: dict[str, Any]) -> list[list[str]]:
         "scipy_lm_fd_27": "scipy least_squares FD, paper's 27",
         "scipy_lm_fd_23": "scipy least_squares FD, default's set",
     }
-    for name, r in t.items():
+    order = [n for n in ("paper", "default", "scipy_lm_fd_27", "scipy_lm_fd_23") if n in t]
+    for name in order + [n for n in t if n not in order]:
+        r = t[name]
         note = f"{r.get('iterations')} {'nfev' if name.startswith('scipy') else 'iterations'}, "
         note += f"{r.get('n_parameters')} params"
         ref = pairs.get(name)

@@ -380,8 +380,8 @@ def readme_section(bench: dict[str, Any], reg: dict[str, Any] | None,
             nn = e["against_noise_free_reference"]["nees"]
             nt = e["against_truth"]["nees"]
             why = "" if nn["consistent"] or sensor != "camera_rig" else (
-                " (the rig's systematic calibration error, common to all points, is not in the "
-                "per-point covariance ml weights with)"
+                ": the rig's systematic calibration error, common to all points, is not in the "
+                "per-point covariance ml weights with"
             )
             out.append(
                 f"- ml's predicted covariance, {sensor}: NEES of the sensor-caused error mean "
