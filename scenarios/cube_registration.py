@@ -456,7 +456,12 @@ def analyse_sensor(
     timing_calls: int,
     clock: Callable[[], float],
 ) -> SensorRun:
-    """Register ``nominal`` (base) to ``measurement`` (sensor) with every method and score it."""
+    """Register ``nominal`` (base) to ``measurement`` (sensor) with every method and score it.
+
+    ``timing_calls`` calls per method give the median time per call in ``times_s``; ``0`` skips
+    the timing (``times_s`` is then empty), for callers such as the Monte Carlo that do not
+    report it.
+    """
     pts, cov, idx = measurement.valid_points()
     if idx.size < 3:
         raise ValueError(
@@ -470,7 +475,8 @@ def analyse_sensor(
         regs[method] = _register(method, src, pts, cov)
         refs[method] = _register(method, src, truth[idx], cov)
         stats[method] = registration_stats(regs[method], T_true, src, reference=refs[method])
-        times[method] = _time_per_call(method, src, pts, cov, timing_calls, clock)
+        if timing_calls > 0:  # 0: no time-per-call figure (times_s stays empty)
+            times[method] = _time_per_call(method, src, pts, cov, timing_calls, clock)
     return SensorRun(
         name, target, measurement, nominal, truth, T_true, idx, regs, refs, stats, times
     )

@@ -210,7 +210,7 @@ def _measure(cell: Any, q_cmd: np.ndarray, camera_target: str, repeats: int) -> 
         name: cube.analyse_sensor(
             name, target, meas[name], nominal[target],
             cell.truth_in(sensor, truth_world[target]), cell.T_sensor_base(sensor),
-            timing_calls=1, clock=time.perf_counter,
+            timing_calls=0, clock=time.perf_counter,
         )
         for name, (sensor, target) in sensors.items()
     }
