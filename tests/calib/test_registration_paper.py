@@ -17,7 +17,8 @@ from calib.registration import (
 )
 from calib.registration.characteristic_line import step_matrix
 
-TABLES = Path(__file__).resolve().parents[3] / "shared" / "reference" / "liu2016_tables.json"
+# The repository's copy of ../shared/reference/liu2016_tables.json, so a clean clone runs these.
+TABLES = Path(__file__).resolve().parents[2] / "scenarios" / "data" / "liu2016_tables.json"
 PAPER_KEY = {
     "three_point": "three_point",
     "rodrigues": "rodrigues_matrix",
@@ -29,8 +30,6 @@ PAPER_KEY = {
 
 @pytest.fixture(scope="module")
 def table4():
-    if not TABLES.exists():
-        pytest.skip(f"reference data not found at {TABLES}")
     return json.loads(TABLES.read_text())["table4_station_transfer"]
 
 
