@@ -57,8 +57,8 @@ Array = NDArray[np.float64]
 Frame = Literal["world", "base"]
 
 _N = 6
-#: Single-pose deflected() results kept per robot (cleared when full).
-_DEFLECTED_CACHE_SIZE = 4096
+#: Rows of deflected() results kept per robot (the cache is cleared when full; ~3 MB).
+_DEFLECTED_CACHE_ROWS = 65536
 
 #: How far the mechanical end stops of the physical robot lie beyond the software joint limits
 #: (rad): the MuJoCo joint ranges are widened by this, commands are still checked against
@@ -161,9 +161,10 @@ class SimRobot:
         self._qadr = np.array([self.model.joint(f"joint{i + 1}").qposadr[0] for i in range(_N)])
         self._dofadr = np.array([self.model.joint(f"joint{i + 1}").dofadr[0] for i in range(_N)])
         self._scratch = mujoco.MjData(self.model)
-        # Single-pose results of deflected(), keyed by the exact command bytes and solver
-        # settings: the sensors' visibility checks re-solve the same cube poses many times.
+        # Results of deflected(), keyed by the exact command bytes and solver settings: the
+        # sensors' visibility checks and measurements re-solve the same poses many times.
         self._deflected_cache: dict[tuple, Array] = {}
+        self._deflected_rows = 0
         self.set_configuration(HOME_Q)
 
     def __repr__(self) -> str:
@@ -242,12 +243,12 @@ class SimRobot:
         if not self.gravity:
             out = qq.copy()
             return out[0] if single else out
-        if single:  # a pose already solved gives the same fixed point: reuse it (exact copy)
-            key = (qq.tobytes(), float(tol), int(max_iter), self.stiffness.tobytes(),
-                   self.model.opt.gravity.tobytes())
-            hit = self._deflected_cache.get(key)
-            if hit is not None:
-                return hit.copy()
+        # Commands already solved (same bytes, same batch) give the same fixed point: reuse it.
+        key = (qq.shape, qq.tobytes(), float(tol), int(max_iter), self.stiffness.tobytes(),
+               self.model.opt.gravity.tobytes())
+        hit = self._deflected_cache.get(key)
+        if hit is not None:
+            return hit[0].copy() if single else hit.copy()
         q = qq.copy()
         for _ in range(max_iter):
             q_new = qq - self.gravity_torque(q) / self.stiffness
@@ -260,10 +261,11 @@ class SimRobot:
                 f"gravity deflection did not converge in max_iter={max_iter} iterations "
                 f"(last step {step:.3g} rad): raise max_iter or the stiffness"
             )
-        if single:
-            if len(self._deflected_cache) >= _DEFLECTED_CACHE_SIZE:
-                self._deflected_cache.clear()
-            self._deflected_cache[key] = q[0].copy()
+        if self._deflected_rows + q.shape[0] > _DEFLECTED_CACHE_ROWS:
+            self._deflected_cache.clear()
+            self._deflected_rows = 0
+        self._deflected_cache[key] = q.copy()
+        self._deflected_rows += q.shape[0]
         return q[0] if single else q
 
     def settle(self, q_cmd: ArrayLike, *, vel_tol: float = 1e-11, max_steps: int = 50_000) -> Array:
