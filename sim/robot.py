@@ -201,17 +201,22 @@ class SimRobot:
         ``qfrc_bias`` at zero velocity after ``mj_kinematics``, ``mj_comPos`` and ``mj_rne``.
         """
         qq, single = self.nominal.check_q(q)
-        d = self._scratch
+        out = self._gravity_torque(qq)
+        return out[0] if single else out
+
+    def _gravity_torque(self, qq: Array) -> Array:
+        """:meth:`gravity_torque` of checked ``(N, 6)`` angles (no validation: inner loops)."""
+        model, d, qadr, dofadr = self.model, self._scratch, self._qadr, self._dofadr
         d.qvel[:] = 0.0
         out = np.empty_like(qq)
-        res = np.empty(self.model.nv)
+        res = np.empty(model.nv)
         for n, row in enumerate(qq):
-            d.qpos[self._qadr] = row
-            mujoco.mj_kinematics(self.model, d)
-            mujoco.mj_comPos(self.model, d)
-            mujoco.mj_rne(self.model, d, 0, res)
-            out[n] = res[self._dofadr]
-        return out[0] if single else out
+            d.qpos[qadr] = row
+            mujoco.mj_kinematics(model, d)
+            mujoco.mj_comPos(model, d)
+            mujoco.mj_rne(model, d, 0, res)
+            out[n] = res[dofadr]
+        return out
 
     def deflected(
         self,
@@ -251,8 +256,12 @@ class SimRobot:
             return hit[0].copy() if single else hit.copy()
         q = qq.copy()
         for _ in range(max_iter):
-            q_new = qq - self.gravity_torque(q) / self.stiffness
+            q_new = qq - self._gravity_torque(q) / self.stiffness
             step = np.max(np.abs(q_new - q))
+            if not np.isfinite(step):
+                raise ValueError(
+                    "gravity deflection diverged (NaN or inf joint angles): raise the stiffness"
+                )
             q = q_new
             if step <= tol:
                 break
