@@ -169,6 +169,17 @@ class IKResult:
 
 
 # ---------------------------------------------------------------------- rotation helpers
+def _cross(a: Array, b: Array) -> Array:
+    """``a x b`` over the last axis (length 3), broadcast.
+
+    The same products and differences as :func:`numpy.cross` (bit-identical) without its axis
+    bookkeeping, which dominates for the small batches of the LM loop.
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _log_rotation(r: Array) -> Array:
     """Rotation vectors of ``(N, 3, 3)`` rotations, accurate near 0 and near pi.
 
@@ -237,8 +248,8 @@ def _indicators(frames: Array) -> Array:
     den = np.linalg.norm(x1_perp, axis=1) * (n_up + n_fore)
     shoulder = np.einsum("ni,ni->n", v_perp, x1_perp) / np.where(den > 0, den, 1.0)
     den = n_up * n_fore
-    elbow = np.einsum("ni,ni->n", z[:, 1], np.cross(upper, fore)) / np.where(den > 0, den, 1.0)
-    wrist = np.einsum("ni,ni->n", z[:, 4], np.cross(z[:, 3], z[:, 5]))
+    elbow = np.einsum("ni,ni->n", z[:, 1], _cross(upper, fore)) / np.where(den > 0, den, 1.0)
+    wrist = np.einsum("ni,ni->n", z[:, 4], _cross(z[:, 3], z[:, 5]))
     return np.stack([shoulder, elbow, wrist], axis=1)
 
 
@@ -274,7 +285,7 @@ def _residual(
     p = _flange_points(flange, p_flange)
     z = frames[:, :-1, :3, 2]
     o = frames[:, :-1, :3, 3]
-    jp = np.cross(z, p[:, None, :] - o).transpose(0, 2, 1)
+    jp = _cross(z, p[:, None, :] - o).transpose(0, 2, 1)
     ep = pos - p
     if rot is None:
         return ep, jp, np.linalg.norm(ep, axis=1), frames
