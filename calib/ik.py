@@ -711,6 +711,44 @@ def _continuation(
     return q, perr, rerr, iters
 
 
+#: Start grids of :func:`_multistart` (grid, flange poses) by model and configuration filter.
+_GRID_CACHE: dict[tuple, tuple[Array, Array]] = {}
+_GRID_CACHE_SIZE = 8
+
+
+def _start_grid(model: KinematicModel, ref: Array, check_cfg: bool) -> tuple[Array, Array]:
+    """The regular start grid of :func:`_multistart` and its flange poses (reference frame).
+
+    Depends only on the model's parameters and the configuration filter, so it is computed
+    once per (model, ``ref``, ``check_cfg``) and reused (read-only arrays).
+    """
+    key = (model.dh.tobytes(), np.asarray(model.beta).tobytes(), tuple(model.hayati),
+           model.base.tobytes(), model.tool.tobytes(), model.joint_limits.tobytes(),
+           np.asarray(ref).tobytes() if check_cfg else b"", bool(check_cfg))
+    hit = _GRID_CACHE.get(key)
+    if hit is not None:
+        return hit
+    lo, hi = model.joint_limits[:, 0], model.joint_limits[:, 1]
+    n = model.n_joints
+    if n == 6:
+        counts: tuple[int, ...] = (7, 6, 6, 5, 5, 3)
+    else:
+        counts = (max(2, int(20000 ** (1.0 / n))),) * n
+    axes = [lo[i] + (np.arange(c) + 0.5) / c * (hi[i] - lo[i]) for i, c in enumerate(counts)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
+    frames = model.frames(grid)
+    if check_cfg:
+        keep = _config_ok(np.sign(_indicators(frames)).astype(np.int64), ref)
+        grid, frames = grid[keep], frames[keep]
+    flange = frames[:, -1] @ model.tool
+    grid.setflags(write=False)
+    flange.setflags(write=False)
+    if len(_GRID_CACHE) >= _GRID_CACHE_SIZE:
+        _GRID_CACHE.clear()
+    _GRID_CACHE[key] = (grid, flange)
+    return grid, flange
+
+
 def _multistart(
     model: KinematicModel,
     pf: Array,
@@ -730,19 +768,8 @@ def _multistart(
     match ``ref`` (6-joint arms). Distance: position (m) plus 0.3 m per
     rad of rotation when orientations are given. Returns the best attempt per target.
     """
-    lo, hi = model.joint_limits[:, 0], model.joint_limits[:, 1]
     n = model.n_joints
-    if n == 6:
-        counts: tuple[int, ...] = (7, 6, 6, 5, 5, 3)
-    else:
-        counts = (max(2, int(20000 ** (1.0 / n))),) * n
-    axes = [lo[i] + (np.arange(c) + 0.5) / c * (hi[i] - lo[i]) for i, c in enumerate(counts)]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
-    frames = model.frames(grid)
-    if check_cfg:
-        keep = _config_ok(np.sign(_indicators(frames)).astype(np.int64), ref)
-        grid, frames = grid[keep], frames[keep]
-    flange = frames[:, -1] @ model.tool
+    grid, flange = _start_grid(model, ref, check_cfg)
     pts = _flange_points(flange, pf)
     n_t = pos.shape[0]
     dist = np.linalg.norm(pts[None] - pos[:, None], axis=2)
