@@ -37,6 +37,7 @@ __all__ = [
     "positive_int",
     "recording_path_from_args",
     "scenario_parser",
+    "seed_int",
     "viewer_from_args",
 ]
 
@@ -56,7 +57,8 @@ def positive_int(text: str) -> int:
     return value
 
 
-def _seed(text: str) -> int:
+def seed_int(text: str) -> int:
+    """Parse a seed, an integer >= 0 (an argparse ``type``)."""
     value = _whole_number(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0 (numpy SeedSequence entropy), got {value}")
@@ -99,7 +101,7 @@ def scenario_parser(
     run = parser.add_argument_group("run")
     run.add_argument(
         "--seed",
-        type=_seed,
+        type=seed_int,
         default=default_seed,
         help=f"seed of every random draw (robot errors, sensor noise); default {default_seed}",
     )

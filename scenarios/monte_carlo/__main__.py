@@ -9,29 +9,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from scenarios.cli import positive_int, seed_int
 from scenarios.monte_carlo.study import STUDIES, get_study, run_study
 
 __all__ = ["build_parser", "main"]
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {v}")
-    return v
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"seed must be >= 0, got {v}")
-    return v
 
 
 def _setting(text: str) -> tuple[str, object]:
@@ -59,20 +40,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--study", required=True, choices=sorted(STUDIES),
                    help="which study to run")
-    p.add_argument("--trials", type=_positive, default=None,
+    p.add_argument("--trials", type=positive_int, default=None,
                    help="number of trials the study should hold (default: 1000 for "
                    "registration, 200 for calibration); a rerun with more trials runs only "
                    "the new ones")
-    p.add_argument("--jobs", type=_positive, default=os.cpu_count() or 1,
+    p.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                    help=f"worker processes (default: the number of cores, {os.cpu_count()})")
-    p.add_argument("--seed", type=_seed, default=0,
+    p.add_argument("--seed", type=seed_int, default=0,
                    help="base seed; trial k uses numpy SeedSequence(seed, spawn_key=(k,)) "
                    "(default 0)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: out/monte_carlo/<study>)")
     p.add_argument("--noise", choices=("off", "low", "default", "high"), default=None,
                    help="sensor noise preset for both sensors (default: default)")
-    p.add_argument("--repeats", type=_positive, default=None,
+    p.add_argument("--repeats", type=positive_int, default=None,
                    help="measurements per point averaged by each sensor (default 20, the "
                    "paper's)")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
