@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.recording import Panel
 from scenarios.monte_carlo.stats import describe
 from scenarios.monte_carlo.summary import collect, format_distribution_table
@@ -74,22 +75,12 @@ def options(**overrides: Any) -> dict[str, Any]:
     Raises:
         ValueError: unknown key or value out of range (named).
     """
-    unknown = set(overrides) - set(_DEFAULTS)
-    if unknown:
-        raise ValueError(
-            f"options: {sorted(unknown)} not understood; the calibration study takes "
-            f"{sorted(_DEFAULTS)}"
-        )
-    out = {**_DEFAULTS, **overrides}
-    from scenarios.cell import NOISE_PRESETS
-
-    if out["noise"] not in NOISE_PRESETS:
-        raise ValueError(f"noise must be one of {NOISE_PRESETS}, got {out['noise']!r}")
-    for key, least in (("repeats", 1), ("n_test", 3), ("n_candidates", 60), ("truth_poses", 10)):
-        v = out[key]
-        if int(v) != v or v < least:
-            raise ValueError(f"{key} must be a whole number >= {least}, got {v!r}")
-        out[key] = int(v)
+    out = merge_options(
+        "calibration",
+        _DEFAULTS,
+        overrides,
+        {"repeats": 1, "n_test": 3, "n_candidates": 60, "truth_poses": 10},
+    )
     for key in ("planner", "gravity_counterpart"):
         if not isinstance(out[key], bool):
             raise ValueError(f"{key} must be True or False, got {out[key]!r}")

@@ -60,6 +60,7 @@ import numpy as np
 from calib import transforms as tf
 from calib.registration import METHODS
 from models.kr5_arc import FIXTURE_TARGETS
+from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.recording import Panel
 from scenarios.monte_carlo.stats import nees, nees_summary, spread_ratio
 from scenarios.monte_carlo.summary import format_distribution_table
@@ -100,22 +101,7 @@ def options(**overrides: Any) -> dict[str, Any]:
     Raises:
         ValueError: unknown key or a value out of range (named).
     """
-    unknown = set(overrides) - set(_DEFAULTS)
-    if unknown:
-        raise ValueError(
-            f"options: {sorted(unknown)} not understood; the registration study takes "
-            f"{sorted(_DEFAULTS)}"
-        )
-    out = {**_DEFAULTS, **overrides}
-    from scenarios.cell import NOISE_PRESETS
-
-    if out["noise"] not in NOISE_PRESETS:
-        raise ValueError(f"noise must be one of {NOISE_PRESETS}, got {out['noise']!r}")
-    for key in ("repeats", "grid"):
-        if int(out[key]) != out[key] or out[key] < (2 if key == "grid" else 1):
-            raise ValueError(f"{key} must be a whole number >= {2 if key == 'grid' else 1}, "
-                             f"got {out[key]!r}")
-        out[key] = int(out[key])
+    out = merge_options("registration", _DEFAULTS, overrides, {"repeats": 1, "grid": 2})
     for key in ("station_shift_mm", "station_yaw_deg", "rig_shift_mm", "rig_yaw_deg"):
         v = float(out[key])
         if not np.isfinite(v) or v < 0:

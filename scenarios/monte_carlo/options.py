@@ -1,0 +1,48 @@
+"""Validation of a study's ``--set KEY=VALUE`` options, shared by the studies."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+__all__ = ["merge_options"]
+
+
+def merge_options(
+    study: str,
+    defaults: Mapping[str, Any],
+    overrides: Mapping[str, Any],
+    whole_numbers: Mapping[str, int],
+) -> dict[str, Any]:
+    """The study's defaults with ``overrides`` applied, the common fields checked.
+
+    Args:
+        study: the study's name, for messages.
+        defaults: every option the study takes, with its default.
+        overrides: the caller's options.
+        whole_numbers: option name -> least allowed value, for options that are whole numbers
+            (converted to ``int``).
+
+    Returns:
+        The merged options; ``noise`` is one of the cell's noise presets.
+
+    Raises:
+        ValueError: an unknown key, an unknown noise preset or a whole number out of range.
+    """
+    unknown = set(overrides) - set(defaults)
+    if unknown:
+        raise ValueError(
+            f"options: {sorted(unknown)} not understood; the {study} study takes "
+            f"{sorted(defaults)}"
+        )
+    out = {**defaults, **overrides}
+    from scenarios.cell import NOISE_PRESETS
+
+    if out["noise"] not in NOISE_PRESETS:
+        raise ValueError(f"noise must be one of {NOISE_PRESETS}, got {out['noise']!r}")
+    for key, least in whole_numbers.items():
+        v = out[key]
+        if int(v) != v or v < least:
+            raise ValueError(f"{key} must be a whole number >= {least}, got {v!r}")
+        out[key] = int(v)
+    return out
