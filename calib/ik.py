@@ -51,6 +51,11 @@ No randomness is involved: the same input gives the same output. With ``chain=Tr
 are solved strictly one after the other, each seeded from the previous solution (slower; for
 paths where joints 4 and 6 must stay continuous beyond +-180 deg).
 
+Targets that the link lengths prove out of reach (:func:`outside_reach`: the wrist centre a
+target fixes lies outside the shell links 2 to 4 can reach, for arms with a spherical wrist) get
+the first attempt only: no retry could succeed, and on random targets the retries of hopeless ones
+cost most of the time.
+
 Unreachable targets. A target that no seed brings below the tolerance is reported by
 :class:`UnreachableTargetError`: its index, position in mm and how far outside the reach it
 lies, estimated by the converged residual (the distance from the target to the closest point the
@@ -72,6 +77,7 @@ __all__ = [
     "IKResult",
     "UnreachableTargetError",
     "arm_configuration",
+    "outside_reach",
     "solve",
 ]
 
@@ -273,6 +279,89 @@ def _rotation_distance_m(a: Array, b: Array) -> Array:
     """``(K, G)`` seed distance of orientations ``a[k]``, ``b[g]``: 0.3 m per rad of angle."""
     tr = np.einsum("kij,gij->kg", a, b)
     return 0.3 * np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
+
+
+# ---------------------------------------------------------------------- reach bound
+#: Link parameters that must vanish for axes 4, 5 and 6 to meet in one point (spherical wrist).
+_WRIST_ZERO = ((3, 2), (4, 1), (4, 2))  # (row, column of dh): a_4, d_5, a_5
+
+
+def _wrist_centre_in_flange(model: KinematicModel) -> Array | None:
+    """The wrist centre in flange coordinates, or ``None`` if the wrist is not spherical.
+
+    With ``a_4 = a_5 = d_5 = 0`` and ``beta_4 = beta_5 = 0`` the axes of joints 4, 5 and 6 meet
+    at the origin ``o_4 = o_5`` of D-H frame 4 (``A_i = Rz Tz(d) Tx(a) Rx Ry``: ``o_4`` lies on
+    axis 4 and ``o_5 = o_4`` on axis 5). The flange is ``F_5 Rz(q_6 + theta_6) C tool`` with
+    ``C = Tz(d_6) Tx(a_6) Rx(alpha_6) Ry(beta_6)`` constant, so ``o_5`` has the fixed flange
+    coordinates ``(C tool)^{-1} 0``.
+    """
+    if model.n_joints != 6:
+        return None
+    beta = np.asarray(model.beta)
+    if any(model.dh[i, j] != 0.0 for i, j in _WRIST_ZERO) or beta[3] != 0.0 or beta[4] != 0.0:
+        return None
+    _, d, a, al = model.dh[5]
+    c = tf.homogeneous(tf.rot_x(al) @ tf.rot_y(beta[5]), [a, 0.0, d])
+    return tf.inverse(c @ model.tool)[:3, 3]
+
+
+def outside_reach(
+    model: KinematicModel,
+    positions: ArrayLike,
+    p_flange: ArrayLike,
+    rotations: ArrayLike | None,
+    tol: float = 0.0,
+) -> Array:
+    """A proven lower bound on how far each target lies outside the arm's reach (m), else 0.
+
+    For a 6R arm with a spherical wrist (:func:`_wrist_centre_in_flange`) the target fixes the
+    wrist centre ``w = x - R (p_flange - c)`` (``c`` the wrist centre in flange coordinates;
+    without an orientation ``w`` lies anywhere on the sphere of radius ``|p_flange - c|`` about
+    ``x``). In D-H frame 0, ``o_1 = Rz(q_1 + theta_1) (a_1, 0, d_1)`` runs on a circle, and by the
+    triangle inequality over links 2 to 4, for every ``q`` (limits ignored)::
+
+        L_min <= |o_4 - o_1| <= L_max = sqrt(d_2^2 + a_2^2) + |d_3| + |v_3|,
+        v_3 = a_3 x + d_4 Rx(alpha_3) Ry(beta_3) z,
+
+        L_min = max(0, sqrt(d_2^2 + a_2^2) - |d_3| - |v_3|, |v_3| - |d_3| - sqrt(d_2^2 + a_2^2))
+
+    (``|o_2 - o_1| = sqrt(d_2^2 + a_2^2)`` exactly; ``o_4 - o_2 = R_2 (d_3 z + Rz(q_3 +
+    theta_3) v_3)``). A target whose wrist centre is farther than ``L_max`` from every point of
+    the circle, or nearer than ``L_min`` to all of them, cannot be reached: the return value is
+    that gap, less ``tol (1 + |p_flange - c|)``: the most that a solution within ``tol`` (m and
+    rad) could move the wrist centre. It is 0 wherever the bound proves nothing, and everywhere
+    for other arms.
+    """
+    positions = np.atleast_2d(np.asarray(positions, dtype=np.float64))
+    p_flange = np.asarray(p_flange, dtype=np.float64)
+    if rotations is not None:
+        rotations = np.asarray(rotations, dtype=np.float64).reshape(-1, 3, 3)
+    n_t = positions.shape[0]
+    c = _wrist_centre_in_flange(model)
+    if c is None:
+        return np.zeros(n_t)
+    dh = model.dh
+    beta3 = float(np.asarray(model.beta)[2])
+    upper = float(np.hypot(dh[1, 1], dh[1, 2]))
+    v3 = np.array([dh[2, 2], 0.0, 0.0]) + dh[3, 1] * (tf.rot_x(dh[2, 3]) @ tf.rot_y(beta3))[:, 2]
+    fore, d3 = float(np.linalg.norm(v3)), abs(float(dh[2, 1]))
+    l_max = upper + d3 + fore
+    l_min = max(0.0, upper - d3 - fore, fore - d3 - upper)
+    arm = p_flange - c
+    lever = float(np.linalg.norm(arm))
+    slack = tol * (1.0 + lever)
+    if rotations is None:
+        w, slack = positions, slack + lever
+    else:
+        w = positions - np.einsum("nij,j->ni", rotations, arm)
+    base_inv = tf.inverse(model.base)
+    w0 = w @ base_inv[:3, :3].T + base_inv[:3, 3]
+    rho, z = np.hypot(w0[:, 0], w0[:, 1]), w0[:, 2] - dh[0, 1]
+    r1 = abs(float(dh[0, 2]))
+    nearest = np.hypot(rho - r1, z)  # distance from w to the circle of o_1
+    farthest = np.hypot(rho + r1, z)
+    gap = np.maximum(nearest - slack - l_max, l_min - farthest - slack)
+    return np.maximum(gap, 0.0)
 
 
 # ---------------------------------------------------------------------- core LM
@@ -507,6 +596,11 @@ def solve(
         cfg = np.zeros((n_t, 3), dtype=np.int64)
     ok_cfg = _config_ok(cfg, ref)
     conv = (perr <= tol) & (rerr <= tol)
+    # Targets the link lengths already prove out of reach are not retried (the retries cost
+    # most of the time on random targets, and cannot succeed there). The margin is the largest
+    # wrist-centre displacement a solution within tol could hide.
+    gap = outside_reach(model, pos, pf, rot, tol)
+    retry = ~(gap > 1e-9)
 
     def _merge(
         idx: NDArray[np.int64], qn: Array, pn: Array, rn: Array, itn: Array, cn: Array
@@ -519,7 +613,7 @@ def solve(
                 conv[k] = (pn[m] <= tol) & (rn[m] <= tol)
                 ok_cfg[k] = _config_ok(cn[m : m + 1], ref)[0]
 
-    bad = ~conv | (~ok_cfg if check_cfg else False)
+    bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
     if np.any(bad) and not chain:
         # Retry 1: seed chaining from the nearest solved target in the reference configuration
         # (position distance plus 0.3 m per rad of orientation), batched, in rounds so that
@@ -556,8 +650,8 @@ def solve(
                 max_iter=max_iter,
             )
             _merge(idx, qn, pn, rn, itn, _raw_configuration(model, qn))
-            bad = ~conv | (~ok_cfg if check_cfg else False)
-        bad = ~conv | (~ok_cfg if check_cfg else False)
+            bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
+        bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
     if np.any(bad) and not chain:
         # Retry 2: continuation from the reference seed along a straight line to each target.
         idx = np.flatnonzero(bad)
@@ -573,7 +667,7 @@ def solve(
         )
         _merge(idx, qc, pc, rc, ic, _raw_configuration(model, qc))
 
-    bad = ~conv | (~ok_cfg if check_cfg else False)
+    bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
     if np.any(bad) and not chain:
         # Retry 3: multi-start from the grid configurations (in the reference configuration)
         # whose poses are nearest each target; a wider second round for what is left.
@@ -594,10 +688,10 @@ def solve(
                 n_starts=n_starts,
             )
             _merge(idx, qg, pg, rg, ig, cg)
-            bad = ~conv | (~ok_cfg if check_cfg else False)
+            bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
 
     if raise_unreachable and not np.all(conv):
-        _raise_unreachable(pos, perr, rerr, conv, rot is not None, tol, iters)
+        _raise_unreachable(pos, perr, rerr, conv, rot is not None, tol, iters, gap)
     if n == 6:
         cfg = _signs(_indicators(model.frames(q)), config_threshold)
         ok_cfg = _config_ok(cfg, ref)
@@ -825,7 +919,14 @@ def _solve_chained(
 
 
 def _raise_unreachable(
-    pos: Array, perr: Array, rerr: Array, conv: Array, oriented: bool, tol: float, iters: Array
+    pos: Array,
+    perr: Array,
+    rerr: Array,
+    conv: Array,
+    oriented: bool,
+    tol: float,
+    iters: Array,
+    gap: Array,
 ) -> None:
     bad = np.flatnonzero(~conv)
     k = int(bad[0])
@@ -850,6 +951,11 @@ def _raise_unreachable(
             f"is unreachable: it lies {perr[k] * 1e3:.3f} mm outside the reach of the arm within "
             f"its joint limits{extra} (closest point found by least squares)"
         )
+        if gap[k] > 1e-9:
+            what += (
+                f"; its wrist centre lies at least {gap[k] * 1e3:.3f} mm outside the shell "
+                "that the links can reach, whatever the joint limits"
+            )
         fix = "Move the target inside the workspace or relax enforce_limits"
     raise UnreachableTargetError(
         f"target {k} at {_mm(pos[k])} mm {what}{more}. {fix}",

@@ -271,3 +271,65 @@ def test_any_model_three_joint_arm_position_round_trip() -> None:
     assert np.all(res.q >= lo) and np.all(res.q <= hi)
     with pytest.raises(ValueError, match="6-joint"):
         ik.arm_configuration(model, q_true)
+
+
+# ---------------------------------------------------------------------- reach bound
+def _oriented_targets(model: KinematicModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    flange = model.forward(q)
+    return flange[:, :3, :3] @ SMR_OFFSET + flange[:, :3, 3], flange[:, :3, :3]
+
+
+@pytest.mark.parametrize("limits", ["inside", "beyond"])
+def test_outside_reach_never_flags_a_reachable_target(limits: str) -> None:
+    """The bound ignores joint limits, so every pose of any q (in or out of limits) passes."""
+    model = nominal_model().with_(base=np.array(
+        [[0.0, -1.0, 0.0, 0.3], [1.0, 0.0, 0.0, -0.2], [0.0, 0.0, 1.0, 0.1], [0, 0, 0, 1.0]]
+    ))
+    rng = np.random.default_rng(11)
+    lo, hi = model.joint_limits.T
+    q = rng.uniform(lo, hi, (5000, 6)) if limits == "inside" else rng.uniform(-4, 4, (5000, 6))
+    pos, rot = _oriented_targets(model, q)
+    assert np.all(ik.outside_reach(model, pos, SMR_OFFSET, rot) == 0.0)
+    assert np.all(ik.outside_reach(model, pos, SMR_OFFSET, None) == 0.0)
+
+
+def test_outside_reach_measures_the_gap_of_a_stretched_arm() -> None:
+    """Arm stretched (upper arm and forearm in line), flange kept: push it out by 37 mm."""
+    model = nominal_model()
+    # KR 5 arc: the forearm (a3, d4) lines up with the upper arm at q3 = -atan(a3 / d4) - 90 deg
+    # in the model's D-H convention; find the stretch numerically instead of by formula.
+    q = np.tile(SEED, (721, 1))
+    q[:, 2] = np.radians(np.linspace(-180, 180, 721))
+    fr = model.frames(q)
+    reach = np.linalg.norm(fr[:, 4, :3, 3] - fr[:, 1, :3, 3], axis=1)
+    stretched = q[np.argmax(reach)]
+    pos, rot = _oriented_targets(model, stretched[None])
+    fr = model.frames(stretched[None])[0]
+    out_dir = fr[4, :3, 3] - fr[1, :3, 3]
+    out_dir /= np.linalg.norm(out_dir)
+    gap = ik.outside_reach(model, pos + 0.037 * out_dir, SMR_OFFSET, rot)
+    assert 0.036 < gap[0] <= 0.037 + 1e-12  # the 0.25 deg grid leaves the arm a hair bent
+    assert ik.outside_reach(model, pos - 0.010 * out_dir, SMR_OFFSET, rot)[0] == 0.0
+
+
+def test_outside_reach_proves_nothing_for_a_wrist_that_is_not_spherical() -> None:
+    model = nominal_model()
+    dh = model.dh.copy()
+    dh[4, 2] = 0.002  # a5 = 2 mm: axes 5 and 6 no longer meet axis 4 in one point
+    far = np.array([[3.0, 0.0, 0.4]])
+    assert ik.outside_reach(model.with_(dh=dh), far, SMR_OFFSET, np.eye(3)[None])[0] == 0.0
+    assert ik.outside_reach(model, far, SMR_OFFSET, np.eye(3)[None])[0] > 1.0
+
+
+def test_hopeless_targets_skip_the_retries_but_keep_their_verdict() -> None:
+    """A target beyond reach: not converged, and the message names the proven gap."""
+    model = nominal_model()
+    q_ok = _reachable_configs(model, np.random.default_rng(5), 4)
+    pos, rot = _oriented_targets(model, q_ok)
+    pos[1] = [3.0, 0.0, 0.4]
+    res = ik.solve(model, pos, SMR_OFFSET, orientations=rot, seed=SEED, raise_unreachable=False)
+    assert res.converged.tolist() == [True, False, True, True]
+    assert res.iterations[1] <= 200  # the first attempt only (with the retries: over 8000)
+    wanted = r"wrist centre lies at least \d+\.\d{3} mm"
+    with pytest.raises(ik.UnreachableTargetError, match=wanted):
+        ik.solve(model, pos, SMR_OFFSET, orientations=rot, seed=SEED)
