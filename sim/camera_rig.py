@@ -550,8 +550,10 @@ class CameraRig:
                         f"incidence {ang[i]:.0f} deg > {self.config.incidence_limit_deg:g} deg"
                     )
         need_ray = why == ""
-        for i in np.flatnonzero(np.any(need_ray, axis=1)):
-            robot.set_configuration(q_cmd[i])
+        rows = np.flatnonzero(np.any(need_ray, axis=1))
+        q_true = robot.deflected(q_cmd) if rows.size else None  # cached with the positions
+        for i in rows:
+            robot.set_configuration(q_cmd[i], q_true=q_true[i])
             for c in np.flatnonzero(need_ray[i]):
                 blocker = line_of_sight(robot.model, robot.data, centres[c], pos_w[i], gid)
                 if blocker:

@@ -315,10 +315,15 @@ class SimRobot:
         )
 
     # ------------------------------------------------------------------ state
-    def set_configuration(self, q_cmd: ArrayLike) -> Array:
+    def set_configuration(self, q_cmd: ArrayLike, *, q_true: ArrayLike | None = None) -> Array:
         """Put MuJoCo in the rest state for command ``q_cmd`` (6,) and run ``mj_forward``.
 
         Cameras and lights are updated, so the sensors can render and ray-cast the scene.
+
+        Args:
+            q_cmd: ``(6,)`` commanded joint angles, rad.
+            q_true: ``(6,)`` the rest angles of ``q_cmd`` if already known (a row of
+                :meth:`deflected` of a batch): skips solving the gravity fixed point again.
 
         Returns:
             ``(6,)`` the true (deflected) joint angles, rad.
@@ -326,7 +331,15 @@ class SimRobot:
         q_arr = np.asarray(q_cmd, dtype=np.float64)
         if q_arr.shape != (_N,):
             raise ValueError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
-        q_true = self.deflected(q_arr)
+        if q_true is None:
+            q_true = self.deflected(q_arr)
+        else:
+            q_true = np.asarray(q_true, dtype=np.float64)
+            if q_true.shape != (_N,) or not np.all(np.isfinite(q_true)):
+                raise ValueError(
+                    f"q_true must be finite joint angles of shape (6,) in radians, got "
+                    f"{q_true.shape}"
+                )
         self.data.qpos[self._qadr] = q_true
         self.data.qvel[:] = 0.0
         self.data.ctrl[:_N] = q_arr

@@ -292,6 +292,7 @@ class LaserTracker:
         cfg = self.config
         n = q.shape[0]
         positions, normals = robot.target_positions_and_normals(q, frame="world")
+        q_true = robot.deflected(q)  # the batch just solved: its cached fixed point
         pos_w, nrm_w = positions[target], normals[target]
         gid = robot.target_geom_id(target)
         head = self.head_position
@@ -312,7 +313,7 @@ class LaserTracker:
                     f"{cfg.max_range_m:g} m)"
                 )
                 continue
-            robot.set_configuration(q[i])
+            robot.set_configuration(q[i], q_true=q_true[i])
             blocker = line_of_sight(robot.model, robot.data, head, pos_w[i], gid)
             if blocker:
                 reasons[i] = f"beam blocked by {blocker}"

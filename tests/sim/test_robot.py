@@ -333,3 +333,20 @@ def test_main_report_prints_tables_in_mm_and_deg(capsys):
     main(["--seed", "4", "--no-gravity"])
     other = capsys.readouterr().out
     assert "gravity off" in other and other != text
+
+
+def test_set_configuration_with_known_rest_angles_equals_solving_them(gravity_robot):
+    """Sensors pass the batch's fixed point row by row: the MuJoCo state must be the same."""
+    q = np.array([axes_to_q([10.0, -70.0, 80.0, 20.0, 40.0, 15.0]),
+                  axes_to_q([-25.0, -100.0, 110.0, -30.0, 60.0, 0.0])])
+    q_true = gravity_robot.deflected(q)
+    for i in range(2):
+        solved = gravity_robot.set_configuration(q[i])
+        xpos = gravity_robot.data.geom_xpos.copy()
+        given = gravity_robot.set_configuration(q[i], q_true=q_true[i])
+        np.testing.assert_allclose(given, solved, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(gravity_robot.data.geom_xpos, xpos, rtol=0, atol=1e-14)
+    with pytest.raises(ValueError, match=r"q_true must be finite joint angles of shape \(6,\)"):
+        gravity_robot.set_configuration(q[0], q_true=q_true)
+    with pytest.raises(ValueError, match="q_true must be finite"):
+        gravity_robot.set_configuration(q[0], q_true=np.full(6, np.nan))
