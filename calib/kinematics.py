@@ -130,6 +130,10 @@ class KinematicModel:
             m = _as_matrix4(getattr(self, name), name)
             m.setflags(write=False)
             object.__setattr__(self, name, m)
+        # Rx(alpha) Ry(beta) per link: constant, and the parameters are read-only arrays.
+        rxy = np.einsum("nij,njk->nik", tf.rot_x(dh[:, 3]), tf.rot_y(beta))
+        rxy.setflags(write=False)
+        object.__setattr__(self, "_rxy", rxy)
 
     # ------------------------------------------------------------------ structure
     @property
@@ -212,9 +216,8 @@ class KinematicModel:
         """``(N, n, 4, 4)`` link transforms ``A_i`` for validated ``(N, n)`` joint angles."""
         theta = q + self.dh[:, 0]
         ct, st = np.cos(theta), np.sin(theta)
-        d, a, alpha = self.dh[:, 1], self.dh[:, 2], self.dh[:, 3]
-        # Rx(alpha) Ry(beta), constant per link.
-        rxy = np.einsum("nij,njk->nik", tf.rot_x(alpha), tf.rot_y(self.beta))
+        d, a = self.dh[:, 1], self.dh[:, 2]
+        rxy = self._rxy  # Rx(alpha) Ry(beta), constant per link (computed at construction)
         out = np.zeros(q.shape + (4, 4))
         # Rz(theta) @ [Rxy, (a, 0, d)]: rotation rows mix x and y by theta.
         r0 = rxy[None, :, 0, :]

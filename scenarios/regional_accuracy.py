@@ -70,7 +70,7 @@ import argparse
 import copy
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -368,12 +368,26 @@ def _evaluate(
 
 def _command(cal: Calibrated, ps: poses_mod.PoseSet) -> tuple[Array, int]:
     """Compensated joint commands for a pose set's targets on a calibrated model."""
+    return _command_sets(cal, {"poses": ps})["poses"]
+
+
+def _command_sets(
+    cal: Calibrated, sets: Mapping[str, poses_mod.PoseSet]
+) -> dict[str, tuple[Array, int]]:
+    """:func:`_command` of several pose sets in one IK batch: ``{name: (q, IK failures)}``.
+
+    Every target is solved from its own nominal command, so each set's commands are those of
+    its own batch (a retry seeds a failed target from a solved neighbour, which may then lie in
+    another set); one batch costs a fraction of one per set.
+    """
+    names = list(sets)
+    q_nom = np.concatenate([sets[k].q for k in names])
     res = compensate(
         cal.model,
-        ps.positions,
+        np.concatenate([sets[k].positions for k in names]),
         cal.target_offset,
-        seed=ps.q,
-        orientations=ps.rotations,
+        seed=q_nom,
+        orientations=np.concatenate([sets[k].rotations for k in names]),
         raise_unreachable=False,
         on_flip="report",
     )
@@ -381,8 +395,14 @@ def _command(cal: Calibrated, ps: poses_mod.PoseSet) -> tuple[Array, int]:
     bad = ~np.asarray(res.converged, dtype=bool)
     lo, hi = cal.model.joint_limits.T
     bad |= ~np.all((q >= lo) & (q <= hi), axis=1)
-    q[bad] = ps.q[bad]  # fall back to the nominal command, counted as an IK failure
-    return q, int(np.sum(bad))
+    q[bad] = q_nom[bad]  # fall back to the nominal command, counted as an IK failure
+    out: dict[str, tuple[Array, int]] = {}
+    start = 0
+    for k in names:
+        stop = start + sets[k].q.shape[0]
+        out[k] = q[start:stop], int(np.sum(bad[start:stop]))
+        start = stop
+    return out
 
 
 # ----------------------------------------------------------------------------- method [19]
@@ -518,10 +538,11 @@ def _gravity_free_counterpart(
         ),
     }
     out: dict[str, dict[str, float]] = {}
+    commands = {key: _command_sets(cal, tests) for key, cal in cals.items()}
     for name, ps in tests.items():
         out[name] = {}
         for key, cal in cals.items():
-            q, fails = _command(cal, ps)
+            q, fails = commands[key][name]
             ev = _evaluate(cell, q, ps.positions, cal.T_base_tracker, config.repeats, fails)
             out[name][key] = ev.stats()["rms_mm"]
     return out
@@ -674,7 +695,7 @@ def run(
     tests: dict[str, poses_mod.PoseSet] = {}
     regions: dict[str, dict[str, Evaluation]] = {}
     for name in config.regions:
-        ps = poses_mod.region_test_poses(
+        tests[name] = poses_mod.region_test_poses(
             nominal,
             name,
             pose_rng,
@@ -686,14 +707,17 @@ def run(
             tilt_max_deg=config.tilt_max_deg,
             roll_max_deg=config.roll_max_deg,
         )
-        tests[name] = ps
+    # Every model's commands for all regions in one IK batch; then the measurements, region by
+    # region in the same order as always (the tracker's noise draws follow that order).
+    commands = {key: _command_sets(cal, tests) for key, cal in calibrated.items()}
+    for name, ps in tests.items():
         per: dict[str, Evaluation] = {
             "uncalibrated": _evaluate(
                 cell, ps.q, ps.positions, T_base["characteristic_line"], config.repeats
             )
         }
         for key, cal in calibrated.items():
-            q, fails = _command(cal, ps)
+            q, fails = commands[key][name]
             per[key] = _evaluate(cell, q, ps.positions, cal.T_base_tracker, config.repeats, fails)
         regions[name] = per
     phases["regions"] = clock() - t
