@@ -227,17 +227,26 @@ def _step_factors(center: Array, axis: Array, theta: float) -> list[Array]:
     ]
 
 
-def _step(center: Vec, axis: Vec, theta: float) -> tuple[Mat, Vec, float, float]:
-    """Eq. (8) multiplied out: ``(R, t, alpha, beta)`` with ``Trt = [R, t; 0, 1]``.
+def _step(center: Vec, axis: Vec, theta: float) -> tuple[float, ...]:
+    """Eq. (8) multiplied out: ``(r00, r01, ..., r22, t0, t1, t2, alpha, beta)``.
 
-    ``A = Rx(-alpha) Ry(beta)`` (eqs. 6, 5 as printed) is
-    ``[[cb, 0, sb], [-sa sb, ca, sa cb], [-ca sb, -sa, ca cb]]``; ``Ry(-beta) Rx(alpha) = A^T``
+    ``Trt = [R, t; 0, 1]`` with ``R`` row-major. Eqs. (2)-(3) (:func:`_decompose`, inlined):
+    ``cos alpha = c/sqrt(b^2+c^2)``, ``sin alpha = b/sqrt(b^2+c^2)``, ``cos beta =
+    sqrt(b^2+c^2)/|C|``, ``sin beta = a/|C|``. ``A = Rx(-alpha) Ry(beta)`` (eqs. 6, 5 as printed)
+    is ``[[cb, 0, sb], [-sa sb, ca, sa cb], [-ca sb, -sa, ca cb]]``; ``Ry(-beta) Rx(alpha) = A^T``
     (eqs. 3, 2); ``R = A Rz(theta) A^T`` with the printed ``Rz`` (eq. 4) and, from the
-    translations ``T(-x)`` (eq. 1) and ``T(x)`` (eq. 7), ``t = c - R c``.
+    translations ``T(-x)`` (eq. 1) and ``T(x)`` (eq. 7), ``t = c - R c``. A flat tuple of Python
+    floats: this runs three times per registration, where tuple nesting and numpy cost more
+    than the arithmetic.
     """
-    ca, sa, cb, sb = _decompose(axis)
-    alpha = math.atan2(sa, ca)
-    beta = math.atan2(sb, cb)
+    a, b, c = axis
+    rbc = math.hypot(b, c)
+    norm = math.sqrt(a * a + rbc * rbc)
+    if rbc > _TINY * norm:
+        ca, sa = c / rbc, b / rbc  # eq. (2)
+    else:  # axis along +-X: the XOZ-plane rotation is the identity
+        ca, sa = 1.0, 0.0
+    cb, sb = rbc / norm, a / norm  # eq. (3)
     ct, st = math.cos(theta), math.sin(theta)
     # Rows of A: (a00, 0, a02), (a10, a11, a12), (a20, a21, a22).
     a00, a02 = cb, sb
@@ -258,12 +267,13 @@ def _step(center: Vec, axis: Vec, theta: float) -> tuple[Mat, Vec, float, float]
     r21 = p20 * a10 + p21 * a11 + p22 * a12
     r22 = p20 * a20 + p21 * a21 + p22 * a22
     x, y, z = center
-    t = (
+    return (
+        r00, r01, r02, r10, r11, r12, r20, r21, r22,
         x - (r00 * x + r01 * y + r02 * z),
         y - (r10 * x + r11 * y + r12 * z),
         z - (r20 * x + r21 * y + r22 * z),
+        math.atan2(sa, ca), math.atan2(sb, cb),
     )
-    return ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)), t, alpha, beta
 
 
 def step_matrix(center: Array, axis: Array, theta: float) -> tuple[Array, float, float]:
@@ -277,11 +287,11 @@ def step_matrix(center: Array, axis: Array, theta: float) -> tuple[Array, float,
     Returns:
         ``(Trt (4, 4), alpha, beta)`` with the angles in rad.
     """
-    r, t, alpha, beta = _step(
+    r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, alpha, beta = _step(
         _vec(np.asarray(center, dtype=np.float64)), _vec(np.asarray(axis, dtype=np.float64)),
         float(theta),
     )
-    return _h4(r, t), alpha, beta
+    return _h4(((r00, r01, r02), (r10, r11, r12), (r20, r21, r22)), (t0, t1, t2)), alpha, beta
 
 
 def _perp_axis(u: Vec, prefer: Vec | None = None) -> Vec:
@@ -297,17 +307,23 @@ def _perp_axis(u: Vec, prefer: Vec | None = None) -> Vec:
     return _cross(un, (e[0], e[1], e[2]))
 
 
-def _align_step(u: Vec, v: Vec, center: Vec, prefer: Vec | None) -> tuple[Vec, Vec, float]:
-    """Axis ``C = v x u`` and angle so that the printed step turns ``u`` onto ``v``."""
-    cvec = _cross(v, u)
-    nc = _norm(cvec)
-    dot = _dot(u, v)
-    scale = _norm(u) * _norm(v)
+def _turn(u: Vec, v: Vec, scale: float, prefer: Vec | None) -> tuple[Vec, float]:
+    """Axis ``C = v x u`` and angle ``theta`` so that the printed step turns ``u`` onto ``v``.
+
+    ``theta = atan2(|v x u|, u.v)`` (the paper's ``arccos`` of eq. (9), accurate near 0 and
+    180 deg); ``scale = |u| |v|``. Parallel: the identity step about Z; anti-parallel: a half
+    turn about :func:`_perp_axis` of ``u`` (``prefer`` if usable).
+    """
+    u0, u1, u2 = u
+    v0, v1, v2 = v
+    c0, c1, c2 = v1 * u2 - v2 * u1, v2 * u0 - v0 * u2, v0 * u1 - v1 * u0  # v x u
+    nc = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+    dot = u0 * v0 + u1 * v1 + u2 * v2
     if nc > _TINY * scale:
-        return cvec, center, math.atan2(nc, dot)
+        return (c0, c1, c2), math.atan2(nc, dot)
     if dot > 0:  # already parallel: identity step about Z
-        return (0.0, 0.0, 1.0), center, 0.0
-    return _perp_axis(u, prefer), center, math.pi  # anti-parallel: half turn
+        return (0.0, 0.0, 1.0), 0.0
+    return _perp_axis(u, prefer), math.pi  # anti-parallel: half turn
 
 
 def _line(points: Array, idx: Sequence[int]) -> tuple[Vec, Vec, float]:
@@ -417,6 +433,58 @@ def _parse_lines(lines: Any, n: int) -> list[Array]:
     return out
 
 
+def _too_short(
+    name: str, k: int, idx: list[list[int]], ext: float, extent: float, min_line_fraction: float
+) -> DegenerateGeometryError:
+    return DegenerateGeometryError(
+        f"characteristic_line: line {'AB'[k]} ({idx[k]}) is too short in the "
+        f"{name} set ({ext:.3g} against the set's extent {extent:.3g}, ratio "
+        f"{ext / extent:.3g} < min_line_fraction={min_line_fraction:g}); pick points "
+        "farther apart"
+    )
+
+
+def _parallel(
+    name: str, idx: list[list[int]], sine: float, parallel_tol: float
+) -> DegenerateGeometryError:
+    return DegenerateGeometryError(
+        f"characteristic_line: lines A {idx[0]} and B {idx[1]} are "
+        f"parallel in the {name} set (sine of their angle {sine:.3g} <= parallel_tol="
+        f"{parallel_tol:g}); the rotation about them is unobservable; choose lines that "
+        "cross at a large angle"
+    )
+
+
+def _check_lines(
+    idx: list[list[int]],
+    sets: tuple[tuple[Vec, float, float, Vec, float, float], ...],
+    a_c: Array,
+    bound: float,
+    min_line_fraction: float,
+    parallel_tol: float,
+) -> None:
+    """Raise for the first line too short or pair too parallel: source A, B, crossing, then target.
+
+    ``sets`` holds per set (source, target) ``(vec_A, extent_A, |vec_A|, vec_B, extent_B,
+    |vec_B|)``. A line is too short if its extent is not above ``min_line_fraction`` times the
+    set's extent ``2 max_i |a_i|`` (source set; computed only for a line not longer than its
+    upper bound ``bound = min_line_fraction 2 sqrt(sum_i |a_i|^2)``); the pair is parallel if the
+    sine of its angle, ``|A x B| / (|A| |B|)``, is not above ``parallel_tol``.
+    """
+    extent = None
+    for name, (va, ea, na, vb, eb, nb) in zip(("source", "target"), sets, strict=True):
+        for k, ext in enumerate((ea, eb)):
+            if ext > bound:
+                continue
+            if extent is None:
+                extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))
+            if not ext > min_line_fraction * extent:
+                raise _too_short(name, k, idx, ext, extent, min_line_fraction)
+        sine = _norm(_cross(va, vb)) / (na * nb)
+        if not sine > parallel_tol:
+            raise _parallel(name, idx, sine, parallel_tol)
+
+
 def solve(
     a: Array,
     b: Array,
@@ -460,104 +528,161 @@ def solve(
         raise ValueError(
             f"translation_from: expected 'lines', 'line_a' or 'centroid', got {translation_from!r}"
         )
-    n = a.shape[0]
-    idx: list[list[int]] = (
-        [list(x) for x in default_lines(a_c, frame)] if lines is None
-        else [i.tolist() for i in _parse_lines(lines, n)]
-    )
-    # The set's extent is 2 max_i |a_i|. It is needed only for a line not longer than
-    # min_line_fraction times its upper bound 2 sqrt(sum_i |a_i|^2) (one dot product).
-    bound = min_line_fraction * 2.0 * math.sqrt(float(np.vdot(a_c, a_c)))
-    extent = None
+    if lines is None:
+        (i0, i1), (j0, j1) = default_lines(a_c, frame)
+        idx = [[i0, i1], [j0, j1]]
+    else:
+        idx = [i.tolist() for i in _parse_lines(lines, a.shape[0])]
+    # Line features in centred coordinates: centre, vector, extent (and |vector|) of A and B in
+    # the source (s) and target (t) sets.
     if len(idx[0]) == 2 and len(idx[1]) == 2:  # two point pairs: one row fetch per set
         rows = idx[0] + idx[1]
-        src = _pair_lines(a_c.take(rows, axis=0).tolist())
-        tgt = _pair_lines(b_c.take(rows, axis=0).tolist())
+        (ca_s, va_s, ea_s), (cb_s, vb_s, eb_s) = _pair_lines(a_c.take(rows, axis=0).tolist())
+        (ca_t, va_t, ea_t), (cb_t, vb_t, eb_t) = _pair_lines(b_c.take(rows, axis=0).tolist())
+        na_s, nb_s, na_t, nb_t = ea_s, eb_s, ea_t, eb_t  # a segment's extent is its length
     else:
-        src = [_line(a_c, i) for i in idx]
-        tgt = [_line(b_c, i) for i in idx]
-    for name, ls in (("source", src), ("target", tgt)):
-        for k, (_, _, ext) in enumerate(ls):
-            if ext > bound:
-                continue
-            if extent is None:
-                extent = 2.0 * math.sqrt(float(np.add.reduce(a_c * a_c, axis=1).max()))
-            if not ext > min_line_fraction * extent:
-                raise DegenerateGeometryError(
-                    f"characteristic_line: line {'AB'[k]} ({idx[k]}) is too short in the "
-                    f"{name} set ({ext:.3g} against the set's extent {extent:.3g}, ratio "
-                    f"{ext / extent:.3g} < min_line_fraction={min_line_fraction:g}); pick points "
-                    "farther apart"
-                )
-        va, vb = ls[0][1], ls[1][1]
-        sine = _norm(_cross(va, vb)) / (_norm(va) * _norm(vb))
-        if not sine > parallel_tol:
-            raise DegenerateGeometryError(
-                f"characteristic_line: lines A {idx[0]} and B {idx[1]} are "
-                f"parallel in the {name} set (sine of their angle {sine:.3g} <= parallel_tol="
-                f"{parallel_tol:g}); the rotation about them is unobservable; choose lines that "
-                "cross at a large angle"
-            )
-    (ca_s, va_s, _), (cb_s, vb_s, _) = src
-    (ca_t, va_t, _), (cb_t, vb_t, _) = tgt
-    cav = _vec(ca)
+        (ca_s, va_s, ea_s), (cb_s, vb_s, eb_s) = (_line(a_c, i) for i in idx)
+        (ca_t, va_t, ea_t), (cb_t, vb_t, eb_t) = (_line(b_c, i) for i in idx)
+        na_s, nb_s, na_t, nb_t = _norm(va_s), _norm(vb_s), _norm(va_t), _norm(vb_t)
+    # Checks (all relative): the set's extent is 2 max_i |a_i|; it is needed only for a line
+    # not longer than min_line_fraction times its upper bound 2 sqrt(sum_i |a_i|^2) (one dot
+    # product). Sine of the angle between A and B: |A x B| / (|A| |B|), in each set.
+    bound = min_line_fraction * 2.0 * math.sqrt(float(np.vdot(a_c, a_c)))
+    x0, x1, x2 = va_s
+    y0, y1, y2 = vb_s
+    c0, c1, c2 = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
+    sine_s = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / (na_s * nb_s)
+    x0, x1, x2 = va_t
+    y0, y1, y2 = vb_t
+    c0, c1, c2 = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
+    sine_t = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / (na_t * nb_t)
+    if not (
+        ea_s > bound and eb_s > bound and ea_t > bound and eb_t > bound
+        and sine_s > parallel_tol and sine_t > parallel_tol
+    ):  # some check may fail: run them all in order and raise the first failure
+        _check_lines(
+            idx, ((va_s, ea_s, na_s, vb_s, eb_s, nb_s), (va_t, ea_t, na_t, vb_t, eb_t, nb_t)),
+            a_c, bound, min_line_fraction, parallel_tol,
+        )
 
-    raw: list[tuple[str, Vec, Vec, float, float, float, Mat, Vec]] = []
+    # The three steps, in centred source coordinates, multiplied out in Python floats (numpy's
+    # per-call cost on 3-vectors is many times the arithmetic). The line features of M_k are
+    # tracked as A's vector, B's vector and B's centre; R_k, t_k are eq. (8)'s rotation and
+    # translation of step k (_step).
+    #
+    # Step 1 (eqs. 1-9): about C1 = A' x A through A's centre, A onto A'.
+    axis1, theta1 = _turn(va_s, va_t, na_s * na_t, None)
+    center1 = ca_s
+    (r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, alpha1, beta1) = step1 = _step(
+        center1, axis1, theta1
+    )
+    x0, x1, x2 = va_s  # A of M1 = R1 A
+    ax0, ax1, ax2 = (r00 * x0 + r01 * x1 + r02 * x2, r10 * x0 + r11 * x1 + r12 * x2,
+                     r20 * x0 + r21 * x1 + r22 * x2)
+    x0, x1, x2 = vb_s  # B of M1 = R1 B
+    bx0, bx1, bx2 = (r00 * x0 + r01 * x1 + r02 * x2, r10 * x0 + r11 * x1 + r12 * x2,
+                     r20 * x0 + r21 * x1 + r22 * x2)
+    x0, x1, x2 = cb_s  # centre of B in M1 = R1 c_B + t1
+    center2 = ((r00 * x0 + r01 * x1 + r02 * x2) + t0, (r10 * x0 + r11 * x1 + r12 * x2) + t1,
+               (r20 * x0 + r21 * x1 + r22 * x2) + t2)
+    # Step 2 (eq. 10): B of M1 onto B' about C2 = B' x B through B's centre; anti-parallel:
+    # a half turn about the part of A' perpendicular to B (keeps A || A').
+    vb1 = (bx0, bx1, bx2)
+    axis2, theta2 = _turn(vb1, vb_t, math.sqrt(bx0 * bx0 + bx1 * bx1 + bx2 * bx2) * nb_t, va_t)
+    (s00, s01, s02, s10, s11, s12, s20, s21, s22, t0, t1, t2, alpha2, beta2) = step2 = _step(
+        center2, axis2, theta2
+    )
+    ax0, ax1, ax2 = (s00 * ax0 + s01 * ax1 + s02 * ax2, s10 * ax0 + s11 * ax1 + s12 * ax2,
+                     s20 * ax0 + s21 * ax1 + s22 * ax2)  # A of M2
+    bx0, bx1, bx2 = (s00 * bx0 + s01 * bx1 + s02 * bx2, s10 * bx0 + s11 * bx1 + s12 * bx2,
+                     s20 * bx0 + s21 * bx1 + s22 * bx2)  # B of M2
+    x0, x1, x2 = center2
+    center3 = ((s00 * x0 + s01 * x1 + s02 * x2) + t0, (s10 * x0 + s11 * x1 + s12 * x2) + t1,
+               (s20 * x0 + s21 * x1 + s22 * x2) + t2)
+    # Step 3 (eq. 11): about line B of M2 by the angle phi between the projections of A and A'
+    # on the plane perpendicular to B (pa, pt), phi = atan2((pa x pt).B^, pa.pt): the turn of
+    # pa onto pt about +B; the printed Rz turns by -theta, so the axis is -B for phi > 0.
+    f = 1.0 / math.sqrt(bx0 * bx0 + bx1 * bx1 + bx2 * bx2)
+    h0, h1, h2 = f * bx0, f * bx1, f * bx2  # B^
+    d = ax0 * h0 + ax1 * h1 + ax2 * h2
+    p0, p1, p2 = ax0 - d * h0, ax1 - d * h1, ax2 - d * h2  # pa
+    x0, x1, x2 = va_t
+    d = x0 * h0 + x1 * h1 + x2 * h2
+    q0, q1, q2 = x0 - d * h0, x1 - d * h1, x2 - d * h2  # pt
+    phi = math.atan2(
+        (p1 * q2 - p2 * q1) * h0 + (p2 * q0 - p0 * q2) * h1 + (p0 * q1 - p1 * q0) * h2,
+        p0 * q0 + p1 * q1 + p2 * q2,
+    )
+    sgn = -1.0 if phi > 0 else 1.0
+    axis3 = (sgn * bx0, sgn * bx1, sgn * bx2)
+    theta3 = abs(phi)
+    (u00, u01, u02, u10, u11, u12, u20, u21, u22, _, _, _, alpha3, beta3) = step3 = _step(
+        center3, axis3, theta3
+    )
+    # R = R3 (R2 R1).
+    m00 = s00 * r00 + s01 * r10 + s02 * r20
+    m01 = s00 * r01 + s01 * r11 + s02 * r21
+    m02 = s00 * r02 + s01 * r12 + s02 * r22
+    m10 = s10 * r00 + s11 * r10 + s12 * r20
+    m11 = s10 * r01 + s11 * r11 + s12 * r21
+    m12 = s10 * r02 + s11 * r12 + s12 * r22
+    m20 = s20 * r00 + s21 * r10 + s22 * r20
+    m21 = s20 * r01 + s21 * r11 + s22 * r21
+    m22 = s20 * r02 + s21 * r12 + s22 * r22
+    g00 = u00 * m00 + u01 * m10 + u02 * m20
+    g01 = u00 * m01 + u01 * m11 + u02 * m21
+    g02 = u00 * m02 + u01 * m12 + u02 * m22
+    g10 = u10 * m00 + u11 * m10 + u12 * m20
+    g11 = u10 * m01 + u11 * m11 + u12 * m21
+    g12 = u10 * m02 + u11 * m12 + u12 * m22
+    g20 = u20 * m00 + u21 * m10 + u22 * m20
+    g21 = u20 * m01 + u21 * m11 + u22 * m21
+    g22 = u20 * m02 + u21 * m12 + u22 * m22
 
-    def step(line: str, axis: Vec, center: Vec, theta: float) -> tuple[Mat, Vec]:
-        r, t, alpha, beta = _step(center, axis, theta)
-        # T(ca) Trt T(-ca): the same step in the caller's coordinates.
-        raw.append((line, _add(center, cav), axis, alpha, beta, theta, r,
-                    _add(t, _sub(cav, _matvec(r, cav)))))
-        return r, t
-
-    # The line features of M_k are tracked as A's vector, B's vector and B's start point.
-    # Step 1: A onto A' (eqs. 1-9).
-    axis, center, theta = _align_step(va_s, va_t, ca_s, None)
-    r1, t1 = step("A", axis, center, theta)
-    va1, vb1 = _matvec(r1, va_s), _matvec(r1, vb_s)
-    pb1 = _add(_matvec(r1, cb_s), t1)
-    # Step 2: B of M1 onto B' (eq. 10); in the anti-parallel case turn about A' (keeps A || A').
-    axis, center, theta = _align_step(vb1, vb_t, pb1, va_t)
-    r2, t2 = step("B", axis, center, theta)
-    va2, bvec = _matvec(r2, va1), _matvec(r2, vb1)
-    pb2 = _add(_matvec(r2, pb1), t2)
-    # Step 3: about line B of M2 by the angle between A and A' seen along B (eq. 11).
-    bhat = _scale(1.0 / _norm(bvec), bvec)
-    pa = _sub(va2, _scale(_dot(va2, bhat), bhat))
-    pt = _sub(va_t, _scale(_dot(va_t, bhat), bhat))
-    phi = math.atan2(_dot(_cross(pa, pt), bhat), _dot(pa, pt))  # turn of pa onto pt about +B
-    axis3 = _scale(-1.0 if phi > 0 else 1.0, bvec)
-    r3, _ = step("A", axis3, pb2, abs(phi))
-    total_r = _matmul(r3, _matmul(r2, r1))
-
-    # Eq. (12): the translation that makes the line centres coincide.
+    # Eq. (12): the translation that makes the line centres coincide, in the caller's frame:
+    # t = (c_tgt + cb) - R (c_src + ca).
+    k0, k1, k2 = ca.tolist()
     if translation_from == "line_a":
-        c_src, c_tgt = ca_s, ca_t
+        (x0, x1, x2), (y0, y1, y2) = ca_s, ca_t
     elif translation_from == "lines":
-        c_src, c_tgt = _scale(0.5, _add(ca_s, cb_s)), _scale(0.5, _add(ca_t, cb_t))
+        x0, x1, x2 = (0.5 * (ca_s[0] + cb_s[0]), 0.5 * (ca_s[1] + cb_s[1]),
+                      0.5 * (ca_s[2] + cb_s[2]))
+        y0, y1, y2 = (0.5 * (ca_t[0] + cb_t[0]), 0.5 * (ca_t[1] + cb_t[1]),
+                      0.5 * (ca_t[2] + cb_t[2]))
     else:
-        c_src, c_tgt = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-    t = _sub(_add(c_tgt, _vec(cb)), _matvec(total_r, _add(c_src, cav)))
-    # Every array of the result from one np.fromiter call (numpy's per-call cost dominates
-    # here), then views: the rotation (9) and translation (3), the three steps' 4x4 matrices
-    # (16 each, row-major), then per step its centre (3) and axis (3).
-    vals = [*total_r[0], *total_r[1], *total_r[2], *t]
-    for _, _, _, _, _, _, (m0, m1, m2), tu in raw:
-        vals += (*m0, tu[0], *m1, tu[1], *m2, tu[2], 0.0, 0.0, 0.0, 1.0)
-    for _, c, ax, *_ in raw:
-        vals += (*c, *ax)
+        x0 = x1 = x2 = y0 = y1 = y2 = 0.0
+    e0, e1, e2 = cb.tolist()
+    x0, x1, x2 = x0 + k0, x1 + k1, x2 + k2
+    vals: list[float] = [
+        g00, g01, g02, g10, g11, g12, g20, g21, g22,
+        (y0 + e0) - (g00 * x0 + g01 * x1 + g02 * x2),
+        (y1 + e1) - (g10 * x0 + g11 * x1 + g12 * x2),
+        (y2 + e2) - (g20 * x0 + g21 * x1 + g22 * x2),
+    ]
+    # Each step in the caller's coordinates: T(ca) Trt T(-ca) = [R, t + (ca - R ca)], then per
+    # step its centre (+ ca) and axis. Every array of the result from one np.fromiter call
+    # (numpy's per-call cost dominates here), then views: the rotation (9) and translation (3),
+    # the three steps' 4x4 matrices (16 each, row-major), then per step its centre and axis.
+    for (w00, w01, w02, w10, w11, w12, w20, w21, w22, t0, t1, t2, _, _) in (step1, step2, step3):
+        vals += (
+            w00, w01, w02, t0 + (k0 - (w00 * k0 + w01 * k1 + w02 * k2)),
+            w10, w11, w12, t1 + (k1 - (w10 * k0 + w11 * k1 + w12 * k2)),
+            w20, w21, w22, t2 + (k2 - (w20 * k0 + w21 * k1 + w22 * k2)),
+            0.0, 0.0, 0.0, 1.0,
+        )
+    for (x0, x1, x2), axis in ((center1, axis1), (center2, axis2), (center3, axis3)):
+        vals += (x0 + k0, x1 + k1, x2 + k2, *axis)
     out = np.fromiter(vals, np.float64, 12 + 3 * 16 + 3 * 6)
     mats = out[12:60].reshape(3, 4, 4)
     vecs = out[60:].reshape(3, 2, 3)
     new_step = CoincidenceStep._trusted
     steps = (
-        new_step(index=1, line=raw[0][0], center=vecs[0, 0], axis=vecs[0, 1], alpha=raw[0][3],
-                 beta=raw[0][4], theta=raw[0][5], matrix=mats[0]),
-        new_step(index=2, line=raw[1][0], center=vecs[1, 0], axis=vecs[1, 1], alpha=raw[1][3],
-                 beta=raw[1][4], theta=raw[1][5], matrix=mats[1]),
-        new_step(index=3, line=raw[2][0], center=vecs[2, 0], axis=vecs[2, 1], alpha=raw[2][3],
-                 beta=raw[2][4], theta=raw[2][5], matrix=mats[2]),
+        new_step(index=1, line="A", center=vecs[0, 0], axis=vecs[0, 1], alpha=alpha1,
+                 beta=beta1, theta=theta1, matrix=mats[0]),
+        new_step(index=2, line="B", center=vecs[1, 0], axis=vecs[1, 1], alpha=alpha2,
+                 beta=beta2, theta=theta2, matrix=mats[1]),
+        new_step(index=3, line="A", center=vecs[2, 0], axis=vecs[2, 1], alpha=alpha3,
+                 beta=beta3, theta=theta3, matrix=mats[2]),
     )
     return out[:9].reshape(3, 3), out[9:12], {
         "steps": steps, "lines": tuple(tuple(i) for i in idx),
