@@ -13,7 +13,9 @@ Brown-Conrady distortion (Brown 1966; Conrady 1919; OpenCV's ``k1, k2, p1, p2, k
 
 Triangulation (Hartley and Zisserman, *Multiple View Geometry*, 2nd ed., sec. 12.2 and 4.1):
 the linear (DLT) estimate is the right singular vector of the stacked rows
-``u P_3 - P_1, v P_3 - P_2`` of each camera's ``P = K [R | t]``; Gauss-Newton then minimises
+``u P_3 - P_1, v P_3 - P_2`` of each camera's ``P = K [R | t]`` with the smallest singular value
+(computed as the eigenvector of the 4 x 4 ``A^T A`` with the smallest eigenvalue); Gauss-Newton
+then minimises
 the weighted reprojection error ``sum_c |pi_c(X) - m_c|^2 / sigma_c^2`` over ``X``; the
 covariance of ``X`` is the inverse Gauss-Newton normal matrix ``(J^T W J)^-1`` (first order,
 exact for Gaussian pixel noise in the limit of small noise). Pixels passed to :func:`triangulate`
@@ -276,8 +278,19 @@ def _project_with_jacobian(x: Array, rs: Array, ts: Array, ks: Array) -> tuple[A
     dn[..., 1, 1] = 1.0 / zs
     dn[..., 1, 2] = -yn / zs
     kk = ks[:, :2, :2]
-    j = np.einsum("cab,ncbk,ckj->ncaj", kk, dn, rs)
+    j = (kk @ dn) @ rs  # K_2x2 d(xn, yn)/d(pc) R per point and camera (batched matmuls)
     return np.stack([u, v], axis=-1), j, z
+
+
+def _normal_equations(jw: Array, j: Array, r: Array) -> tuple[Array, Array]:
+    """``J^T W J`` ``(N, 3, 3)`` and ``J^T W r`` ``(N, 3)`` from ``(N, C, 2, 3)`` blocks.
+
+    The ``C`` cameras' two rows each are stacked (``(N, 2C, 3)``), so both sums are one batched
+    matmul per point.
+    """
+    n = j.shape[0]
+    jw_t = np.swapaxes(jw.reshape(n, -1, 3), 1, 2)
+    return jw_t @ j.reshape(n, -1, 3), (jw_t @ r.reshape(n, -1, 1))[..., 0]
 
 
 def triangulate(
@@ -332,8 +345,12 @@ def triangulate(
     a = a / np.where(norms > 0, norms, 1.0)
     x = np.zeros((n, 3))
     if np.any(ok):
-        _, _, vt = np.linalg.svd(a[ok])
-        h = vt[:, -1, :]
+        # The null vector of A is the eigenvector of A^T A (4 x 4) with the smallest eigenvalue.
+        # That squares A's condition number, which is harmless for a start that Gauss-Newton
+        # refines, and costs a third of an SVD of the (2C x 4) rows.
+        a_ok = a[ok]
+        _, vecs = np.linalg.eigh(np.swapaxes(a_ok, 1, 2) @ a_ok)
+        h = vecs[:, :, 0]
         x[ok] = h[:, :3] / h[:, 3:4]
 
     it = 0
@@ -343,8 +360,7 @@ def triangulate(
         uv, j, _ = _project_with_jacobian(x, rs, ts, ks)
         r = np.where(mk[..., None], uv - mz, 0.0)
         jw = j * ww[..., None]
-        h = np.einsum("ncai,ncaj->nij", jw, j)
-        g = np.einsum("ncai,nca->ni", jw, r)
+        h, g = _normal_equations(jw, j, r)
         h_ok = h[ok]
         step = np.zeros((n, 3))
         step[ok] = -np.linalg.solve(h_ok, g[ok][..., None])[..., 0]
@@ -356,11 +372,12 @@ def triangulate(
     uv, j, depth = _project_with_jacobian(x, rs, ts, ks)
     r = np.where(mk[..., None], uv - mz, 0.0)
     jw = j * ww[..., None]
-    h = np.einsum("ncai,ncaj->nij", jw, j)
+    h, _ = _normal_equations(jw, j, r)
     cov = np.full((n, 3, 3), np.nan)
     if np.any(ok):
         cov[ok] = np.linalg.inv(h[ok])
-    sens = np.einsum("nij,ncaj->ncia", np.where(ok[:, None, None], cov, 0.0), jw)
+    # G_c = cov J_c^T W_c: (N, 1, 3, 3) @ (N, C, 3, 2)
+    sens = np.where(ok[:, None, None], cov, 0.0)[:, None] @ np.swapaxes(jw, -1, -2)
     rms = np.full(n, np.nan)
     with np.errstate(invalid="ignore", divide="ignore"):
         rms[ok] = np.sqrt(np.sum(r[ok] ** 2, axis=(1, 2)) / n_cam[ok])
