@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from scenarios.monte_carlo.progress import Progress
 
@@ -181,8 +182,10 @@ def load_trials(out_dir: Path, trials: int, cid: str | None = None) -> dict[int,
     return found
 
 
-def _ignore_sigint() -> None:
+def _init_worker() -> None:
+    """Worker set-up: ignore SIGINT (the parent decides) and hold BLAS to one thread."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threadpool_limits(limits=1)
 
 
 def _run_one(
@@ -285,10 +288,11 @@ def run_trials(
     done: dict[int, dict] = dict(found)
     try:
         if jobs == 1 or len(todo) <= 1:
-            for k in todo:
-                done[k] = _run_one(fn, study, options, seed, k, str(out_dir), cid)
-                outcome.ran.append(k)
-                bar.update()
+            with threadpool_limits(limits=1):
+                for k in todo:
+                    done[k] = _run_one(fn, study, options, seed, k, str(out_dir), cid)
+                    outcome.ran.append(k)
+                    bar.update()
         else:
             _run_pool(fn, study, options, seed, todo, out_dir, cid, jobs, done, outcome, bar)
     except KeyboardInterrupt:
@@ -315,7 +319,7 @@ def _run_pool(
     bar: Progress,
 ) -> None:
     pool = ProcessPoolExecutor(
-        max_workers=min(jobs, len(todo)), mp_context=_pool_context(), initializer=_ignore_sigint
+        max_workers=min(jobs, len(todo)), mp_context=_pool_context(), initializer=_init_worker
     )
     pending: dict[Future, int] = {}
     failure: BaseException | None = None

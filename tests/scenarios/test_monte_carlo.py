@@ -40,6 +40,27 @@ def failing_trial(options, k, ss):
     return toy_trial(options, k, ss)
 
 
+def blas_threads_trial(options, k, ss):
+    """Reports the BLAS thread counts the trial runs with."""
+    from threadpoolctl import threadpool_info
+
+    return {"rows": [], "blas_threads": [p["num_threads"] for p in threadpool_info()
+                                         if p["user_api"] == "blas"]}
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_trials_run_with_one_blas_thread(tmp_path, jobs):
+    from threadpoolctl import threadpool_info
+
+    before = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    out = runner.run_trials(blas_threads_trial, study="toy", options={}, trials=3, seed=0,
+                            out_dir=tmp_path, jobs=jobs, progress=False)
+    seen = [r["result"]["blas_threads"] for r in out.records]
+    assert all(threads and set(threads) == {1} for threads in seen), seen
+    after = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    assert after == before  # the calling process gets its own setting back
+
+
 # ----------------------------------------------------------------------------- seeding
 def test_trial_seed_is_the_kth_spawned_child():
     kids = np.random.SeedSequence(123).spawn(7)
