@@ -87,8 +87,8 @@ _DIRS_PM_T = np.ascontiguousarray(np.concatenate([_DIRS_T, -_DIRS_T], axis=1))  
 _DIRS_PM_T.flags.writeable = False
 _ADD = np.add.reduce  # ufunc reductions without the ndarray.sum/max wrappers
 _MAX = np.maximum.reduce
-# Index pairs (i < j) of m candidates: (iu, ju) arrays and lists, by m.
-_PAIRS: dict[int, tuple[NDArray[np.intp], NDArray[np.intp], list[int], list[int]]] = {}
+# Pairs (i < j) of m candidates, by m (<= 26): incidence matrix and index lists (_pairs).
+_PAIRS: dict[int, tuple[NDArray[np.float64], list[int], list[int]]] = {}
 
 
 def _sub(u: Vec, v: Vec) -> Vec:
@@ -348,15 +348,6 @@ def _line(points: Array, idx: Sequence[int]) -> tuple[Vec, Vec, float]:
     return _vec(c), _vec(d * ext), ext
 
 
-def _pair_lines(rows: list[list[float]]) -> list[tuple[Vec, Vec, float]]:
-    """:func:`_line` of the pairs (rows 0, 1) and (rows 2, 3): ``[(centre, vector, length)]``."""
-    out = []
-    for (x0, y0, z0), (x1, y1, z1) in (rows[0:2], rows[2:4]):
-        vec = (x1 - x0, y1 - y0, z1 - z0)
-        out.append(((0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1)), vec, _norm(vec)))
-    return out
-
-
 def default_lines(
     a_c: Array, frame: Array | None = None
 ) -> tuple[tuple[int, int], tuple[int, int]]:
@@ -388,17 +379,14 @@ def default_lines(
             eigenvectors.
     """
     v = _eigh(a_c.T @ a_c)[1] if frame is None else frame
-    # (N, 26): projections on the 13 directions and their opposites (exact negations, so the
-    # argmax of an opposite is the first argmin along the direction)
-    cand = sorted(set((a_c @ (v @ _DIRS_PM_T)).argmax(axis=0).tolist()))
-    m = len(cand)
-    pairs = _PAIRS.get(m)
-    if pairs is None:  # the pairs (i < j) in row-major order of the upper triangle
-        iu, ju = np.triu_indices(m, 1)
-        pairs = _PAIRS.setdefault(m, (iu, ju, iu.tolist(), ju.tolist()))
-    iu, ju, iu_l, ju_l = pairs
-    p = a_c.take(cand, axis=0)
-    diff = p.take(ju, axis=0) - p.take(iu, axis=0)  # (P, 3): from candidate i to candidate j
+    # (26, N): projections on the 13 directions and their opposites (exact negations, so the
+    # argmax of an opposite is the first argmin along the direction); the transposed product
+    # (the same dot products, rows contiguous for the argmax) is the same numbers as a_c @ W.
+    cand = sorted(set(((v @ _DIRS_PM_T).T @ a_c.T).argmax(axis=1).tolist()))
+    inc, iu_l, ju_l = _pairs(len(cand))
+    # (P, 3): from candidate i to candidate j; the +-1 incidence product is exactly
+    # p[j] - p[i] (one rounding, zeros are exact).
+    diff = inc @ a_c.take(cand, axis=0)
     length2 = _ADD(diff * diff, axis=1)
     # Near-ties (a cube has four equal diagonals) are broken by index order, then by length, so
     # the choice does not depend on rounding and hence not on the unit.
@@ -406,10 +394,36 @@ def default_lines(
     first = int((length2 >= tie * _MAX(length2)).argmax())  # the first such pair
     along = diff @ (diff[first] / math.sqrt(length2[first]))
     across = length2 - along * along
-    score = np.where(across >= tie * _MAX(across), length2, -1.0)
-    best = int((score >= tie * _MAX(score)).argmax())
-    ii, jj, kk, ll = (cand[x] for x in (iu_l[first], ju_l[first], iu_l[best], ju_l[best]))
-    return (min(ii, jj), max(ii, jj)), (min(kk, ll), max(kk, ll))
+    # B: among the pairs within the tie of the largest extent across A (usually one), the
+    # first whose length is within the tie of the longest of them.
+    # (None qualifies only if every extent is negative by rounding, i.e. collinear candidates:
+    # then pair 0, as numpy's argmax of an all-False mask.)
+    wide = (across >= tie * _MAX(across)).nonzero()[0].tolist()
+    best = wide[0] if wide else 0
+    if len(wide) > 1:
+        l2 = length2.take(wide).tolist()
+        cut = tie * max(l2)
+        best = next(k for k, x in zip(wide, l2, strict=True) if x >= cut)
+    # cand is sorted and i < j, so each pair is (cand[i], cand[j]) in increasing order.
+    return (cand[iu_l[first]], cand[ju_l[first]]), (cand[iu_l[best]], cand[ju_l[best]])
+
+
+def _pairs(m: int) -> tuple[Array, list[int], list[int]]:
+    """The pairs ``(i < j)`` of ``m`` candidates in row-major order of the upper triangle.
+
+    Returns ``(inc, iu, ju)``: the ``(P, m)`` incidence matrix (row ``k``: -1 at ``iu[k]``, +1
+    at ``ju[k]``; read-only, cached per ``m <= 26``) and the index lists.
+    """
+    got = _PAIRS.get(m)
+    if got is None:
+        iu, ju = np.triu_indices(m, 1)
+        inc = np.zeros((iu.size, m))
+        rows = np.arange(iu.size)
+        inc[rows, ju] = 1.0
+        inc[rows, iu] = -1.0
+        inc.flags.writeable = False
+        got = _PAIRS.setdefault(m, (inc, iu.tolist(), ju.tolist()))
+    return got
 
 
 def _parse_lines(lines: Any, n: int) -> list[Array]:
@@ -536,10 +550,23 @@ def solve(
     # Line features in centred coordinates: centre, vector, extent (and |vector|) of A and B in
     # the source (s) and target (t) sets.
     if len(idx[0]) == 2 and len(idx[1]) == 2:  # two point pairs: one row fetch per set
+        # A pair (p, q): centre (p + q) / 2, vector q - p, extent |q - p| (as _line).
         rows = idx[0] + idx[1]
-        (ca_s, va_s, ea_s), (cb_s, vb_s, eb_s) = _pair_lines(a_c.take(rows, axis=0).tolist())
-        (ca_t, va_t, ea_t), (cb_t, vb_t, eb_t) = _pair_lines(b_c.take(rows, axis=0).tolist())
-        na_s, nb_s, na_t, nb_t = ea_s, eb_s, ea_t, eb_t  # a segment's extent is its length
+        (x0, x1, x2), (y0, y1, y2), (z0, z1, z2), (w0, w1, w2) = a_c.take(rows, axis=0).tolist()
+        ca_s = (0.5 * (x0 + y0), 0.5 * (x1 + y1), 0.5 * (x2 + y2))
+        va_s = (v0, v1, v2) = (y0 - x0, y1 - x1, y2 - x2)
+        na_s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        cb_s = (0.5 * (z0 + w0), 0.5 * (z1 + w1), 0.5 * (z2 + w2))
+        vb_s = (v0, v1, v2) = (w0 - z0, w1 - z1, w2 - z2)
+        nb_s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        (x0, x1, x2), (y0, y1, y2), (z0, z1, z2), (w0, w1, w2) = b_c.take(rows, axis=0).tolist()
+        ca_t = (0.5 * (x0 + y0), 0.5 * (x1 + y1), 0.5 * (x2 + y2))
+        va_t = (v0, v1, v2) = (y0 - x0, y1 - x1, y2 - x2)
+        na_t = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        cb_t = (0.5 * (z0 + w0), 0.5 * (z1 + w1), 0.5 * (z2 + w2))
+        vb_t = (v0, v1, v2) = (w0 - z0, w1 - z1, w2 - z2)
+        nb_t = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        ea_s, eb_s, ea_t, eb_t = na_s, nb_s, na_t, nb_t  # a segment's extent is its length
     else:
         (ca_s, va_s, ea_s), (cb_s, vb_s, eb_s) = (_line(a_c, i) for i in idx)
         (ca_t, va_t, ea_t), (cb_t, vb_t, eb_t) = (_line(b_c, i) for i in idx)
@@ -567,13 +594,13 @@ def solve(
 
     # The three steps, in centred source coordinates, multiplied out in Python floats (numpy's
     # per-call cost on 3-vectors is many times the arithmetic). The line features of M_k are
-    # tracked as A's vector, B's vector and B's centre; R_k, t_k are eq. (8)'s rotation and
-    # translation of step k (_step).
+    # tracked as A's vector, B's vector and B's centre; R_k = (r|s|u)ij and t_k = (r|s|u)t_i
+    # are eq. (8)'s rotation and translation of step k (_step).
     #
     # Step 1 (eqs. 1-9): about C1 = A' x A through A's centre, A onto A'.
     axis1, theta1 = _turn(va_s, va_t, na_s * na_t, None)
     center1 = ca_s
-    (r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, alpha1, beta1) = step1 = _step(
+    (r00, r01, r02, r10, r11, r12, r20, r21, r22, rt0, rt1, rt2, alpha1, beta1) = _step(
         center1, axis1, theta1
     )
     x0, x1, x2 = va_s  # A of M1 = R1 A
@@ -583,13 +610,14 @@ def solve(
     bx0, bx1, bx2 = (r00 * x0 + r01 * x1 + r02 * x2, r10 * x0 + r11 * x1 + r12 * x2,
                      r20 * x0 + r21 * x1 + r22 * x2)
     x0, x1, x2 = cb_s  # centre of B in M1 = R1 c_B + t1
-    center2 = ((r00 * x0 + r01 * x1 + r02 * x2) + t0, (r10 * x0 + r11 * x1 + r12 * x2) + t1,
-               (r20 * x0 + r21 * x1 + r22 * x2) + t2)
+    center2 = ((r00 * x0 + r01 * x1 + r02 * x2) + rt0, (r10 * x0 + r11 * x1 + r12 * x2) + rt1,
+               (r20 * x0 + r21 * x1 + r22 * x2) + rt2)
     # Step 2 (eq. 10): B of M1 onto B' about C2 = B' x B through B's centre; anti-parallel:
     # a half turn about the part of A' perpendicular to B (keeps A || A').
-    vb1 = (bx0, bx1, bx2)
-    axis2, theta2 = _turn(vb1, vb_t, math.sqrt(bx0 * bx0 + bx1 * bx1 + bx2 * bx2) * nb_t, va_t)
-    (s00, s01, s02, s10, s11, s12, s20, s21, s22, t0, t1, t2, alpha2, beta2) = step2 = _step(
+    axis2, theta2 = _turn(
+        (bx0, bx1, bx2), vb_t, math.sqrt(bx0 * bx0 + bx1 * bx1 + bx2 * bx2) * nb_t, va_t
+    )
+    (s00, s01, s02, s10, s11, s12, s20, s21, s22, st0, st1, st2, alpha2, beta2) = _step(
         center2, axis2, theta2
     )
     ax0, ax1, ax2 = (s00 * ax0 + s01 * ax1 + s02 * ax2, s10 * ax0 + s11 * ax1 + s12 * ax2,
@@ -597,8 +625,8 @@ def solve(
     bx0, bx1, bx2 = (s00 * bx0 + s01 * bx1 + s02 * bx2, s10 * bx0 + s11 * bx1 + s12 * bx2,
                      s20 * bx0 + s21 * bx1 + s22 * bx2)  # B of M2
     x0, x1, x2 = center2
-    center3 = ((s00 * x0 + s01 * x1 + s02 * x2) + t0, (s10 * x0 + s11 * x1 + s12 * x2) + t1,
-               (s20 * x0 + s21 * x1 + s22 * x2) + t2)
+    center3 = ((s00 * x0 + s01 * x1 + s02 * x2) + st0, (s10 * x0 + s11 * x1 + s12 * x2) + st1,
+               (s20 * x0 + s21 * x1 + s22 * x2) + st2)
     # Step 3 (eq. 11): about line B of M2 by the angle phi between the projections of A and A'
     # on the plane perpendicular to B (pa, pt), phi = atan2((pa x pt).B^, pa.pt): the turn of
     # pa onto pt about +B; the printed Rz turns by -theta, so the axis is -B for phi > 0.
@@ -616,7 +644,7 @@ def solve(
     sgn = -1.0 if phi > 0 else 1.0
     axis3 = (sgn * bx0, sgn * bx1, sgn * bx2)
     theta3 = abs(phi)
-    (u00, u01, u02, u10, u11, u12, u20, u21, u22, _, _, _, alpha3, beta3) = step3 = _step(
+    (u00, u01, u02, u10, u11, u12, u20, u21, u22, ut0, ut1, ut2, alpha3, beta3) = _step(
         center3, axis3, theta3
     )
     # R = R3 (R2 R1).
@@ -653,39 +681,47 @@ def solve(
         x0 = x1 = x2 = y0 = y1 = y2 = 0.0
     e0, e1, e2 = cb.tolist()
     x0, x1, x2 = x0 + k0, x1 + k1, x2 + k2
-    vals: list[float] = [
+    # Each step in the caller's coordinates: T(ca) Trt T(-ca) = [R_k, t_k + (ca - R_k ca)],
+    # centre + ca, and the axis. Every array of the result comes from one np.fromiter call
+    # (numpy's per-call cost dominates here), then views: the rotation (9) and translation (3),
+    # the three steps' 4x4 matrices (16 each, row-major), then per step its centre and axis.
+    (c10, c11, c12), (c20, c21, c22), (c30, c31, c32) = center1, center2, center3
+    (a10, a11, a12), (a20, a21, a22), (a30, a31, a32) = axis1, axis2, axis3
+    out = np.fromiter((
         g00, g01, g02, g10, g11, g12, g20, g21, g22,
         (y0 + e0) - (g00 * x0 + g01 * x1 + g02 * x2),
         (y1 + e1) - (g10 * x0 + g11 * x1 + g12 * x2),
         (y2 + e2) - (g20 * x0 + g21 * x1 + g22 * x2),
-    ]
-    # Each step in the caller's coordinates: T(ca) Trt T(-ca) = [R, t + (ca - R ca)], then per
-    # step its centre (+ ca) and axis. Every array of the result from one np.fromiter call
-    # (numpy's per-call cost dominates here), then views: the rotation (9) and translation (3),
-    # the three steps' 4x4 matrices (16 each, row-major), then per step its centre and axis.
-    for (w00, w01, w02, w10, w11, w12, w20, w21, w22, t0, t1, t2, _, _) in (step1, step2, step3):
-        vals += (
-            w00, w01, w02, t0 + (k0 - (w00 * k0 + w01 * k1 + w02 * k2)),
-            w10, w11, w12, t1 + (k1 - (w10 * k0 + w11 * k1 + w12 * k2)),
-            w20, w21, w22, t2 + (k2 - (w20 * k0 + w21 * k1 + w22 * k2)),
-            0.0, 0.0, 0.0, 1.0,
-        )
-    for (x0, x1, x2), axis in ((center1, axis1), (center2, axis2), (center3, axis3)):
-        vals += (x0 + k0, x1 + k1, x2 + k2, *axis)
-    out = np.fromiter(vals, np.float64, 12 + 3 * 16 + 3 * 6)
+        r00, r01, r02, rt0 + (k0 - (r00 * k0 + r01 * k1 + r02 * k2)),
+        r10, r11, r12, rt1 + (k1 - (r10 * k0 + r11 * k1 + r12 * k2)),
+        r20, r21, r22, rt2 + (k2 - (r20 * k0 + r21 * k1 + r22 * k2)),
+        0.0, 0.0, 0.0, 1.0,
+        s00, s01, s02, st0 + (k0 - (s00 * k0 + s01 * k1 + s02 * k2)),
+        s10, s11, s12, st1 + (k1 - (s10 * k0 + s11 * k1 + s12 * k2)),
+        s20, s21, s22, st2 + (k2 - (s20 * k0 + s21 * k1 + s22 * k2)),
+        0.0, 0.0, 0.0, 1.0,
+        u00, u01, u02, ut0 + (k0 - (u00 * k0 + u01 * k1 + u02 * k2)),
+        u10, u11, u12, ut1 + (k1 - (u10 * k0 + u11 * k1 + u12 * k2)),
+        u20, u21, u22, ut2 + (k2 - (u20 * k0 + u21 * k1 + u22 * k2)),
+        0.0, 0.0, 0.0, 1.0,
+        c10 + k0, c11 + k1, c12 + k2, a10, a11, a12,
+        c20 + k0, c21 + k1, c22 + k2, a20, a21, a22,
+        c30 + k0, c31 + k1, c32 + k2, a30, a31, a32,
+    ), np.float64, 78)
     mats = out[12:60].reshape(3, 4, 4)
     vecs = out[60:].reshape(3, 2, 3)
-    new_step = CoincidenceStep._trusted
-    steps = (
-        new_step(index=1, line="A", center=vecs[0, 0], axis=vecs[0, 1], alpha=alpha1,
-                 beta=beta1, theta=theta1, matrix=mats[0]),
-        new_step(index=2, line="B", center=vecs[1, 0], axis=vecs[1, 1], alpha=alpha2,
-                 beta=beta2, theta=theta2, matrix=mats[1]),
-        new_step(index=3, line="A", center=vecs[2, 0], axis=vecs[2, 1], alpha=alpha3,
-                 beta=beta3, theta=theta3, matrix=mats[2]),
-    )
+    new = object.__new__  # CoincidenceStep._trusted, inlined
+    st1 = new(CoincidenceStep)
+    st1.__dict__.update(index=1, line="A", center=vecs[0, 0], axis=vecs[0, 1], alpha=alpha1,
+                        beta=beta1, theta=theta1, matrix=mats[0])
+    st2 = new(CoincidenceStep)
+    st2.__dict__.update(index=2, line="B", center=vecs[1, 0], axis=vecs[1, 1], alpha=alpha2,
+                        beta=beta2, theta=theta2, matrix=mats[1])
+    st3 = new(CoincidenceStep)
+    st3.__dict__.update(index=3, line="A", center=vecs[2, 0], axis=vecs[2, 1], alpha=alpha3,
+                        beta=beta3, theta=theta3, matrix=mats[2])
     return out[:9].reshape(3, 3), out[9:12], {
-        "steps": steps, "lines": tuple(tuple(i) for i in idx),
+        "steps": (st1, st2, st3), "lines": (tuple(idx[0]), tuple(idx[1])),
         "translation_from": translation_from,
     }
 
