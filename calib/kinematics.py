@@ -43,6 +43,8 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+_FRAMES_BLOCK = 4096  # poses per block in KinematicModel.frames
+
 #: Per-link parameter kinds, in the order they appear in parameter vectors.
 LINK_PARAMETER_KINDS: tuple[str, ...] = ("theta", "d", "a", "alpha", "beta")
 #: Names of the six base-frame parameters (left perturbation: rotation vector, translation).
@@ -237,11 +239,16 @@ class KinematicModel:
         Frame 0 is ``base``; frame ``i`` is ``base A_1 ... A_i``. The tool is not applied.
         """
         qq, _ = self.check_q(q)
-        links = self.link_transforms(qq)
         out = np.empty((qq.shape[0], self.n_joints + 1, 4, 4))
         out[:, 0] = self.base
-        for i in range(self.n_joints):
-            out[:, i + 1] = out[:, i] @ links[:, i]
+        # In blocks of poses whose temporaries stay in cache: at 100 000 poses one pass over
+        # the whole batch runs at half the speed, bound by memory traffic.
+        for start in range(0, qq.shape[0], _FRAMES_BLOCK):
+            block = slice(start, start + _FRAMES_BLOCK)
+            links = self.link_transforms(qq[block])
+            chain = out[block]
+            for i in range(self.n_joints):
+                chain[:, i + 1] = chain[:, i] @ links[:, i]
         return out
 
     def forward(self, q: ArrayLike, *, enforce_limits: bool = False) -> Array:
