@@ -172,7 +172,9 @@ def register(
     elif method == "three_point":
         r, t, details = _cf.three_point_frames(a, b, a_c, **options)
     elif method == "characteristic_line":
-        r, t, details = _cl.solve(a, b, a_c, b_c, ca, cb, frame=geo.u, **options)
+        r, t, details = _cl.solve(
+            a, b, a_c, b_c, ca, cb, frame=geo.u, sum_sq=geo.sa, **options
+        )
     else:
         sa = as_covariance("source_cov", source_cov, (n,))
         sb = as_covariance("target_cov", target_cov, (n,))

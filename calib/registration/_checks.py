@@ -194,7 +194,8 @@ class Geometry:
     ``h`` is the cross-covariance ``H = A^T B`` itself (``U S V^T = H``), kept so that methods
     that need it (Horn's matrix, the Cayley moments) do not form it again. For a single problem
     ``d``, ``condition`` and ``reflection`` are Python ``float``/``float``/``bool``; with a batch
-    axis they are arrays.
+    axis they are arrays. ``sa`` is ``sum_i |a_i|^2`` of the centred source (squared length
+    unit, ``float(np.vdot(A, A))``) for a single problem, None with a batch axis.
     """
 
     u: Array
@@ -204,6 +205,7 @@ class Geometry:
     condition: Array | float
     reflection: Array | bool
     h: Array | None = None
+    sa: float | None = None
 
 
 def _det3(m: Array) -> float:
@@ -245,7 +247,7 @@ def geometry(
             geo = object.__new__(Geometry)  # the frozen dataclass, without per-field setattr
             geo.__dict__.update(  # scalars as Python numbers: callers read them as float/bool
                 u=u, s=s, vt=vt, d=-1.0 if neg else 1.0,
-                condition=(s1 + s2) / (s2 + s3), reflection=bool(refl), h=h,
+                condition=(s1 + s2) / (s2 + s3), reflection=bool(refl), h=h, sa=sa_f,
             )
             return geo
     else:

@@ -74,6 +74,7 @@ Array = NDArray[np.float64]
 Vec = tuple[float, float, float]
 Mat = tuple[Vec, Vec, Vec]
 
+_INT_LIMIT = 2**62  # plain Python ints below this in magnitude skip numpy in _parse_lines
 _TINY = 1e-13  # relative: |A x A'| below this times |A||A'| counts as (anti-)parallel
 
 # 13 directions of the principal frame: 3 axes, 6 face diagonals, 4 space diagonals (one sign).
@@ -87,8 +88,8 @@ _DIRS_PM_T = np.ascontiguousarray(np.concatenate([_DIRS_T, -_DIRS_T], axis=1))  
 _DIRS_PM_T.flags.writeable = False
 _ADD = np.add.reduce  # ufunc reductions without the ndarray.sum/max wrappers
 _MAX = np.maximum.reduce
-# Pairs (i < j) of m candidates, by m (<= 26): incidence matrix and index lists (_pairs).
-_PAIRS: dict[int, tuple[NDArray[np.float64], list[int], list[int]]] = {}
+# Index pairs (i < j) of m candidates: (iu, ju) arrays and lists, by m (_pairs).
+_PAIRS: dict[int, tuple[NDArray[np.intp], NDArray[np.intp], list[int], list[int]]] = {}
 
 
 def _sub(u: Vec, v: Vec) -> Vec:
@@ -383,10 +384,9 @@ def default_lines(
     # argmax of an opposite is the first argmin along the direction); the transposed product
     # (the same dot products, rows contiguous for the argmax) is the same numbers as a_c @ W.
     cand = sorted(set(((v @ _DIRS_PM_T).T @ a_c.T).argmax(axis=1).tolist()))
-    inc, iu_l, ju_l = _pairs(len(cand))
-    # (P, 3): from candidate i to candidate j; the +-1 incidence product is exactly
-    # p[j] - p[i] (one rounding, zeros are exact).
-    diff = inc @ a_c.take(cand, axis=0)
+    iu, ju, iu_l, ju_l = _pairs(len(cand))
+    p = a_c.take(cand, axis=0)
+    diff = p.take(ju, axis=0) - p.take(iu, axis=0)  # (P, 3): from candidate i to candidate j
     length2 = _ADD(diff * diff, axis=1)
     # Near-ties (a cube has four equal diagonals) are broken by index order, then by length, so
     # the choice does not depend on rounding and hence not on the unit.
@@ -408,42 +408,51 @@ def default_lines(
     return (cand[iu_l[first]], cand[ju_l[first]]), (cand[iu_l[best]], cand[ju_l[best]])
 
 
-def _pairs(m: int) -> tuple[Array, list[int], list[int]]:
+def _pairs(m: int) -> tuple[NDArray[np.intp], NDArray[np.intp], list[int], list[int]]:
     """The pairs ``(i < j)`` of ``m`` candidates in row-major order of the upper triangle.
 
-    Returns ``(inc, iu, ju)``: the ``(P, m)`` incidence matrix (row ``k``: -1 at ``iu[k]``, +1
-    at ``ju[k]``; read-only, cached per ``m <= 26``) and the index lists.
+    ``(iu, ju)`` as arrays and as lists, cached per ``m`` (at most 26 candidates).
     """
     got = _PAIRS.get(m)
     if got is None:
         iu, ju = np.triu_indices(m, 1)
-        inc = np.zeros((iu.size, m))
-        rows = np.arange(iu.size)
-        inc[rows, ju] = 1.0
-        inc[rows, iu] = -1.0
-        inc.flags.writeable = False
-        got = _PAIRS.setdefault(m, (inc, iu.tolist(), ju.tolist()))
+        got = _PAIRS.setdefault(m, (iu, ju, iu.tolist(), ju.tolist()))
     return got
 
 
-def _parse_lines(lines: Any, n: int) -> list[Array]:
-    try:
-        out = [np.asarray(line, dtype=np.int64).reshape(-1) for line in lines]
-    except (TypeError, ValueError):
-        raise ValueError(
-            "lines: expected two sequences of point indices, e.g. ((0, 7), (3, 4)) for two point "
-            f"pairs or longer index lists for fitted lines; got {lines!r}"
-        ) from None
+def _parse_lines(lines: Any, n: int) -> list[list[int]]:
+    """The two lines' point indices, checked, negative ones counted from the end (``i + n``).
+
+    Two tuples or lists of Python ints (the usual ``((0, 7), (3, 4))``) are read as they are;
+    anything else through ``np.asarray(line, dtype=np.int64).reshape(-1)`` per line (numpy
+    arrays, nested lists, ...). Both give the same lists, checks and messages.
+    """
+    out: list[list[int]] | None = None
+    if type(lines) in (tuple, list):
+        out = []
+        for line in lines:
+            if type(line) not in (tuple, list) or not all(
+                type(i) is int and -_INT_LIMIT < i < _INT_LIMIT for i in line
+            ):
+                out = None  # not plain ints: numpy's conversion (and its errors) below
+                break
+            out.append(list(line))
+    if out is None:
+        try:
+            out = [np.asarray(line, dtype=np.int64).reshape(-1).tolist() for line in lines]
+        except (TypeError, ValueError):
+            raise ValueError(
+                "lines: expected two sequences of point indices, e.g. ((0, 7), (3, 4)) for two "
+                f"point pairs or longer index lists for fitted lines; got {lines!r}"
+            ) from None
     if len(out) != 2:
         raise ValueError(f"lines: expected exactly two characteristic lines, got {len(out)}")
     for k, idx in enumerate(out):
-        if idx.size < 2 or len(set(idx.tolist())) != idx.size:
-            raise ValueError(
-                f"lines[{k}]: needs at least 2 distinct point indices, got {idx.tolist()}"
-            )
-        if np.any(idx < -n) or np.any(idx >= n):
-            raise ValueError(f"lines[{k}]: indices {idx.tolist()} out of range for {n} points")
-        out[k] = np.where(idx < 0, idx + n, idx)
+        if len(idx) < 2 or len(set(idx)) != len(idx):
+            raise ValueError(f"lines[{k}]: needs at least 2 distinct point indices, got {idx}")
+        if any(i < -n or i >= n for i in idx):
+            raise ValueError(f"lines[{k}]: indices {idx} out of range for {n} points")
+        out[k] = [i + n if i < 0 else i for i in idx]
     return out
 
 
@@ -512,6 +521,7 @@ def solve(
     min_line_fraction: float = 1e-6,
     parallel_tol: float = 1e-6,
     frame: Array | None = None,
+    sum_sq: float | None = None,
 ) -> tuple[Array, Array, dict[str, Any]]:
     """Characteristic-line coincidence (eqs. 1-12). See the module docstring.
 
@@ -531,6 +541,8 @@ def solve(
         parallel_tol: lines whose directions' sine is below this are rejected as parallel.
         frame: passed to :func:`default_lines` (``register`` gives the cross-covariance's
             ``U``); unused when ``lines`` is given.
+        sum_sq: ``float(np.vdot(a_c, a_c))`` if already known (``register`` passes
+            ``Geometry.sa``); computed when None.
 
     Returns:
         ``(R, t, details)``; ``details["steps"]`` is a tuple of three :class:`CoincidenceStep`.
@@ -546,7 +558,7 @@ def solve(
         (i0, i1), (j0, j1) = default_lines(a_c, frame)
         idx = [[i0, i1], [j0, j1]]
     else:
-        idx = [i.tolist() for i in _parse_lines(lines, a.shape[0])]
+        idx = _parse_lines(lines, a.shape[0])
     # Line features in centred coordinates: centre, vector, extent (and |vector|) of A and B in
     # the source (s) and target (t) sets.
     if len(idx[0]) == 2 and len(idx[1]) == 2:  # two point pairs: one row fetch per set
@@ -574,7 +586,9 @@ def solve(
     # Checks (all relative): the set's extent is 2 max_i |a_i|; it is needed only for a line
     # not longer than min_line_fraction times its upper bound 2 sqrt(sum_i |a_i|^2) (one dot
     # product). Sine of the angle between A and B: |A x B| / (|A| |B|), in each set.
-    bound = min_line_fraction * 2.0 * math.sqrt(float(np.vdot(a_c, a_c)))
+    if sum_sq is None:
+        sum_sq = float(np.vdot(a_c, a_c))
+    bound = min_line_fraction * 2.0 * math.sqrt(sum_sq)
     x0, x1, x2 = va_s
     y0, y1, y2 = vb_s
     c0, c1, c2 = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
