@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.registration._vec import eigvalsh as _eigvalsh
+from calib.registration._vec import quiet as _quiet
 from calib.registration._vec import svd as _svd
 
 __all__ = [
@@ -124,8 +125,7 @@ def points_and_centroid(name: str, points: ArrayLike) -> tuple[Array, Array]:
     n = shape[0]
     if n < 3:
         _raise_too_few(name, n)
-    with np.errstate(over="ignore", invalid="ignore"):
-        col = np.add.reduce(p, axis=0)
+    col = _quiet(np.add.reduce, p, axis=0)  # np.errstate(all="ignore"): a sum may overflow
     x, y, z = col.tolist()
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         if not np.isfinite(p).all():

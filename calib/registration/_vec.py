@@ -13,6 +13,8 @@ function, which raises the same ``LinAlgError`` it always did. If the private mo
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,11 +32,38 @@ try:  # numpy >= 1.8 (numpy.linalg._umath_linalg); the public path below is the 
 except (ImportError, AttributeError):  # pragma: no cover - depends on the numpy build
     _ul = None
 
+try:  # numpy >= 2: np.errstate sets this context variable to a floating-point state it builds
+    from numpy._core._ufunc_config import _extobj_contextvar as _FP_STATE
+    from numpy._core._ufunc_config import _make_extobj
+
+    _FP_IGNORE = _make_extobj(all="ignore")
+except (ImportError, AttributeError):  # pragma: no cover - depends on the numpy version
+    _FP_STATE = None
+
 __all__ = [
-    "cross3", "eigh", "eigvalsh", "inv", "norm3", "skew", "solve", "solve_stack", "svd", "svd_thin",
+    "cross3", "eigh", "eigvalsh", "inv", "norm3", "quiet", "skew", "solve", "solve_stack", "svd",
+    "svd_thin",
 ]
 
+
+def quiet(f: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+    """``f(*args, **kwargs)`` under ``np.errstate(all="ignore")``.
+
+    On numpy >= 2 the ignore-all state is built once and set directly (what ``np.errstate``
+    does on entry, without building it again on every call, which costs more than a 3x3
+    factorisation); otherwise ``np.errstate`` itself.
+    """
+    if _FP_STATE is None:  # pragma: no cover - depends on the numpy version
+        with np.errstate(all="ignore"):
+            return f(*args, **kwargs)
+    token = _FP_STATE.set(_FP_IGNORE)
+    try:
+        return f(*args, **kwargs)
+    finally:
+        _FP_STATE.reset(token)
+
 Array = NDArray[np.float64]
+T = TypeVar("T")
 
 
 def cross3(u: Array, v: Array) -> Array:
@@ -58,8 +87,7 @@ def _finite(x: Array) -> bool:
 def svd(h: Array) -> tuple[Array, Array, Array]:
     """``numpy.linalg.svd(h)`` (full matrices) of float64 ``(..., M, N)`` matrices."""
     if _ul is not None:
-        with np.errstate(all="ignore"):
-            u, s, vt = _SVD(h, signature="d->ddd")
+        u, s, vt = quiet(_SVD, h, signature="d->ddd")
         if _finite(s):
             return u, s, vt
     return np.linalg.svd(h)
@@ -68,8 +96,7 @@ def svd(h: Array) -> tuple[Array, Array, Array]:
 def svd_thin(x: Array) -> tuple[Array, Array, Array]:
     """``numpy.linalg.svd(x, full_matrices=False)`` of float64 ``(..., M, N)`` matrices."""
     if _ul is not None:
-        with np.errstate(all="ignore"):
-            u, s, vt = _SVD_THIN(x, signature="d->ddd")
+        u, s, vt = quiet(_SVD_THIN, x, signature="d->ddd")
         if _finite(s):
             return u, s, vt
     return np.linalg.svd(x, full_matrices=False)
@@ -78,8 +105,7 @@ def svd_thin(x: Array) -> tuple[Array, Array, Array]:
 def eigh(m: Array) -> tuple[Array, Array]:
     """``numpy.linalg.eigh(m)`` (lower triangle) of float64 symmetric ``(..., K, K)``."""
     if _ul is not None:
-        with np.errstate(all="ignore"):
-            w, v = _EIGH(m, signature="d->dd")
+        w, v = quiet(_EIGH, m, signature="d->dd")
         if _finite(w):
             return w, v
     return np.linalg.eigh(m)
@@ -88,8 +114,7 @@ def eigh(m: Array) -> tuple[Array, Array]:
 def eigvalsh(m: Array) -> Array:
     """``numpy.linalg.eigvalsh(m)`` (lower triangle) of float64 symmetric ``(..., K, K)``."""
     if _ul is not None:
-        with np.errstate(all="ignore"):
-            w = _EIGVALSH(m, signature="d->d")
+        w = quiet(_EIGVALSH, m, signature="d->d")
         if _finite(w):
             return w
     return np.linalg.eigvalsh(m)
@@ -98,10 +123,7 @@ def eigvalsh(m: Array) -> Array:
 def solve(a: Array, b: Array) -> Array:
     """``numpy.linalg.solve(a, b)``: one float64 ``(K, K)`` system, ``b`` ``(K,)`` or ``(K, M)``."""
     if _ul is not None:
-        with np.errstate(all="ignore"):
-            x = _SOLVE1(a, b, signature="dd->d") if b.ndim == 1 else _SOLVE(
-                a, b, signature="dd->d"
-            )
+        x = quiet(_SOLVE1 if b.ndim == 1 else _SOLVE, a, b, signature="dd->d")
         if _finite(x):
             return x
     return np.linalg.solve(a, b)
@@ -110,8 +132,7 @@ def solve(a: Array, b: Array) -> Array:
 def solve_stack(a: Array, b: Array) -> Array:
     """``numpy.linalg.solve(a, b)`` for float64 stacks ``(..., K, K)`` and ``(..., K, M)``."""
     if _ul is not None:
-        with np.errstate(all="ignore"):
-            x = _SOLVE(a, b, signature="dd->d")
+        x = quiet(_SOLVE, a, b, signature="dd->d")
         if _finite(x):
             return x
     return np.linalg.solve(a, b)
@@ -120,8 +141,7 @@ def solve_stack(a: Array, b: Array) -> Array:
 def inv(a: Array) -> Array:
     """``numpy.linalg.inv(a)`` of float64 ``(..., K, K)``."""
     if _ul is not None:
-        with np.errstate(all="ignore"):
-            x = _INV(a, signature="d->d")
+        x = quiet(_INV, a, signature="d->d")
         if _finite(x):
             return x
     return np.linalg.inv(a)

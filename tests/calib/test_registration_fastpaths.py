@@ -224,3 +224,20 @@ def test_rodrigues_exactly_mirrored_data_is_flagged_not_crashing(rng, flip):
         reg = register(p, p * np.array(flip, float), "rodrigues")
     assert reg.reflection
     assert np.isclose(np.linalg.det(reg.rotation), 1.0)
+
+
+def test_quiet_ignores_fp_errors_and_restores_the_callers_state():
+    before = np.geterr()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = _vec.quiet(np.add.reduce, np.array([1e308, 1e308]))  # overflow, no warning
+        assert out == np.inf
+        assert _vec.quiet(np.divide, 1.0, np.zeros(2)).tolist() == [np.inf, np.inf]
+    assert np.geterr() == before
+    with np.errstate(over="raise"):
+        with pytest.raises(ZeroDivisionError):
+            _vec.quiet(lambda: 1 / 0)
+        assert np.geterr()["over"] == "raise"  # restored after the exception
+        with pytest.raises(FloatingPointError):
+            np.multiply(np.array([1e308]), 10.0)
+    assert np.geterr() == before
