@@ -383,7 +383,11 @@ def default_lines(
     # (26, N): projections on the 13 directions and their opposites (exact negations, so the
     # argmax of an opposite is the first argmin along the direction); the transposed product
     # (the same dot products, rows contiguous for the argmax) is the same numbers as a_c @ W.
-    cand = sorted(set(((v @ _DIRS_PM_T).T @ a_c.T).argmax(axis=1).tolist()))
+    # ndarray.dot: the same BLAS products as the @ operator, without the gufunc dispatch (for
+    # the (26, N) projections only up to ~200 points; beyond, its call into BLAS is slower).
+    w_t = v.dot(_DIRS_PM_T).T
+    proj = w_t.dot(a_c.T) if a_c.shape[0] <= 192 else w_t @ a_c.T  # dot: faster when small
+    cand = sorted(set(proj.argmax(axis=1).tolist()))
     iu, ju, iu_l, ju_l = _pairs(len(cand))
     p = a_c.take(cand, axis=0)
     diff = p.take(ju, axis=0) - p.take(iu, axis=0)  # (P, 3): from candidate i to candidate j
@@ -392,7 +396,7 @@ def default_lines(
     # the choice does not depend on rounding and hence not on the unit.
     tie = 1.0 - 1e-9
     first = int((length2 >= tie * _MAX(length2)).argmax())  # the first such pair
-    along = diff @ (diff[first] / math.sqrt(length2[first]))
+    along = diff.dot(diff[first] / math.sqrt(length2[first]))
     across = length2 - along * along
     # B: among the pairs within the tie of the largest extent across A (usually one), the
     # first whose length is within the tie of the longest of them.
