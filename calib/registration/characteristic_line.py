@@ -383,10 +383,12 @@ def default_lines(
     # (26, N): projections on the 13 directions and their opposites (exact negations, so the
     # argmax of an opposite is the first argmin along the direction); the transposed product
     # (the same dot products, rows contiguous for the argmax) is the same numbers as a_c @ W.
-    # ndarray.dot: the same BLAS products as the @ operator, without the gufunc dispatch (for
-    # the (26, N) projections only up to ~200 points; beyond, its call into BLAS is slower).
+    # ndarray.dot: the same BLAS products as the @ operator, without the gufunc dispatch.
     w_t = v.dot(_DIRS_PM_T).T
-    proj = w_t.dot(a_c.T) if a_c.shape[0] <= 192 else w_t @ a_c.T  # dot: faster when small
+    if a_c.shape[0] <= 192:
+        proj = w_t.dot(a_c.T)
+    else:  # beyond, BLAS is faster on a contiguous (3, N) copy (the same products)
+        proj = w_t @ np.ascontiguousarray(a_c.T)
     cand = sorted(set(proj.argmax(axis=1).tolist()))
     iu, ju, iu_l, ju_l = _pairs(len(cand))
     p = a_c.take(cand, axis=0)
@@ -404,10 +406,13 @@ def default_lines(
     # then pair 0, as numpy's argmax of an all-False mask.)
     wide = (across >= tie * _MAX(across)).nonzero()[0].tolist()
     best = wide[0] if wide else 0
-    if len(wide) > 1:
-        l2 = length2.take(wide).tolist()
+    if len(wide) > 1:  # e.g. the two pairs from one point to A's ends have the same extent
+        l2 = [length2.item(k) for k in wide]
         cut = tie * max(l2)
-        best = next(k for k, x in zip(wide, l2, strict=True) if x >= cut)
+        for k, x in zip(wide, l2, strict=True):
+            if x >= cut:
+                best = k
+                break
     # cand is sorted and i < j, so each pair is (cand[i], cand[j]) in increasing order.
     return (cand[iu_l[first]], cand[ju_l[first]]), (cand[iu_l[best]], cand[ju_l[best]])
 
