@@ -42,7 +42,10 @@ are ``Ry(-beta) Rx(alpha) = A^T`` (eqs. 2-3), so ``Trt = [A Rz(theta) A^T, c - A
 centre ``c``; ``_step_factors`` still builds the seven 4x4 matrices as printed (the tests check
 that their product is this matrix). Line features, the accumulated transform and the eq. (12)
 translation are tracked the same way, in scalars, because numpy's per-call cost on 3-vectors and
-4x4 matrices is many times the arithmetic.
+4x4 matrices is many times the arithmetic: :func:`solve` is one flat computation of the three
+steps (commented with the equations), and every array of its result comes from one
+``np.fromiter`` call. The arithmetic, and so every number, is that of the earlier helper-based
+version (rotation, translation and each step's parameters bit-for-bit).
 
 Check against the paper: eqs. (2)-(3) applied to the axis vectors printed in Table 1 give the
 printed alpha and beta; the paper prints their magnitudes (signed here, ``alpha = atan2(b, c)``,
@@ -373,6 +376,11 @@ def default_lines(
     near-ties (a cube's four equal diagonals) are decided by indices, not by rounding, and the
     choice does not depend on the unit. (Measurement noise above that tolerance decides which
     two of a cube's four space diagonals are taken; they are always two of them.)
+
+    The computation keeps numpy calls few (each costs more than its arithmetic here) but the
+    numbers are those of the plain formulation (``a_c @ W`` argmax, ``p[j] - p[i]`` for every
+    candidate pair, ``np.where`` scores): the projections are the same BLAS products in a
+    transposed layout, and line B's tie is decided on the same floats in Python.
 
     Args:
         a_c: ``(N, 3)`` centred source points.

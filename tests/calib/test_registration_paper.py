@@ -188,3 +188,42 @@ def test_decomposition_reproduces_table1_angles(a, b, c, alpha_deg, beta_deg):
     assert np.sign(alpha) == (np.sign(b) or 1.0)
     assert abs(np.degrees(alpha)) == pytest.approx(alpha_deg, abs=0.01)
     assert abs(np.degrees(beta)) == pytest.approx(beta_deg, abs=0.01)
+
+
+def test_characteristic_line_lines_given_as_ints_lists_or_arrays_agree():
+    # Plain Python ints are checked without numpy; every other form goes through numpy's
+    # conversion. Same lines, bit-identical results, same messages.
+    rng = np.random.default_rng(4)
+    p = rng.normal(size=(9, 3))
+    q = p @ Rotation.random(random_state=2).as_matrix().T + 1.0
+    forms = [
+        ((0, 7), (3, 4)), [[0, 7], [3, 4]], ((0, -2), (3, -5)), (np.array([0, 7]), (3, 4)),
+        np.array([[0, 7], [3, 4]]), ((np.int64(0), 7), (3, np.int32(4))),
+    ]
+    ref = register(p, q, "characteristic_line", lines=forms[0])
+    assert ref.details["lines"] == ((0, 7), (3, 4))
+    for lines in forms[1:]:
+        reg = register(p, q, "characteristic_line", lines=lines)
+        assert reg.details["lines"] == ((0, 7), (3, 4))
+        assert all(type(i) is int for line in reg.details["lines"] for i in line)
+        assert np.array_equal(reg.transform, ref.transform)
+        for s, r in zip(reg.details["steps"], ref.details["steps"], strict=True):
+            assert np.array_equal(s.matrix, r.matrix) and s.theta == r.theta
+    fitted = register(p, q, "characteristic_line", lines=((0, 1, 2), [3, 4, 5, 6]))
+    assert fitted.details["lines"] == ((0, 1, 2), (3, 4, 5, 6))
+    assert np.array_equal(
+        fitted.transform,
+        register(p, q, "characteristic_line", lines=(np.arange(3), np.arange(3, 7))).transform,
+    )
+    for plain, other in [
+        (((0, 0), (1, 2)), (np.array([0, 0]), np.array([1, 2]))),
+        (((0, 9), (1, 2)), (np.array([0, 9]), (1, 2))),
+        (((0, -10), (1, 2)), ((0, np.int64(-10)), (1, 2))),
+        (((0,), (1, 2)), (np.array([0]), (1, 2))),
+        (((0, 1),), (np.array([0, 1]),)),
+    ]:
+        with pytest.raises(ValueError) as a:
+            register(p, q, "characteristic_line", lines=plain)
+        with pytest.raises(ValueError) as b:
+            register(p, q, "characteristic_line", lines=other)
+        assert str(a.value) == str(b.value)
