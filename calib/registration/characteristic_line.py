@@ -456,8 +456,10 @@ def _parse_lines(lines: Any, n: int) -> list[list[int]]:
             out.append(list(line))
     if out is None:
         try:
-            out = [np.asarray(line, dtype=np.int64).reshape(-1).tolist() for line in lines]
-        except (TypeError, ValueError):
+            out = [_index_list(k, line) for k, line in enumerate(lines)]
+        except _FractionalIndexError as exc:
+            raise ValueError(str(exc)) from None
+        except (TypeError, ValueError, OverflowError):
             raise ValueError(
                 "lines: expected two sequences of point indices, e.g. ((0, 7), (3, 4)) for two "
                 f"point pairs or longer index lists for fitted lines; got {lines!r}"
@@ -465,12 +467,44 @@ def _parse_lines(lines: Any, n: int) -> list[list[int]]:
     if len(out) != 2:
         raise ValueError(f"lines: expected exactly two characteristic lines, got {len(out)}")
     for k, idx in enumerate(out):
-        if len(idx) < 2 or len(set(idx)) != len(idx):
+        if len(idx) < 2:
             raise ValueError(f"lines[{k}]: needs at least 2 distinct point indices, got {idx}")
         if any(i < -n or i >= n for i in idx):
             raise ValueError(f"lines[{k}]: indices {idx} out of range for {n} points")
         out[k] = [i + n if i < 0 else i for i in idx]
+        if len(set(out[k])) != len(idx):  # after the wrap: -1 and n - 1 are one point
+            raise ValueError(
+                f"lines[{k}]: needs at least 2 distinct point indices, got {idx}"
+                + ("" if len(set(idx)) != len(idx) else f" (the points {out[k]} for {n} points)")
+            )
     return out
+
+
+def _index_list(k: int, line: Any) -> list[int]:
+    """One line's indices as Python ints: integers, or floats with no fractional part.
+
+    Raises:
+        _FractionalIndexError: fractional or non-finite values (named, with the line's number).
+        TypeError, ValueError, OverflowError: what numpy raises for unreadable input.
+    """
+    arr = np.asarray(line).reshape(-1)
+    if arr.dtype == np.bool_:
+        raise _FractionalIndexError(
+            f"lines[{k}]: point indices must be whole numbers, got the booleans {arr.tolist()}"
+        )
+    if not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+        arr = np.asarray(line, dtype=np.int64).reshape(-1)  # numpy decides (or raises)
+    elif np.issubdtype(arr.dtype, np.floating) and not np.all(
+        np.isfinite(arr) & (arr == np.round(arr))
+    ):
+        raise _FractionalIndexError(
+            f"lines[{k}]: point indices must be whole numbers, got {arr.tolist()}"
+        )
+    return [int(i) for i in arr.tolist()]
+
+
+class _FractionalIndexError(ValueError):
+    """A line's indices are numbers but not whole ones (its message is the user's)."""
 
 
 def _too_short(

@@ -149,6 +149,34 @@ def test_characteristic_line_bad_lines():
         register(p, q, "characteristic_line", lines=((0, 7),))
 
 
+@pytest.mark.parametrize(
+    ("lines", "match"),
+    [
+        (((0, 7), (3, 4, -5)), r"distinct .* \(the points \[3, 4, 3\] for 8 points\)"),
+        ((np.array([0, 7]), np.array([4, -4])), r"distinct .* \(the points \[4, 4\]"),
+        (((0.5, 7), (3, 4)), r"lines\[0\]: point indices must be whole numbers, got \[0.5, 7.0\]"),
+        (((0, 7), (3, np.nan)), r"lines\[1\]: point indices must be whole numbers"),
+        (((True, False), (3, 4)), r"lines\[0\]: point indices must be whole numbers, got the bool"),
+        (((2**63, 7), (3, 4)), r"lines\[0\]: indices .* out of range for 8 points"),
+        (((np.uint64(2**63), 7), (3, 4)), "lines"),
+    ],
+)
+def test_characteristic_line_lines_that_name_one_point_twice_or_are_not_indices(lines, match):
+    """A negative index wraps onto a point already named; floats must be whole; no overflow."""
+    p = _cube_corners()
+    with pytest.raises(ValueError, match=match):
+        register(p, p + 1, "characteristic_line", lines=lines)
+
+
+def test_characteristic_line_whole_float_indices_are_the_integers():
+    p = _cube_corners()
+    q = p @ tf.rot_z(0.4).T + 1
+    a = register(p, q, "characteristic_line", lines=((0.0, 7.0), np.array([3.0, 4.0])))
+    b = register(p, q, "characteristic_line", lines=((0, 7), (3, 4)))
+    assert a.details["lines"] == b.details["lines"] == ((0, 7), (3, 4))
+    np.testing.assert_array_equal(a.transform, b.transform)
+
+
 def test_three_point_options():
     p = _cube_corners()
     r = tf.rot_z(0.3)
