@@ -405,11 +405,15 @@ def readme_section(bench: dict[str, Any], reg: dict[str, Any] | None,
     for label, res, target in (("registration", reg, 30.0), ("calibration", cal, 120.0)):
         if res is not None and res.get("timing", {}).get("trials_run"):
             t = res["timing"]
+            wall = t.get("wall_s", t["trials_wall_s"])
+            verdict = "met" if wall < target else "MISSED"
+            med = t.get("median_trial_s")
+            per_trial = "" if med is None else f", median trial {med:.3f} s"
             out.append(
                 f"| Monte Carlo {label}, {t['trials_run']} trials, {t['jobs']} processes "
                 f"(one run) | "
-                f"{t['trials_wall_s']:.1f} | | | s | {t['trials_per_s']:.2f} trials/s; target "
-                f"< {target:g} s |"
+                f"{wall:.1f} | | | s | {t['trials_per_s']:.2f} trials/s{per_trial}; target "
+                f"< {target:g} s: {verdict} |"
             )
     out += [
         "",
