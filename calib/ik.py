@@ -598,8 +598,12 @@ def solve(
     conv = (perr <= tol) & (rerr <= tol)
     # Targets the link lengths already prove out of reach are not retried (the retries cost
     # most of the time on random targets, and cannot succeed there). The margin is the largest
-    # wrist-centre displacement a solution within tol could hide.
-    gap = outside_reach(model, pos, pf, rot, tol)
+    # wrist-centre displacement a solution within tol could hide. Needed only if one failed.
+    def unsolved() -> NDArray[np.bool_]:
+        """Targets not converged, or flipped when the configuration is kept."""
+        return ~conv | (~ok_cfg if check_cfg else False)
+
+    gap = outside_reach(model, pos, pf, rot, tol) if np.any(unsolved()) else np.zeros(n_t)
     retry = ~(gap > 1e-9)
 
     def _merge(
@@ -613,7 +617,7 @@ def solve(
                 conv[k] = (pn[m] <= tol) & (rn[m] <= tol)
                 ok_cfg[k] = _config_ok(cn[m : m + 1], ref)[0]
 
-    bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
+    bad = unsolved() & retry
     if np.any(bad) and not chain:
         # Retry 1: seed chaining from the nearest solved target in the reference configuration
         # (position distance plus 0.3 m per rad of orientation), batched, in rounds so that
@@ -650,8 +654,8 @@ def solve(
                 max_iter=max_iter,
             )
             _merge(idx, qn, pn, rn, itn, _raw_configuration(model, qn))
-            bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
-        bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
+            bad = unsolved() & retry
+        bad = unsolved() & retry
     if np.any(bad) and not chain:
         # Retry 2: continuation from the reference seed along a straight line to each target.
         idx = np.flatnonzero(bad)
@@ -667,7 +671,7 @@ def solve(
         )
         _merge(idx, qc, pc, rc, ic, _raw_configuration(model, qc))
 
-    bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
+    bad = unsolved() & retry
     if np.any(bad) and not chain:
         # Retry 3: multi-start from the grid configurations (in the reference configuration)
         # whose poses are nearest each target; a wider second round for what is left.
@@ -688,7 +692,7 @@ def solve(
                 n_starts=n_starts,
             )
             _merge(idx, qg, pg, rg, ig, cg)
-            bad = (~conv | (~ok_cfg if check_cfg else False)) & retry
+            bad = unsolved() & retry
 
     if raise_unreachable and not np.all(conv):
         _raise_unreachable(pos, perr, rerr, conv, rot is not None, tol, iters, gap)

@@ -234,7 +234,7 @@ def _step_factors(center: Array, axis: Array, theta: float) -> list[Array]:
 def _step(center: Vec, axis: Vec, theta: float) -> tuple[float, ...]:
     """Eq. (8) multiplied out: ``(r00, r01, ..., r22, t0, t1, t2, alpha, beta)``.
 
-    ``Trt = [R, t; 0, 1]`` with ``R`` row-major. Eqs. (2)-(3) (:func:`_decompose`, inlined):
+    ``Trt = [R, t; 0, 1]`` with ``R`` row-major. Eqs. (2)-(3) (:func:`_decompose`):
     ``cos alpha = c/sqrt(b^2+c^2)``, ``sin alpha = b/sqrt(b^2+c^2)``, ``cos beta =
     sqrt(b^2+c^2)/|C|``, ``sin beta = a/|C|``. ``A = Rx(-alpha) Ry(beta)`` (eqs. 6, 5 as printed)
     is ``[[cb, 0, sb], [-sa sb, ca, sa cb], [-ca sb, -sa, ca cb]]``; ``Ry(-beta) Rx(alpha) = A^T``
@@ -243,14 +243,7 @@ def _step(center: Vec, axis: Vec, theta: float) -> tuple[float, ...]:
     floats: this runs three times per registration, where tuple nesting and numpy cost more
     than the arithmetic.
     """
-    a, b, c = axis
-    rbc = math.hypot(b, c)
-    norm = math.sqrt(a * a + rbc * rbc)
-    if rbc > _TINY * norm:
-        ca, sa = c / rbc, b / rbc  # eq. (2)
-    else:  # axis along +-X: the XOZ-plane rotation is the identity
-        ca, sa = 1.0, 0.0
-    cb, sb = rbc / norm, a / norm  # eq. (3)
+    ca, sa, cb, sb = _decompose(axis)  # eqs. (2)-(3)
     ct, st = math.cos(theta), math.sin(theta)
     # Rows of A: (a00, 0, a02), (a10, a11, a12), (a20, a21, a22).
     a00, a02 = cb, sb
