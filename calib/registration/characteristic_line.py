@@ -33,8 +33,9 @@ in its setting:
 Arithmetic: the single-vector chain of the steps (axes, angles, lines moved by eq. 9) runs on
 3-tuples of floats (:data:`~calib.registration._vec.Vec3`), each eq. (8) factor applied in its
 plane (:class:`~calib.registration.charline_equations.Turn`); numpy's per-call cost on a
-3-vector (about a microsecond) is many times that arithmetic. The three 4x4 ``Trt`` are one
-array, their rotations multiplied by numpy for eq. (12); fitted lines are numpy fits of both
+3-vector (about a microsecond) is many times that arithmetic. Eq. (12)'s rotation is the unit
+vectors carried through the three steps in turn; the three 4x4 ``Trt`` of the report
+(:class:`CoincidenceSteps`) are built only when read. Fitted lines are numpy fits of both
 clouds at once.
 
 Check against the paper: eqs. (2)-(3) applied to the axis vectors printed in Table 1 give the
@@ -46,7 +47,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -64,6 +64,7 @@ from calib.registration.charline_lines import (
 
 __all__ = [
     "CoincidenceStep",
+    "CoincidenceSteps",
     "coincidence_table",
     "default_lines",
     "solve",
@@ -75,8 +76,7 @@ Array = NDArray[np.float64]
 _TRANSLATION_FROM = ("lines", "line_a", "centroid")
 
 
-@dataclass(frozen=True)
-class CoincidenceStep:
+class CoincidenceStep(NamedTuple):
     """Parameters of one coincidence step (the rows of the paper's Table 1).
 
     Attributes:
@@ -171,28 +171,72 @@ def _step_matrix(step: _Step, ca: Vec3) -> list[float]:
     return [r00, r01, r02, t[0], r10, r11, r12, t[1], r20, r21, r22, t[2], 0.0, 0.0, 0.0, 1.0]
 
 
-def _reported(
-    steps: tuple[_Step, _Step, _Step], matrices: Array, ca: Vec3
-) -> tuple[CoincidenceStep, ...]:
-    """The steps' parameters in the caller's source frame (``matrices``: their ``Trt``)."""
-    points = np.array(
-        [x for s in steps for x in add(s.center, ca)] + [x for s in steps for x in s.axis]
-    )
-    centers, axes = points.reshape(2, 3, 3)
-    return tuple(
-        CoincidenceStep(
-            index=k + 1,
-            line="ABA"[k],
-            center=center,
-            axis=axis,
-            alpha=s.turn.alpha,
-            beta=s.turn.beta,
-            theta=s.theta,
-            matrix=matrix,
-        )
-        for k, (s, center, axis, matrix) in enumerate(
-            zip(steps, centers, axes, matrices, strict=True)
-        )
+class CoincidenceSteps(Sequence[CoincidenceStep]):
+    """The three steps' parameters (:class:`CoincidenceStep`), worked out when first read.
+
+    A read-only sequence of three, as ``details["steps"]`` of a registration: building the
+    three 4x4 ``Trt`` and their arrays costs about a tenth of a registration, and a Monte
+    Carlo study that makes thousands of registrations never reads them.
+
+    Args:
+        steps: the steps in centred source coordinates.
+        ca: the source centroid (the caller's frame is ``centred + ca``).
+    """
+
+    def __init__(self, steps: tuple[_Step, _Step, _Step], ca: Vec3) -> None:
+        self._steps = steps
+        self._ca = ca
+        self._table: tuple[CoincidenceStep, ...] | None = None
+
+    def _rows(self) -> tuple[CoincidenceStep, ...]:
+        if self._table is None:
+            ca = self._ca
+            flat = [x for s in self._steps for x in _step_matrix(s, ca)]
+            matrices = np.array(flat).reshape(3, 4, 4)
+            centers = np.array([add(s.center, ca) for s in self._steps])
+            self._table = tuple(
+                CoincidenceStep(
+                    index=k + 1,
+                    line="ABA"[k],
+                    center=centers[k],
+                    axis=np.array(s.axis),
+                    alpha=s.turn.alpha,
+                    beta=s.turn.beta,
+                    theta=s.theta,
+                    matrix=matrices[k],
+                )
+                for k, s in enumerate(self._steps)
+            )
+        return self._table
+
+    def __getitem__(self, k):  # type: ignore[override]  # int or slice, as a tuple's
+        return self._rows()[k]
+
+    def __len__(self) -> int:
+        return 3
+
+    def __repr__(self) -> str:
+        return repr(self._rows())
+
+
+_UNIT_VECTORS: tuple[Vec3, Vec3, Vec3] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+def _composed(steps: tuple[_Step, _Step, _Step]) -> tuple[Vec3, Vec3, Vec3]:
+    """Eq. (12)'s rotation ``Trt3 Trt2 Trt1`` as its columns: X, Y, Z carried through the steps."""
+    t1, t2, t3 = (s.turn for s in steps)
+    x, y, z = (t3.rotate(t2.rotate(t1.rotate(e))) for e in _UNIT_VECTORS)
+    return x, y, z
+
+
+def _apply(columns: tuple[Vec3, Vec3, Vec3], v: Vec3) -> Vec3:
+    """The rotation with these columns applied to ``v``."""
+    (r00, r10, r20), (r01, r11, r21), (r02, r12, r22) = columns
+    x, y, z = v
+    return (
+        r00 * x + r01 * y + r02 * z,
+        r10 * x + r11 * y + r12 * z,
+        r20 * x + r21 * y + r22 * z,
     )
 
 
@@ -233,8 +277,8 @@ def solve(
             ``Geometry.sa``); computed when None.
 
     Returns:
-        ``(R, t, details)`` with ``T_target_source = [R, t]``; ``details["steps"]`` is a tuple
-        of three :class:`CoincidenceStep`, ``details["lines"]`` the lines' point indices.
+        ``(R, t, details)`` with ``T_target_source = [R, t]``; ``details["steps"]`` is the
+        sequence of three :class:`CoincidenceStep` (:class:`CoincidenceSteps`), ``details["lines"]`` the lines' point indices.
 
     Raises:
         ValueError: bad ``lines`` or ``translation_from``.
@@ -268,19 +312,19 @@ def solve(
     a2, b2 = step2.turn.rotate(a1), step2.turn.rotate(b1)
     step3 = _step3(center_b1, a2, b2, a_t)
     steps = (step1, step2, step3)
-    ca_ = vec3(ca)
-    matrices = np.array([x for s in steps for x in _step_matrix(s, ca_)]).reshape(3, 4, 4)
     # Eq. (12): Trt = Trt3 Trt2 Trt1 + Tr, the translation bringing the source's line centre
     # (after the rotation) onto the target's, in the caller's frame: t = (c' + cb) - R (c + ca).
-    r = matrices[2, :3, :3] @ matrices[1, :3, :3] @ matrices[0, :3, :3]
+    columns = _composed(steps)
+    ca_, cb_ = vec3(ca), vec3(cb)
     c_source, c_target = _matched_centers(lines_.centers, translation_from)
-    t = (cb + c_target) - r @ add(ca_, c_source)
+    t = sub(add(cb_, c_target), _apply(columns, add(ca_, c_source)))
+    r = np.array(columns).T
     details = {
-        "steps": _reported(steps, matrices, ca_),
+        "steps": CoincidenceSteps(steps, ca_),
         "lines": (tuple(idx[0]), tuple(idx[1])),
         "translation_from": translation_from,
     }
-    return r, t, details
+    return r, np.array(t), details
 
 
 def coincidence_table(steps: Sequence[CoincidenceStep], *, length_scale: float = 1e3) -> str:

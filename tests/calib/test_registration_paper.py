@@ -73,6 +73,27 @@ def test_table4_characteristic_line_parameters_report(table4):
         assert 0 <= s.theta <= np.pi
 
 
+def test_steps_report_is_a_sequence_that_composes_to_the_registration(table4):
+    """``details["steps"]``, built when read, behaves as a tuple of three and gives eq. (12)."""
+    s1 = np.array(table4["station1"]) * 1e-3
+    s2 = np.array(table4["station2"]) * 1e-3
+    reg = register(s1, s2, "characteristic_line")
+    steps = reg.details["steps"]
+    assert len(steps) == 3 and tuple(steps) == tuple(steps[:]) and steps[-1] is steps[2]
+    assert [s.line for s in steps] == ["A", "B", "A"] and "CoincidenceStep(index=1" in repr(steps)
+    composite = steps[2].matrix @ steps[1].matrix @ steps[0].matrix
+    # eq. (12): the steps' product plus the translation Tr that makes the line centres meet
+    np.testing.assert_allclose(composite[:3, :3], reg.rotation, rtol=0, atol=1e-15)
+    centre_source = np.mean([s1[list(i)].mean(0) for i in reg.details["lines"]], axis=0)
+    centre_target = np.mean([s2[list(i)].mean(0) for i in reg.details["lines"]], axis=0)
+    moved = composite[:3, :3] @ centre_source + composite[:3, 3]
+    np.testing.assert_allclose(
+        reg.translation, centre_target - moved + composite[:3, 3], atol=1e-12
+    )
+    with pytest.raises(IndexError):
+        steps[3]
+
+
 def _cube_corners(size=0.2):
     return np.array([[x, y, z] for x in (0, size) for y in (0, size) for z in (0, size)])
 
