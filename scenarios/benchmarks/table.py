@@ -10,6 +10,7 @@ from typing import Any
 
 from scenarios.benchmarks.batch import BATCH_METHODS
 from scenarios.benchmarks.machine import describe_machine
+from scenarios.benchmarks.registration import TARGET_RATIO_80, TARGET_US_80, target_verdict
 
 __all__ = ["format_table"]
 
@@ -177,9 +178,10 @@ def _scenario_rows(scen: dict[str, Any]) -> list[list[str]]:
     return rows
 
 
-#: Issue 8's targets for registration per call at 80 points.
-CLOSED_FORM_TARGET_US = 100.0
-CLOSED_FORM_TARGET_RATIO = 1.5
+#: Targets for registration per call at 80 points (closed-form: issue 12, see
+#: :func:`scenarios.benchmarks.registration.target_verdict`; ml: issue 8).
+CLOSED_FORM_TARGET_US = TARGET_US_80
+CLOSED_FORM_TARGET_RATIO = TARGET_RATIO_80
 ML_TARGET_US = 5000.0
 
 
@@ -188,8 +190,9 @@ def _registration_rows(reg: dict[str, Any]) -> list[list[str]]:
 
     The comparison column is the ratio to ``Rotation.align_vectors`` on the same centred points
     in the same run, and at 80 points whether the target is met (closed-form methods under
-    100 us; ``ml`` under 5 ms). The former ``<= 1.5x align_vectors`` target was dropped in
-    favour of a readable characteristic line.
+    100 us, here and as the ratio it was on the machine it was set on; ``ml`` under 5 ms).
+    The former ``<= 1.5x align_vectors`` target was dropped in favour of a readable
+    characteristic line.
     """
     rows: list[list[str]] = []
     timings = reg.get("timings", {})
@@ -241,8 +244,7 @@ def _registration_note(method: str, n: str, median_us: float, ref_us: float) -> 
             ok = median_us < ML_TARGET_US
             note += f"; target < {ML_TARGET_US / 1e3:g} ms: {'met' if ok else 'MISSED'}"
         else:
-            ok = median_us < CLOSED_FORM_TARGET_US
-            note += f"; target < {CLOSED_FORM_TARGET_US:g} us: {'met' if ok else 'MISSED'}"
+            note += f"; target {target_verdict(median_us, ref_us)}"
     return note
 
 

@@ -127,3 +127,15 @@ def test_table_and_argument_errors():
         }
     )
     assert "not measured" in table and "logical cores" in table
+
+
+def test_registration_target_is_judged_here_and_as_the_ratio_where_it_was_set():
+    from scenarios.benchmarks.registration import TARGET_RATIO_80, target_verdict
+
+    assert TARGET_RATIO_80 == pytest.approx(100.0 / 54.8)
+    # a machine twice as slow as the one the target was set on: 150 us is 1.5x align_vectors
+    assert target_verdict(150.0, 100.0).endswith(
+        "MISSED here; <= 1.82x align_vectors (100 us where it was set): met"
+    )
+    assert target_verdict(190.0, 100.0).endswith("set): MISSED")
+    assert target_verdict(90.0, 60.0).startswith("< 100 us: met here")
