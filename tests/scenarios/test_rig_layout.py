@@ -34,13 +34,24 @@ def cubes():
 
 
 def test_default_target_seen_by_three_cameras_and_smr_by_tracker(cubes):
+    """The target the cube registration uses is seen by 3+ cameras; the others face away.
+
+    The fixture is the paper's "multi-faced fixture": four targets on the four side faces, 90
+    deg apart, so that some face is in view wherever the arm goes. On the cube the tool turns
+    ``photo_2`` to the rig; the other three face 90 to 180 deg away from it, beyond the
+    targets' 70 deg incidence limit for every camera (no camera can see them, and none is
+    blocked by the arm instead). ``tests/sim/test_camera_errors.py`` shows all four targets
+    seen by 3+ cameras on most poses with the twelve-camera ``surround`` layout.
+    """
     for cell, cube in cubes:
-        share = {
-            t: float(np.mean(cell.camera_rig.visibility(cell.robot, cube.q_cmd, t)[0].sum(1) >= 3))
-            for t in PHOTO_TARGETS
-        }
+        share, why = {}, {}
+        for t in PHOTO_TARGETS:
+            seen, reason, _ = cell.camera_rig.visibility(cell.robot, cube.q_cmd, t)
+            share[t] = float(np.mean(seen.sum(1) >= 3))
+            why[t] = {str(r).split(" ")[0] for r in reason[~seen]}
         best = max(share, key=share.get)
         assert best == "photo_2" and share[best] >= 0.9, (cell.seed, share)
+        assert all(why[t] == {"incidence"} for t in PHOTO_TARGETS if t != best), why
         seen, why, _ = cell.tracker.visibility(cell.robot, cube.q_cmd)
         assert seen.all(), (cell.seed, sorted(set(why[~seen])))
         # the SMR looks down the beam
