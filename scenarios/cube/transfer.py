@@ -23,6 +23,7 @@ from scenarios.pipeline.cube_plan import CUBE_CORNER_MM, CUBE_EDGE_MM, Unreachab
 from scenarios.pipeline.ml_covariances import transfer_covariances
 from scenarios.pipeline.registration import ARCSEC_PER_RAD, rotation_error_rad
 from sim.cell import Cell
+from sim.measurement import Measurement
 
 __all__ = ["TransferRun", "best_of", "paper_transfer", "second_station", "station_transfer"]
 
@@ -109,6 +110,63 @@ def second_station(cell: Cell, yaw_deg: float, *, pivot_base: ArrayLike | None =
     return LaserTracker(cell.tracker.config, pose, name="tracker_station_2", rng=same_instrument)
 
 
+def _batch_stats(
+    method: str,
+    source: Array,
+    target: Array,
+    ml_covs: dict[str, Any],
+    truth1: Array,
+    T_true: Array,
+) -> dict[str, Any]:
+    """The Monte Carlo of one method: every trial's readings registered at once (mm figures).
+
+    Args:
+        method: the registration method.
+        source: ``(trials, K, 3)`` station-1 points, m.
+        target: ``(trials, K, 3)`` station-2 points, m.
+        ml_covs: the covariances ``ml`` is given (per point, m^2; optional common mode).
+        truth1: ``(K, 3)`` the points' true station-1 positions, m.
+        T_true: the true ``T_station2_station1``.
+    """
+    trials, k = source.shape[:2]
+    if method == "ml":
+        batch = register_batch(
+            source,
+            target,
+            method,
+            source_cov=np.broadcast_to(ml_covs["source_cov"], (trials, k, 3, 3)),
+            target_cov=np.broadcast_to(ml_covs["target_cov"], (trials, k, 3, 3)),
+            target_common_cov=ml_covs.get("target_common_cov"),
+        )
+    else:
+        batch = register_batch(source, target, method)
+    mapped = np.einsum("bij,kj->bki", batch.rotations, truth1) + batch.translations[:, None]
+    tre = np.linalg.norm(mapped - tf.apply(T_true, truth1)[None], axis=2)
+    tre_rms = np.sqrt(np.mean(tre**2, axis=1))
+    return {
+        "trials": int(trials),
+        "residual_rms_mean_mm": float(np.mean(batch.rms) * 1e3),
+        "true_tre_rms_mean_mm": float(np.mean(tre_rms) * 1e3),
+        "true_tre_rms_sem_mm": float(np.std(tre_rms, ddof=1) / np.sqrt(trials) * 1e3)
+        if trials > 1
+        else 0.0,
+    }
+
+
+def _first_readings(m: Measurement, points: Array, cov: Array, repeats: int) -> Measurement:
+    """The reported trial of a station: ``m`` with its first ``repeats`` readings' mean."""
+    return Measurement(
+        points=points,
+        cov=cov,
+        valid=m.valid,
+        reasons=m.reasons,
+        frame=m.frame,
+        sensor=m.sensor,
+        n_repeats=repeats,
+        target=m.target,
+    )
+
+
 def station_transfer(
     cell: Cell,
     config: CubeConfig,
@@ -143,8 +201,6 @@ def station_transfer(
     cov1 = cell.tracker.covariance_at(st1, r)
     cov2 = tracker2.covariance_at(st2, r)
     regs, stats, times, mc = {}, {}, {}, {}
-    src_b = np.swapaxes(raw1, 0, 1)  # (trials, K, 3)
-    dst_b = np.swapaxes(raw2, 0, 1)
     ml_covs = {"source_cov": cov1, "target_cov": cov2}
     if cell.config.ml_covariances:
         # The instrument's systematic part as the common mode it is (same theta at both).
@@ -159,45 +215,13 @@ def station_transfer(
             register(st1, st2, method, **covs)
             t_calls.append(clock() - t0)
         times[method] = float(np.median(t_calls))
-        if method == "ml":
-            c1 = np.broadcast_to(ml_covs["source_cov"], (trials, k, 3, 3))
-            c2 = np.broadcast_to(ml_covs["target_cov"], (trials, k, 3, 3))
-            common = ml_covs.get("target_common_cov")
-            batch = register_batch(
-                src_b, dst_b, method, source_cov=c1, target_cov=c2, target_common_cov=common
-            )
-        else:
-            batch = register_batch(src_b, dst_b, method)
-        mapped = np.einsum("bij,kj->bki", batch.rotations, truth1) + batch.translations[:, None]
-        tre = np.linalg.norm(mapped - tf.apply(T_true, truth1)[None], axis=2)
-        tre_rms = np.sqrt(np.mean(tre**2, axis=1))
-        mc[method] = {
-            "trials": int(trials),
-            "residual_rms_mean_mm": float(np.mean(batch.rms) * 1e3),
-            "true_tre_rms_mean_mm": float(np.mean(tre_rms) * 1e3),
-            "true_tre_rms_sem_mm": float(np.std(tre_rms, ddof=1) / np.sqrt(trials) * 1e3)
-            if trials > 1
-            else 0.0,
-        }
-    from sim.measurement import Measurement
-
-    def _first(m: Any, pts: Array, cov: Array) -> Any:
-        return Measurement(
-            points=pts,
-            cov=cov,
-            valid=m.valid,
-            reasons=m.reasons,
-            frame=m.frame,
-            sensor=m.sensor,
-            n_repeats=r,
-            target=m.target,
-        )
-
+        source, target = np.swapaxes(raw1, 0, 1), np.swapaxes(raw2, 0, 1)  # (trials, K, 3)
+        mc[method] = _batch_stats(method, source, target, ml_covs, truth1, T_true)
     return TransferRun(
         points_base=points_base,
         q=q,
-        station1=_first(m1, st1, cov1),
-        station2=_first(m2, st2, cov2),
+        station1=_first_readings(m1, st1, cov1, r),
+        station2=_first_readings(m2, st2, cov2, r),
         T_true=T_true,
         registrations=regs,
         stats=stats,
