@@ -171,6 +171,75 @@ def _diagnose(
     return tuple(msgs)
 
 
+def _solve_scaled(
+    f: float,
+    method: str,
+    a: Array,
+    b: Array,
+    sa: Array | None,
+    sb: Array | None,
+    common: Array | None,
+    collinear_tol: float,
+    options: dict[str, Any],
+) -> tuple[Array, Array, Array | None, float | None, dict[str, Any], Any]:
+    """:func:`_solve` on the points scaled by ``f`` (a power of two: exact), scaled back.
+
+    The covariances scale with the points (``f^2`` for squared lengths); the result's
+    translation and covariance are returned in the caller's units, and ``details`` records
+    ``internal_scale``.
+    """
+    a_s, b_s = a * f, b * f
+    ca_s, cb_s = a_s.mean(axis=0), b_s.mean(axis=0)
+    common_s = None
+    if common is not None:
+        common_s = common.copy()
+        common_s[:3, 3:] *= f
+        common_s[3:, :3] *= f
+        common_s[3:, 3:] *= f * f
+    r, t, cov, chi2, details, geo = _solve(
+        method,
+        a_s,
+        b_s,
+        ca_s,
+        cb_s,
+        a_s - ca_s,
+        b_s - cb_s,
+        _scaled_cov("source_cov", sa, f),
+        _scaled_cov("target_cov", sb, f),
+        common_s,
+        collinear_tol,
+        options,
+    )
+    t = t / f
+    if cov is not None:
+        cov = cov.copy()
+        with np.errstate(over="ignore"):  # beyond double range: inf, as it should be
+            cov[:3, 3:] /= f
+            cov[3:, :3] /= f
+            cov[3:, 3:] /= f
+            cov[3:, 3:] /= f
+    details["internal_scale"] = f
+    return r, t, cov, chi2, details, geo
+
+
+def _warn(
+    geo: Any, n: int, rms_internal: float, rms: float, chi2: float | None, details: dict
+) -> tuple[str, ...]:
+    """Issue the registration's warnings (mirror, then :func:`_diagnose`'s) and return them.
+
+    Called by :func:`register` only: ``stacklevel=3`` points at the line that called it.
+    """
+    warns: tuple[str, ...] = ()
+    if geo.reflection:
+        msg = _MIRROR_MSG.format(rms=rms)
+        warns = (msg,)
+        warnings.warn(msg, MirroredDataWarning, stacklevel=3)
+    suspicious = _diagnose(geo, n, rms_internal, rms, chi2, details)
+    for msg in suspicious:
+        warnings.warn(msg, SuspiciousRegistrationWarning, stacklevel=3)
+    return warns + suspicious
+
+
 def register(
     source: ArrayLike,
     target: ArrayLike,
@@ -243,39 +312,9 @@ def register(
         # Extreme magnitudes: solve on points scaled by a power of two (exact), then scale back.
         fin = [x for x in (a_c, b_c) if np.all(np.isfinite(x)) and np.any(x != 0)]
         f = _power_of_two_scale(*(fin or [a, b]))
-        a_s, b_s = a * f, b * f
-        ca_s, cb_s = a_s.mean(axis=0), b_s.mean(axis=0)
-        sa_s = _scaled_cov("source_cov", sa, f)
-        sb_s = _scaled_cov("target_cov", sb, f)
-        common_s = None
-        if common is not None:
-            common_s = common.copy()
-            common_s[:3, 3:] *= f
-            common_s[3:, :3] *= f
-            common_s[3:, 3:] *= f * f
-        r, t, cov, chi2, details, geo = _solve(
-            method,
-            a_s,
-            b_s,
-            ca_s,
-            cb_s,
-            a_s - ca_s,
-            b_s - cb_s,
-            sa_s,
-            sb_s,
-            common_s,
-            collinear_tol,
-            options,
+        r, t, cov, chi2, details, geo = _solve_scaled(
+            f, method, a, b, sa, sb, common, collinear_tol, options
         )
-        t = t / f
-        if cov is not None:
-            cov = cov.copy()
-            with np.errstate(over="ignore"):  # beyond double range: inf, as it should be
-                cov[:3, 3:] /= f
-                cov[3:, :3] /= f
-                cov[3:, 3:] /= f
-                cov[3:, 3:] /= f
-        details["internal_scale"] = f
     else:
         r, t, cov, chi2, details, geo = _solve(
             method, a, b, ca, cb, a_c, b_c, sa, sb, common, collinear_tol, options, (ssa, ssb)
@@ -291,16 +330,7 @@ def register(
         rms = rms_internal / f
         with np.errstate(over="ignore"):  # squared lengths beyond double range become inf
             singular_values = geo.s / f / f
-    reflection = bool(geo.reflection)
-    warns: tuple[str, ...] = ()
-    if reflection:
-        msg = _MIRROR_MSG.format(rms=rms)
-        warns = (msg,)
-        warnings.warn(msg, MirroredDataWarning, stacklevel=2)
-    suspicious = _diagnose(geo, n, rms_internal, rms, chi2, details)
-    for msg in suspicious:
-        warnings.warn(msg, SuspiciousRegistrationWarning, stacklevel=2)
-    warns = warns + suspicious
+    warns = _warn(geo, n, rms_internal, rms, chi2, details)
     transform = np.empty((4, 4))
     transform[:3, :3] = r
     transform[:3, 3] = t
@@ -314,7 +344,7 @@ def register(
         method=method,
         singular_values=singular_values,
         condition=float(geo.condition),
-        reflection=reflection,
+        reflection=bool(geo.reflection),
         covariance=cov,
         chi2=chi2,
         dof=3 * n - 6,
