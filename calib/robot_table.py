@@ -134,24 +134,15 @@ def pose_from_mm_deg(pose: Mapping[str, float]) -> Array:
 
 # ----------------------------------------------------------------------------- rows <-> model
 def rows_from_model(model: KinematicModel) -> list[dict[str, Any]]:
-    """The model's joint rows as :data:`COLUMNS` dictionaries (mm, deg)."""
-    rows = []
-    for i in range(model.n_joints):
-        th, d, a, al = model.dh[i]
-        lo, hi = model.joint_limits[i]
-        rows.append(
-            {
-                "joint": i + 1,
-                "theta_deg": float(np.degrees(th)),
-                "d_mm": float(d * 1e3),
-                "a_mm": float(a * 1e3),
-                "alpha_deg": float(np.degrees(al)),
-                "beta_deg": float(np.degrees(model.beta[i])),
-                "row": "hayati" if model.hayati[i] else "dh",
-                "lower_deg": float(np.degrees(lo)),
-                "upper_deg": float(np.degrees(hi)),
-            }
-        )
+    """The model's joint rows as :data:`COLUMNS` dictionaries (mm, deg).
+
+    The D-H part is :meth:`KinematicModel.dh_table_mm_deg`; each row adds its kind and limits.
+    """
+    rows = model.dh_table_mm_deg()
+    for row, hayati, (lo, hi) in zip(rows, model.hayati, model.joint_limits, strict=True):
+        row["row"] = "hayati" if hayati else "dh"
+        row["lower_deg"] = float(np.degrees(lo))
+        row["upper_deg"] = float(np.degrees(hi))
     return rows
 
 
