@@ -278,7 +278,8 @@ def solve(
 
     Returns:
         ``(R, t, details)`` with ``T_target_source = [R, t]``; ``details["steps"]`` is the
-        sequence of three :class:`CoincidenceStep` (:class:`CoincidenceSteps`), ``details["lines"]`` the lines' point indices.
+        sequence of three :class:`CoincidenceStep` (:class:`CoincidenceSteps`),
+        ``details["lines"]`` the lines' point indices.
 
     Raises:
         ValueError: bad ``lines`` or ``translation_from``.
