@@ -126,7 +126,7 @@ def log_robot_shapes(
         geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == b]
         shapes: dict[str, dict[str, list]] = {kind: {} for kind in _SHAPE_ARCHETYPES}
         for g in geoms:
-            gtype = model.geom_type[g]
+            gtype = int(model.geom_type[g])  # numpy.int32 never equals an mjtGeom member
             size = model.geom_size[g]
             pos = np.array(model.geom_pos[g])
             quat_wxyz = np.array(model.geom_quat[g])

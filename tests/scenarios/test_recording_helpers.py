@@ -97,12 +97,8 @@ def test_frame_shapes_and_poses(rrd) -> None:
     np.testing.assert_allclose(pose[1][0], T[:3, :3] @ d.xpos[1] + T[:3, 3], atol=1e-6)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: MuJoCo 4.1's mjtGeom == numpy.int32 is False, so the `gtype in (SPHERE, "
-    "ELLIPSOID)` test never matches and spheres and ellipsoids are not drawn",
-)
 def test_spheres_are_drawn(rrd) -> None:
+    """A sphere geom (the SMR) is logged as an ellipsoid (``model.geom_type`` is numpy.int32)."""
     path, rec = rrd
     try:
         srec.log_robot_shapes(rec, mujoco.MjModel.from_xml_string(_XML), [1])
