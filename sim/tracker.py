@@ -1,24 +1,13 @@
-"""A virtual laser tracker (FARO/Leica class) standing in the MuJoCo cell.
+"""A virtual laser tracker (FARO/Leica class) standing in the MuJoCo cell: :class:`LaserTracker`.
 
-Frame ``tracker``: origin at the head's gimbal centre (where the beam turns), ``z`` up (trackers
-level themselves), ``x`` the azimuth zero. ``T_world_tracker`` is the ground-truth station pose;
-a user never sees it (registration recovers it).
+Its specification, the frame ``tracker`` and the stations are in :mod:`sim.tracker_config`
+(:class:`TrackerConfig`, :func:`default_tracker_pose`, :func:`second_station_pose`, re-exported
+here); this module is the instrument: its scene bodies, the station checks, visibility and
+``measure``.
 
-Noise model (per reading). The tracker measures range ``r`` with its interferometer/ADM and two
-angles with its encoders; data sheets state maximum permissible errors (MPE, ISO 10360-10 /
-ASME B89.4.19) as ``a + b * r``; a typical instrument performs at about half its MPE, so each
-standard deviation is ``sigma = mpe_to_sigma * (a + b r)`` with ``mpe_to_sigma = 1/2``:
-
-* along the beam: ``sigma_r = (10 um + 1.1 um/m * r) / 2``, the FARO Xi ADM figure quoted by
-  Liu et al. (Sensors 2016, sec. 5);
-* across the beam (both transverse directions): ``sigma_t = (15 um + 6 um/m * r) / 2``,
-  typical of current trackers' data sheets (e.g. Leica AT500 "15 um + 6 um/m").
-
-A reading is ``(r + e_r, az + e_t1 / (r cos el), el + e_t2 / r)`` in spherical coordinates,
-converted exactly to Cartesian; its first-order covariance is
-:func:`calib.uncertainty.spherical_to_cartesian_cov` (several times wider across the beam than
-along it: at 2 m, 6.1 um along and 13.5 um across). Each point is read ``repeats`` times while
-the robot dwells (20 in the paper) and the mean is returned with covariance ``C / repeats``.
+Noise model: :mod:`sim.tracker_noise` (per-reading noise in spherical coordinates, its
+covariance, the optional drift). Each point is read ``repeats`` times while the robot dwells (20
+in the paper) and the mean is returned with covariance ``C / repeats``.
 
 Failure modes, reported as missing points with a reason: the SMR's acceptance cone (about
 +-30 deg for a standard 1.5" SMR: the angle between the SMR's normal and the beam back to the
@@ -32,26 +21,18 @@ averages as ``1 / repeats`` in covariance) and drift at each reading's time stam
 ``cov_random`` (already divided by ``repeats``) and ``cov_systematic`` (the expected covariance
 over instruments) add up to ``cov``.
 
-Optional drift (off by default): a systematic range scale change (air temperature: about
-1 ppm/K in the refractive index; ``drift_range_ppm_per_hour``) and an azimuth creep
-(``drift_azimuth_urad_per_hour``), both growing linearly with the time stamp of each point
-(``start_time_s + i * seconds_per_point``). Drift is not in the returned covariance: like a real
-instrument's, it is unknown to the user.
-
 Units: SI inside; the config fields say their unit in their name.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from calib.uncertainty import spherical_to_cartesian_cov
 from sim import tracker_errors as terr
+from sim import tracker_noise as tnoise
 from sim.measurement import Measurement
 from sim.sensors_common import (
     add_sensor_body,
@@ -60,6 +41,7 @@ from sim.sensors_common import (
     line_of_sight,
     make_display_only,
 )
+from sim.tracker_config import TrackerConfig, default_tracker_pose, second_station_pose
 
 __all__ = [
     "LaserTracker",
@@ -69,114 +51,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class TrackerConfig:
-    """Laser tracker specification (defaults: FARO Xi ADM range, current data-sheet angles).
-
-    Attributes:
-        distance_mpe_const_m: constant part of the range MPE, m (FARO Xi ADM: 10 um).
-        distance_mpe_per_m: range MPE growth, m per m of range (FARO Xi ADM: 1.1 um/m).
-        transverse_mpe_const_m: constant part of the transverse MPE, m (15 um, e.g. Leica AT500).
-        transverse_mpe_per_m: transverse MPE growth, m per m (6 um/m, same source).
-        mpe_to_sigma: sigma as a fraction of the MPE (1/2: trackers typically perform at half
-            their MPE).
-        acceptance_angle_deg: SMR acceptance half-angle, deg (standard 1.5" SMR: +-30 deg).
-        min_range_m: closest usable range, m.
-        max_range_m: farthest usable range with the ADM, m (FARO Xi: 35 m).
-        min_standoff_m: the station must be at least this far from the robot base origin
-            (outside the arm's 1.41 m reach plus clearance), m.
-        drift_range_ppm_per_hour: systematic range scale drift, ppm per hour (0: off).
-        drift_azimuth_urad_per_hour: systematic azimuth drift, urad per hour (0: off).
-        seconds_per_point: time stamp step between points for the drift, s.
-        errors: systematic/random/drift split (:mod:`sim.tracker_errors`); ``None`` (default):
-            the whole budget is random per reading, as before.
-    """
-
-    distance_mpe_const_m: float = 10e-6
-    distance_mpe_per_m: float = 1.1e-6
-    transverse_mpe_const_m: float = 15e-6
-    transverse_mpe_per_m: float = 6e-6
-    mpe_to_sigma: float = 0.5
-    acceptance_angle_deg: float = 30.0
-    min_range_m: float = 0.5
-    max_range_m: float = 35.0
-    min_standoff_m: float = 1.6
-    drift_range_ppm_per_hour: float = 0.0
-    drift_azimuth_urad_per_hour: float = 0.0
-    seconds_per_point: float = 10.0
-    errors: terr.TrackerErrorModel | None = None
-
-    def __post_init__(self) -> None:
-        positive = (
-            "distance_mpe_const_m",
-            "transverse_mpe_const_m",
-            "mpe_to_sigma",
-            "acceptance_angle_deg",
-            "min_range_m",
-            "max_range_m",
-            "seconds_per_point",
-        )
-        for name in positive:
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v <= 0.0:
-                raise ValueError(
-                    f"TrackerConfig.{name} must be a finite value > 0, got {v!r}; a zero noise "
-                    "figure makes the covariance singular (use measure(..., noise=False) for "
-                    "noise-free readings)"
-                )
-        for name in ("distance_mpe_per_m", "transverse_mpe_per_m", "min_standoff_m"):
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v < 0.0:
-                raise ValueError(f"TrackerConfig.{name} must be finite and >= 0, got {v!r}")
-        for name in ("drift_range_ppm_per_hour", "drift_azimuth_urad_per_hour"):
-            if not np.isfinite(float(getattr(self, name))):
-                raise ValueError(f"TrackerConfig.{name} must be finite")
-        if self.acceptance_angle_deg > 90.0:
-            raise ValueError(
-                f"TrackerConfig.acceptance_angle_deg must be <= 90 deg, got "
-                f"{self.acceptance_angle_deg}"
-            )
-        if self.errors is not None and not isinstance(self.errors, terr.TrackerErrorModel):
-            raise ValueError("TrackerConfig.errors must be a TrackerErrorModel or None")
-        if self.max_range_m <= self.min_range_m:
-            raise ValueError("TrackerConfig.max_range_m must exceed min_range_m")
-
-    def sigma_range(self, r: ArrayLike) -> Array:
-        """1-sigma range error at range ``r`` (m): ``mpe_to_sigma (a + b r)``, m."""
-        return self.mpe_to_sigma * (
-            self.distance_mpe_const_m + self.distance_mpe_per_m * np.asarray(r, dtype=np.float64)
-        )
-
-    def sigma_transverse(self, r: ArrayLike) -> Array:
-        """1-sigma transverse error at range ``r`` (m), each direction, m."""
-        return self.mpe_to_sigma * (
-            self.transverse_mpe_const_m
-            + self.transverse_mpe_per_m * np.asarray(r, dtype=np.float64)
-        )
-
-
-def _yaw_pose(position: ArrayLike, yaw_deg: float) -> Array:
-    return tf.homogeneous(tf.rot_z(np.radians(yaw_deg)), np.asarray(position, dtype=np.float64))
-
-
-def default_tracker_pose() -> Array:
-    """``T_world_tracker`` of the default station: on a floor stand in front of the robot.
-
-    Head at world (3.0, 0.3, 1.1) m, about 3.2 m from the base and 2.0 m from the paper's cube
-    centre (base frame (1.0, 0.1, 0.9) m); the tracker's x axis turned by -168 deg about the
-    vertical, roughly at the robot: a large rotation and translation from the base frame.
-    """
-    return _yaw_pose([3.0, 0.3, 1.1], -168.0)
-
-
-def second_station_pose() -> Array:
-    """``T_world_tracker`` of a second station (the paper's station-transfer experiment).
-
-    Head at world (2.3, -1.7, 1.3) m, to the robot's right front, x axis turned by 130 deg.
-    """
-    return _yaw_pose([2.3, -1.7, 1.3], 130.0)
 
 
 class LaserTracker:
@@ -272,8 +146,7 @@ class LaserTracker:
 
     def sigmas_at(self, points_tracker: ArrayLike) -> tuple[Array, Array]:
         """``(sigma_along, sigma_across)`` per reading at points in the tracker frame, m."""
-        r = np.linalg.norm(np.atleast_2d(np.asarray(points_tracker, dtype=np.float64)), axis=1)
-        return self.config.sigma_range(r), self.config.sigma_transverse(r)
+        return tnoise.sigmas(points_tracker, self.config)
 
     def covariance_at(self, points_tracker: ArrayLike, repeats: int = 1) -> Array:
         """Covariance of the mean of ``repeats`` readings at points (tracker frame), m^2.
@@ -288,12 +161,7 @@ class LaserTracker:
 
     def random_covariance_at(self, points_tracker: ArrayLike, repeats: int = 1) -> Array:
         """Covariance of the random part of the mean of ``repeats`` readings, m^2."""
-        p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
-        s_r, s_t = self.sigmas_at(p)
-        if self.config.errors is not None:
-            rho = self.config.errors.random_fraction
-            s_r, s_t = rho * s_r, rho * s_t
-        return spherical_to_cartesian_cov(p, s_r, s_t) / float(repeats)
+        return tnoise.random_covariance(points_tracker, self.config, repeats)
 
     def systematic_covariance_at(self, points_tracker: ArrayLike) -> Array:
         """Expected covariance of the station's systematic error at points, m^2 (zero if off).
@@ -417,25 +285,7 @@ class LaserTracker:
                 start_time_s=start_time_s,
             )
             return self._result(raw, valid, reasons, target, repeats, return_raw)
-        # systematic drift (unknown to the user): range scale and azimuth creep
-        t_h = (start_time_s + cfg.seconds_per_point * np.arange(n)) / 3600.0
-        r = np.linalg.norm(p_true, axis=1)
-        az = np.arctan2(p_true[:, 1], p_true[:, 0])
-        el = np.arcsin(np.clip(p_true[:, 2] / r, -1.0, 1.0))
-        r = r * (1.0 + cfg.drift_range_ppm_per_hour * 1e-6 * t_h)
-        az = az + cfg.drift_azimuth_urad_per_hour * 1e-6 * t_h
-        s_r, s_t = cfg.sigma_range(r), cfg.sigma_transverse(r)
-        if noise:
-            e = rng.standard_normal((n, repeats, 3))
-        else:
-            e = np.zeros((n, repeats, 3))
-        rr = r[:, None] + s_r[:, None] * e[..., 0]
-        cos_el = np.maximum(np.cos(el), 1e-9)
-        aa = az[:, None] + s_t[:, None] * e[..., 1] / (r * cos_el)[:, None]
-        ee = el[:, None] + s_t[:, None] * e[..., 2] / r[:, None]
-        raw = np.stack(
-            [rr * np.cos(ee) * np.cos(aa), rr * np.cos(ee) * np.sin(aa), rr * np.sin(ee)], axis=-1
-        )
+        raw = tnoise.readings(cfg, p_true, rng, repeats, noise=noise, start_time_s=start_time_s)
         mean = raw.mean(axis=1)
         cov = np.full((n, 3, 3), np.nan)
         if np.any(valid):
