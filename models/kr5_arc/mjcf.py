@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from models.kr5_arc.description import FIXTURE_TARGETS, HOME_Q, JOINT_LIMITS
+from models.kr5_arc.description import FIXTURE_TARGETS, HOME_Q, JOINT_LIMITS, FixtureTarget
 from models.kr5_arc.shapes import (
     BODY_SHAPES,
     PHOTO_TARGET_RADIUS,
@@ -163,6 +163,23 @@ def build_spec(
     links = _check_stack(links, (_N, 4, 4), "link_transforms", "homogeneous transforms, m")
     fixture = _check_stack(fixture_offset, (3,), "fixture_offset", "m")
     t_wb = np.eye(4) if base_pose is None else _check_stack(base_pose, (4, 4), "base_pose", "m")
+    k, c = _check_servos(stiffness, damping)
+    margin = _check_margin(hard_stop_margin)
+
+    spec = _new_spec(name, gravity)
+    masses = body_masses()
+    if scene:
+        _add_scene(spec)
+    link6 = _add_arm(spec, links, t_wb, margin, masses)
+    flange = _add_flange(link6, links[_N - 1])
+    _add_fixture(flange, fixture, masses["fixture"])
+    _add_servos(spec, k, c)
+    spec.add_key(name="home", qpos=HOME_Q, ctrl=HOME_Q)
+    return spec
+
+
+def _check_servos(stiffness: ArrayLike | None, damping: ArrayLike | None) -> tuple[Array, Array]:
+    """The servos' ``(6,)`` stiffness (N m/rad, > 0) and damping (N m s/rad, >= 0), checked."""
     k = (
         DEFAULT_STIFFNESS
         if stiffness is None
@@ -173,11 +190,19 @@ def build_spec(
         raise ValueError(f"stiffness must be > 0 N m/rad for every joint, got {k.tolist()}")
     if np.any(c < 0):
         raise ValueError(f"damping must be >= 0 N m s/rad for every joint, got {c.tolist()}")
+    return k, c
 
+
+def _check_margin(hard_stop_margin: float) -> float:
+    """The end stops' margin beyond the joint limits (rad), checked finite and >= 0."""
     margin = float(hard_stop_margin)
     if not np.isfinite(margin) or margin < 0:
         raise ValueError(f"hard_stop_margin must be a finite angle >= 0 rad, got {margin!r}")
+    return margin
 
+
+def _new_spec(name: str, gravity: bool) -> mujoco.MjSpec:
+    """An empty spec: radians, full-precision saving, 1 ms implicit-fast steps, gravity on/off."""
     spec = mujoco.MjSpec()
     spec.modelname = name
     spec.compiler.degree = False
@@ -186,26 +211,40 @@ def build_spec(
     spec.option.timestep = 0.001
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.gravity = [0.0, 0.0, -9.81] if gravity else [0.0, 0.0, 0.0]
-    masses = body_masses()
+    return spec
 
-    if scene:
-        spec.visual.global_.offwidth = 1280
-        spec.visual.global_.offheight = 960
-        spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
-        floor = spec.worldbody.add_geom(name="floor")
-        floor.type = mujoco.mjtGeom.mjGEOM_PLANE
-        floor.size = [4.0, 4.0, 0.05]
-        floor.rgba = [0.55, 0.58, 0.6, 1.0]
-        floor.group = 0
-        light = spec.worldbody.add_light(name="top_light")
-        light.pos = [0.0, 0.0, 4.0]
-        light.dir = [0.0, 0.0, -1.0]
-        light.diffuse = [0.7, 0.7, 0.7]
 
+def _add_scene(spec: mujoco.MjSpec) -> None:
+    """The 8 m x 8 m floor, a top light and the offscreen and headlight settings of scene.xml."""
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    floor = spec.worldbody.add_geom(name="floor")
+    floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+    floor.size = [4.0, 4.0, 0.05]
+    floor.rgba = [0.55, 0.58, 0.6, 1.0]
+    floor.group = 0
+    light = spec.worldbody.add_light(name="top_light")
+    light.pos = [0.0, 0.0, 4.0]
+    light.dir = [0.0, 0.0, -1.0]
+    light.diffuse = [0.7, 0.7, 0.7]
+
+
+def _add_arm(
+    spec: mujoco.MjSpec,
+    links: Array,
+    t_world_base: Array,
+    margin: float,
+    masses: dict[str, float],
+) -> mujoco.MjsBody:
+    """The base body at ``T_world_base`` and the chain link1..link6 with hinges; returns link6.
+
+    ``link_i`` sits at ``L_{i-1}`` (m) in its parent (``L_0 = I``) and turns about its own z
+    axis; its range is the joint limits widened by ``margin`` (rad) on both sides.
+    """
     base = spec.worldbody.add_body(name="base")
-    _pose(base, t_wb)
+    _pose(base, t_world_base)
     _add_shapes(base, "base", masses["base"], ROBOT_GEOM_GROUP)
-
     parent = base
     lo, hi = JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]
     for i in range(_N):
@@ -218,41 +257,58 @@ def build_spec(
         joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         _add_shapes(body, f"link{i + 1}", masses[f"link{i + 1}"], ROBOT_GEOM_GROUP)
         parent = body
+    return parent
 
-    flange = parent.add_body(name="flange")
-    _pose(flange, links[_N - 1])
+
+def _add_flange(link6: mujoco.MjsBody, t_link6_flange: Array) -> mujoco.MjsBody:
+    """The flange body (D-H frame 6) at ``L_6`` in link6, with its ``attachment_site``."""
+    flange = link6.add_body(name="flange")
+    _pose(flange, t_link6_flange)
     attach = flange.add_site(name="attachment_site")
     attach.size = [0.005, 0.005, 0.005]
     attach.rgba = [0.1, 0.8, 0.1, 1.0]
     attach.group = 5
+    return flange
 
+
+def _add_fixture(flange: mujoco.MjsBody, offset: Array, mass: float) -> None:
+    """The fixture body at ``offset`` (m, flange frame): its shapes, a site and geom per target."""
     fixture_body = flange.add_body(name="fixture")
-    fixture_body.pos = fixture
-    _add_shapes(fixture_body, "fixture", masses["fixture"], FIXTURE_GEOM_GROUP)
+    fixture_body.pos = offset
+    _add_shapes(fixture_body, "fixture", mass, FIXTURE_GEOM_GROUP)
     for target in FIXTURE_TARGETS:
-        rot = frame_z_along(np.asarray(target.normal, dtype=np.float64))
-        quat = tf.matrix_to_quaternion(rot)
-        site = fixture_body.add_site(name=target.name)
-        site.pos = target.offset
-        site.quat = quat
-        site.size = [0.002, 0.002, 0.002]
-        site.group = 4
-        geom = fixture_body.add_geom(name=target.name)
-        geom.contype = 0
-        geom.conaffinity = 0
-        geom.group = TARGET_GEOM_GROUP
-        geom.pos = target.offset
-        geom.quat = quat
-        geom.mass = 1e-3
-        if target.kind == "smr":
-            geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
-            geom.size = [SMR_RADIUS, 0.0, 0.0]
-            geom.rgba = [0.9, 0.9, 0.95, 1.0]
-        else:
-            geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-            geom.size = [PHOTO_TARGET_RADIUS, 0.5 * PHOTO_TARGET_THICKNESS, 0.0]
-            geom.rgba = [1.0, 1.0, 1.0, 1.0]
+        _add_target(fixture_body, target)
 
+
+def _add_target(fixture_body: mujoco.MjsBody, target: FixtureTarget) -> None:
+    """A target's site (z axis along its normal) and its geom: SMR sphere or photo disc."""
+    rot = frame_z_along(np.asarray(target.normal, dtype=np.float64))
+    quat = tf.matrix_to_quaternion(rot)
+    site = fixture_body.add_site(name=target.name)
+    site.pos = target.offset
+    site.quat = quat
+    site.size = [0.002, 0.002, 0.002]
+    site.group = 4
+    geom = fixture_body.add_geom(name=target.name)
+    geom.contype = 0
+    geom.conaffinity = 0
+    geom.group = TARGET_GEOM_GROUP
+    geom.pos = target.offset
+    geom.quat = quat
+    geom.mass = 1e-3
+    if target.kind == "smr":
+        geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
+        geom.size = [SMR_RADIUS, 0.0, 0.0]
+        geom.rgba = [0.9, 0.9, 0.95, 1.0]
+    else:
+        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+        geom.size = [PHOTO_TARGET_RADIUS, 0.5 * PHOTO_TARGET_THICKNESS, 0.0]
+        geom.rgba = [1.0, 1.0, 1.0, 1.0]
+
+
+def _add_servos(spec: mujoco.MjSpec, k: Array, c: Array) -> None:
+    """A position servo per joint: gain ``k`` (N m/rad), damping ``c`` (N m s/rad), limits."""
+    lo, hi = JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]
     for i in range(_N):
         act = spec.add_actuator(name=f"actuator{i + 1}")
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
@@ -267,6 +323,3 @@ def build_spec(
         act.biasprm = bias
         act.ctrlrange = [lo[i], hi[i]]
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-
-    spec.add_key(name="home", qpos=HOME_Q, ctrl=HOME_Q)
-    return spec
