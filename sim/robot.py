@@ -117,44 +117,34 @@ class SimRobot(RobotTruth):
         scene_decorators: Iterable[Callable[[mujoco.MjSpec], None]] = (),
         errors: RobotErrors | None = None,
     ) -> None:
-        if perturbation is None:
-            perturbation = Perturbation.zero()
-        if not isinstance(perturbation, Perturbation):
-            raise ValueError(
-                f"perturbation must be a sim.perturbation.Perturbation or None, got "
-                f"{type(perturbation).__name__}"
-            )
-        if not isinstance(gravity, bool | np.bool_):
-            raise ValueError(f"gravity must be True or False, got {gravity!r}")
-        if errors is None:
-            errors = RobotErrors.none()
-        if not isinstance(errors, RobotErrors):
-            raise ValueError(
-                f"errors must be a sim.robot_errors.RobotErrors or None, got "
-                f"{type(errors).__name__}"
-            )
-        self.perturbation = perturbation
-        self.errors = errors
+        self.perturbation, self.errors = _check_kinds(perturbation, gravity, errors)
         self.session: RobotSession | None = None
         self.gravity = bool(gravity)
         self.nominal: KinematicModel = nominal_model()
         self.T_world_base = _check_pose(base_pose)
         self.T_base_world = tf.inverse(self.T_world_base)
-        k = DEFAULT_STIFFNESS if stiffness is None else np.asarray(stiffness, dtype=np.float64)
-        if k.shape != (_N,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
-            raise ValueError(
-                f"stiffness must be 6 finite values > 0 in N m/rad, got {np.asarray(stiffness)!r}"
-            )
-        self.stiffness = k.copy()
-        self.stiffness.setflags(write=False)
+        self.stiffness = _check_stiffness(stiffness)
+        self.spec = self._build_spec(scene_decorators)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._index_model()
+        self._scratch = mujoco.MjData(self.model)
+        self._sag = GravitySag(
+            self.model, self._qadr, self._dofadr, self._link_body_ids, self.stiffness
+        )
+        self.set_configuration(HOME_Q)
+
+    def _build_spec(
+        self, scene_decorators: Iterable[Callable[[mujoco.MjSpec], None]]
+    ) -> mujoco.MjSpec:
+        """The physical robot's spec (true links, base pose, servos), then each decorator's part."""
         # Damping scaled with sqrt(k) keeps each joint near critical damping.
-        damping = DEFAULT_DAMPING * np.sqrt(k / DEFAULT_STIFFNESS)
-        links = perturbation.link_fixed_transforms(self.nominal)
-        self.spec = build_spec(
-            links,
-            fixture_offset=perturbation.fixture_offset,
+        damping = DEFAULT_DAMPING * np.sqrt(self.stiffness / DEFAULT_STIFFNESS)
+        spec = build_spec(
+            self.perturbation.link_fixed_transforms(self.nominal),
+            fixture_offset=self.perturbation.fixture_offset,
             base_pose=self.T_world_base,
-            stiffness=k,
+            stiffness=self.stiffness,
             damping=damping,
             gravity=self.gravity,
             scene=True,
@@ -166,9 +156,11 @@ class SimRobot(RobotTruth):
                 raise ValueError(
                     f"scene_decorators must be callables f(spec) -> None, got {decorate!r}"
                 )
-            decorate(self.spec)
-        self.model = self.spec.compile()
-        self.data = mujoco.MjData(self.model)
+            decorate(spec)
+        return spec
+
+    def _index_model(self) -> None:
+        """Look up the compiled model's ids: target sites and geoms, robot bodies, joints."""
         self.target_names: tuple[str, ...] = tuple(t.name for t in FIXTURE_TARGETS)
         self._site_ids = np.array(
             [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, n) for n in self.target_names]
@@ -186,11 +178,6 @@ class SimRobot(RobotTruth):
         )
         self._qadr = np.array([self.model.joint(f"joint{i + 1}").qposadr[0] for i in range(_N)])
         self._dofadr = np.array([self.model.joint(f"joint{i + 1}").dofadr[0] for i in range(_N)])
-        self._scratch = mujoco.MjData(self.model)
-        self._sag = GravitySag(
-            self.model, self._qadr, self._dofadr, self._link_body_ids, self.stiffness
-        )
-        self.set_configuration(HOME_Q)
 
     def __repr__(self) -> str:
         moved = not np.array_equal(self.T_world_base, np.eye(4))
@@ -418,3 +405,37 @@ def _check_pose(base_pose: ArrayLike | None) -> Array:
     if base_pose is None:
         return np.eye(4)
     return check_pose(base_pose, "base_pose (T_world_base)")
+
+
+def _check_kinds(
+    perturbation: Perturbation | None, gravity: object, errors: RobotErrors | None
+) -> tuple[Perturbation, RobotErrors]:
+    """The perturbation and errors (``None``: zero, none), their types and gravity's checked."""
+    if perturbation is None:
+        perturbation = Perturbation.zero()
+    if not isinstance(perturbation, Perturbation):
+        raise ValueError(
+            f"perturbation must be a sim.perturbation.Perturbation or None, got "
+            f"{type(perturbation).__name__}"
+        )
+    if not isinstance(gravity, bool | np.bool_):
+        raise ValueError(f"gravity must be True or False, got {gravity!r}")
+    if errors is None:
+        errors = RobotErrors.none()
+    if not isinstance(errors, RobotErrors):
+        raise ValueError(
+            f"errors must be a sim.robot_errors.RobotErrors or None, got {type(errors).__name__}"
+        )
+    return perturbation, errors
+
+
+def _check_stiffness(stiffness: ArrayLike | None) -> Array:
+    """A read-only ``(6,)`` joint stiffness (N m/rad, finite, > 0); ``None``: the default."""
+    k = DEFAULT_STIFFNESS if stiffness is None else np.asarray(stiffness, dtype=np.float64)
+    if k.shape != (_N,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
+        raise ValueError(
+            f"stiffness must be 6 finite values > 0 in N m/rad, got {np.asarray(stiffness)!r}"
+        )
+    k = k.copy()
+    k.setflags(write=False)
+    return k
