@@ -151,9 +151,6 @@ def run_study(
         force_jobs=force_jobs,
     )
     records = outcome.records
-    from scenarios.monte_carlo.summary import csv_table, summarise  # scipy: after parsing
-
-    summary = summarise(records) if records else []
     meta = {
         "study": study,
         "seed": int(seed),
@@ -161,6 +158,21 @@ def run_study(
         "trials_requested": int(trials),
         "options": opts,
     }
+    summary, checks, failed, text = _analyse(spec, records, opts, meta)
+    results = _results(spec, meta, seed, summary, checks, failed)
+    files = _write_tables(folder, spec, meta, seed, records, text, recording) if records else {}
+    results["timing"] = _timing(outcome, t0)
+    files["results"] = sio.atomic_write_json(folder / "results.json", results)
+    return StudyRun(results=results, summary_text=text, outcome=outcome, files=files)
+
+
+def _analyse(
+    spec: StudySpec, records: Sequence[dict], opts: Mapping[str, Any], meta: Mapping[str, Any]
+) -> tuple[list[dict], dict[str, Any], list[dict], str]:
+    """The finished trials' ``(summary, checks, failed trials, printed text)``."""
+    from scenarios.monte_carlo.summary import summarise  # scipy: after parsing
+
+    summary = summarise(records) if records else []
     checks = spec.analyse(records, summary, opts) if records else {}
     failed = [
         {"trial": r["trial"], "reason": r["result"]["failed"]}
@@ -174,15 +186,27 @@ def run_study(
             f"left out of the statistics), e.g. trial {failed[0]['trial']}: "
             f"{failed[0]['reason']}"
         )
+    return summary, checks, failed, text
+
+
+def _results(
+    spec: StudySpec,
+    meta: Mapping[str, Any],
+    seed: int,
+    summary: list[dict],
+    checks: Mapping[str, Any],
+    failed: list[dict],
+) -> dict[str, Any]:
+    """The ``results.json`` content except ``"timing"``: the same bytes for the same inputs."""
     results: dict[str, Any] = {
-        "study": study,
+        "study": meta["study"],
         "description": spec.description,
-        "seed": int(seed),
-        "trials": len(records),
-        "trials_requested": int(trials),
-        "complete": len(records) == int(trials),
-        "config_id": config_id(study, seed, opts),
-        "options": opts,
+        "seed": meta["seed"],
+        "trials": meta["trials"],
+        "trials_requested": meta["trials_requested"],
+        "complete": meta["trials"] == meta["trials_requested"],
+        "config_id": config_id(meta["study"], seed, meta["options"]),
+        "options": meta["options"],
         "versions": sio.versions(),
         "seeding": "trial k: numpy.random.SeedSequence(seed, spawn_key=(k,))",
         "summary": summary,
@@ -190,10 +214,25 @@ def run_study(
         "failed_trials": failed,
     }
     results.update({k: checks[k] for k in spec.top_level if k in checks})
-    files: dict[str, Path] = {}
-    if records:
-        header, rows = csv_table(records)
-        files["csv"] = sio.atomic_write_csv(
+    return results
+
+
+def _write_tables(
+    folder: Path,
+    spec: StudySpec,
+    meta: Mapping[str, Any],
+    seed: int,
+    records: Sequence[dict],
+    text: str,
+    recording: bool,
+) -> dict[str, Path]:
+    """Write ``results.csv``, ``summary.txt`` and (with ``recording``) the ``.rrd``; their paths."""
+    from scenarios.monte_carlo.summary import csv_table  # scipy: after parsing
+
+    study = meta["study"]
+    header, rows = csv_table(records)
+    files = {
+        "csv": sio.atomic_write_csv(
             folder / "results.csv",
             header,
             rows,
@@ -202,19 +241,26 @@ def run_study(
                 f"one line per trial and group; units in the column names"
             ],
         )
-        files["summary"] = sio.atomic_write_text(folder / "summary.txt", text + "\n")
-        if recording:
-            from scenarios.monte_carlo.recording import write_recording  # rerun
+    }
+    files["summary"] = sio.atomic_write_text(folder / "summary.txt", text + "\n")
+    if recording:
+        from scenarios.monte_carlo.recording import write_recording  # rerun
 
-            files["recording"] = write_recording(
-                folder / f"monte_carlo_{study}.rrd",
-                app_id=f"monte_carlo_{study}",
-                seed=seed,
-                panels=spec.panels(records),
-                summary_markdown=_markdown(text, meta),
-            )
-    per_trial = [r["timing"]["seconds"] for r in records if r["trial"] in set(outcome.ran)]
-    results["timing"] = {
+        files["recording"] = write_recording(
+            folder / f"monte_carlo_{study}.rrd",
+            app_id=f"monte_carlo_{study}",
+            seed=seed,
+            panels=spec.panels(records),
+            summary_markdown=_markdown(text, meta),
+        )
+    return files
+
+
+def _timing(outcome: RunOutcome, t0: float) -> dict[str, Any]:
+    """The wall-clock figures (s) since ``t0`` (``time.perf_counter``) and of the trials run."""
+    ran = set(outcome.ran)
+    per_trial = [r["timing"]["seconds"] for r in outcome.records if r["trial"] in ran]
+    return {
         "wall_s": time.perf_counter() - t0,
         "trials_run": len(outcome.ran),
         "trials_resumed": len(outcome.resumed),
@@ -228,8 +274,6 @@ def run_study(
         "note": "wall-clock figures vary between runs; everything outside 'timing' is "
         "byte-identical for the same study, seed, trials and options",
     }
-    files["results"] = sio.atomic_write_json(folder / "results.json", results)
-    return StudyRun(results=results, summary_text=text, outcome=outcome, files=files)
 
 
 def _markdown(text: str, meta: Mapping[str, Any]) -> str:
