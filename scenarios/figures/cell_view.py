@@ -7,6 +7,7 @@ distance frame the bounding box of the robot, the tracker head and the four came
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -51,17 +52,13 @@ def render_cell(camera: int = 0, *, seed: int = 0, scale: float = 0.5) -> dict[s
     if not 0 <= camera < len(rig.camera_names):
         raise ValueError(f"camera must be in 0..{len(rig.camera_names) - 1}, got {camera}")
     cube = plan_paper_cube(cell)
-    pts = cube.points_base
-    centre = int(np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
+    centre = _centre_index(cube.points_base)
     robot = cell.robot
     step = round(1.0 / scale)
     try:
         full = rig.render(robot, cube.q_cmd[centre], camera)  # the rig's own MuJoCo render
     except Exception as exc:
-        raise RuntimeError(
-            f"MuJoCo cannot render offscreen here ({exc}); set MUJOCO_GL=egl (or osmesa) "
-            "before importing mujoco"
-        ) from exc
+        raise _no_gl_error(exc) from exc
     image = _box_filter(full, step)
     h, w = image.shape[:2]
     target = choose_camera_target(cell.measure_camera(cube.q_cmd, repeats=1, targets=PHOTO_TARGETS))
@@ -166,8 +163,6 @@ def render_overview(
     Raises:
         RuntimeError: no OpenGL context (set ``MUJOCO_GL=egl`` before importing mujoco).
     """
-    import mujoco
-
     from scenarios.pipeline.cube_plan import CUBE_GRID, plan_paper_cube
     from scenarios.pipeline.measure import PHOTO_TARGETS, choose_camera_target
     from sim.cell import CellConfig, build_cell
@@ -175,29 +170,77 @@ def render_overview(
     cell = build_cell(CellConfig(), seed)
     robot, model = cell.robot, cell.robot.model
     cube = plan_paper_cube(cell)
-    pts = cube.points_base
-    centre = int(np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
+    centre = _centre_index(cube.points_base)
     robot.set_configuration(cube.q_cmd[centre])
     groups = _geom_groups(model)
     xpos = robot.data.geom_xpos
-    rb = model.geom_rbound
-    # each geom's bounding sphere, as the 6 extreme points along the axes
-    ids = [g for members in groups.values() for g in members]
-    offsets = np.vstack([np.eye(3), -np.eye(3)])
-    box = (xpos[ids][:, None, :] + rb[ids][:, None, None] * offsets[None]).reshape(-1, 3)
     fovy = float(model.vis.global_.fovy)
     lookat, dist = frame_free_camera(
-        box,
+        _bounding_points(model, xpos, [g for members in groups.values() for g in members]),
         azimuth_deg=azimuth_deg,
         elevation_deg=elevation_deg,
         fovy_deg=fovy,
         aspect=width / height,
     )
+    _dress_for_overview(model, groups["camera rig"])
+    image = _render_free(
+        model, robot.data, lookat, dist, azimuth_deg, elevation_deg, width=width, height=height
+    )
+    project = _free_projection(
+        lookat, dist, azimuth_deg, elevation_deg, fovy_deg=fovy, width=width, height=height
+    )
+    target = choose_camera_target(cell.measure_camera(cube.q_cmd, repeats=1, targets=PHOTO_TARGETS))
+    world = robot.target_positions(cube.q_cmd, frame="world")[target]
+    smr = robot.target_positions(cube.q_cmd[centre], frame="world")["smr"]
+    return {
+        "image": image,
+        "cube_px": project(world),
+        "cube_edges": _cube_edges(CUBE_GRID),
+        "labels": _overview_labels(project, xpos, groups, cell.camera_rig),
+        "beam_px": project(np.vstack([cell.tracker.head_position, smr])),
+        "target": target,
+        "width": width,
+        "height": height,
+    }
+
+
+def _centre_index(points: np.ndarray) -> int:
+    """Index of the point nearest the points' mean (the cube's centre position)."""
+    return int(np.argmin(np.linalg.norm(points - points.mean(axis=0), axis=1)))
+
+
+def _bounding_points(model: Any, xpos: np.ndarray, ids: list[int]) -> np.ndarray:
+    """``(6 n, 3)`` world points (m): each geom's bounding sphere's extremes along the axes."""
+    offsets = np.vstack([np.eye(3), -np.eye(3)])
+    rb = model.geom_rbound
+    return (xpos[ids][:, None, :] + rb[ids][:, None, None] * offsets[None]).reshape(-1, 3)
+
+
+def _dress_for_overview(model: Any, rig_geoms: list[int]) -> None:
+    """Change the model for this picture only: a floor with no edge in view, a purple rig."""
+    import mujoco
+
     floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
     if floor >= 0:
-        model.geom_size[floor, :2] = 500.0  # this picture only: no floor edge, no black sky
-    for g in groups["camera rig"]:
+        model.geom_size[floor, :2] = 500.0  # no floor edge, no black sky
+    for g in rig_geoms:
         model.geom_rgba[g] = (0.63, 0.35, 0.86, 1.0)  # the recording's purple, not black on grey
+
+
+def _render_free(
+    model: Any,
+    data: Any,
+    lookat: np.ndarray,
+    dist: float,
+    azimuth_deg: float,
+    elevation_deg: float,
+    *,
+    width: int,
+    height: int,
+) -> np.ndarray:
+    """``(H, W, 3)`` uint8 MuJoCo render from a free camera (look-at m, distance m, degrees)."""
+    import mujoco
+
     option = mujoco.MjvOption()
     option.geomgroup[:] = 1  # the tracker and the rig are in group 3, hidden from the rig's cameras
     cam = mujoco.MjvCamera()
@@ -209,17 +252,35 @@ def render_overview(
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
         try:
-            renderer.update_scene(robot.data, camera=cam, scene_option=option)
-            image = renderer.render().copy()
+            renderer.update_scene(data, camera=cam, scene_option=option)
+            return renderer.render().copy()
         finally:
             renderer.close()
     except Exception as exc:
-        raise RuntimeError(
-            f"MuJoCo cannot render offscreen here ({exc}); set MUJOCO_GL=egl (or osmesa) "
-            "before importing mujoco"
-        ) from exc
+        raise _no_gl_error(exc) from exc
+
+
+def _no_gl_error(exc: Exception) -> RuntimeError:
+    """The error for a failed offscreen render, with how to get an OpenGL context."""
+    return RuntimeError(
+        f"MuJoCo cannot render offscreen here ({exc}); set MUJOCO_GL=egl (or osmesa) "
+        "before importing mujoco"
+    )
+
+
+def _free_projection(
+    lookat: np.ndarray,
+    dist: float,
+    azimuth_deg: float,
+    elevation_deg: float,
+    *,
+    fovy_deg: float,
+    width: int,
+    height: int,
+) -> Callable[[np.ndarray], np.ndarray]:
+    """World points (m) -> ``(n, 2)`` pixels ``(u, v)`` of the free camera's ideal pinhole image."""
     fwd, right, up = _camera_axes(azimuth_deg, elevation_deg)
-    f_px = (height / 2.0) / np.tan(np.radians(fovy) / 2.0)
+    f_px = (height / 2.0) / np.tan(np.radians(fovy_deg) / 2.0)
     eye = lookat - dist * fwd
 
     def project(p: np.ndarray) -> np.ndarray:
@@ -229,24 +290,21 @@ def render_overview(
             [width / 2.0 + f_px * (rel @ right) / z, height / 2.0 - f_px * (rel @ up) / z]
         )
 
-    target = choose_camera_target(cell.measure_camera(cube.q_cmd, repeats=1, targets=PHOTO_TARGETS))
-    world = robot.target_positions(cube.q_cmd, frame="world")[target]
-    smr = robot.target_positions(cube.q_cmd[centre], frame="world")["smr"]
+    return project
+
+
+def _overview_labels(
+    project: Callable[[np.ndarray], np.ndarray],
+    xpos: np.ndarray,
+    groups: dict[str, list[int]],
+    rig: Any,
+) -> dict[str, np.ndarray]:
+    """Label anchors ``{name: (u, v) px}``: robot and tracker geoms' mean, each rig camera."""
     labels = {name: project(xpos[ids].mean(axis=0))[0] for name, ids in groups.items() if ids}
-    rig = cell.camera_rig
     for k in range(len(rig.camera_names)):
         labels[f"camera {k}"] = project(rig.T_world_camera(k)[:3, 3])[0]
     labels.pop("camera rig", None)
-    return {
-        "image": image,
-        "cube_px": project(world),
-        "cube_edges": _cube_edges(CUBE_GRID),
-        "labels": labels,
-        "beam_px": project(np.vstack([cell.tracker.head_position, smr])),
-        "target": target,
-        "width": width,
-        "height": height,
-    }
+    return labels
 
 
 def _box_filter(full: np.ndarray, step: int) -> np.ndarray:
