@@ -183,12 +183,9 @@ def render_overview(
         aspect=width / height,
     )
     _dress_for_overview(model, groups["camera rig"])
-    image = _render_free(
-        model, robot.data, lookat, dist, azimuth_deg, elevation_deg, width=width, height=height
-    )
-    project = _free_projection(
-        lookat, dist, azimuth_deg, elevation_deg, fovy_deg=fovy, width=width, height=height
-    )
+    cam = _free_camera(lookat, dist, azimuth_deg, elevation_deg)
+    image = _render_free(model, robot.data, cam, width=width, height=height)
+    project = _free_projection(cam, fovy_deg=fovy, width=width, height=height)
     target = choose_camera_target(cell.measure_camera(cube.q_cmd, repeats=1, targets=PHOTO_TARGETS))
     world = robot.target_positions(cube.q_cmd, frame="world")[target]
     smr = robot.target_positions(cube.q_cmd[centre], frame="world")["smr"]
@@ -227,28 +224,25 @@ def _dress_for_overview(model: Any, rig_geoms: list[int]) -> None:
         model.geom_rgba[g] = (0.63, 0.35, 0.86, 1.0)  # the recording's purple, not black on grey
 
 
-def _render_free(
-    model: Any,
-    data: Any,
-    lookat: np.ndarray,
-    dist: float,
-    azimuth_deg: float,
-    elevation_deg: float,
-    *,
-    width: int,
-    height: int,
-) -> np.ndarray:
-    """``(H, W, 3)`` uint8 MuJoCo render from a free camera (look-at m, distance m, degrees)."""
+def _free_camera(lookat: np.ndarray, dist: float, azimuth_deg: float, elevation_deg: float) -> Any:
+    """MuJoCo's free camera at ``lookat`` (world, m), distance ``dist`` (m), angles (deg)."""
     import mujoco
 
-    option = mujoco.MjvOption()
-    option.geomgroup[:] = 1  # the tracker and the rig are in group 3, hidden from the rig's cameras
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = lookat
     cam.distance = dist
     cam.azimuth = azimuth_deg
     cam.elevation = elevation_deg
+    return cam
+
+
+def _render_free(model: Any, data: Any, cam: Any, *, width: int, height: int) -> np.ndarray:
+    """``(H, W, 3)`` uint8 MuJoCo render of all geom groups from the free camera ``cam``."""
+    import mujoco
+
+    option = mujoco.MjvOption()
+    option.geomgroup[:] = 1  # the tracker and the rig are in group 3, hidden from the rig's cameras
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
         try:
@@ -269,19 +263,12 @@ def _no_gl_error(exc: Exception) -> RuntimeError:
 
 
 def _free_projection(
-    lookat: np.ndarray,
-    dist: float,
-    azimuth_deg: float,
-    elevation_deg: float,
-    *,
-    fovy_deg: float,
-    width: int,
-    height: int,
+    cam: Any, *, fovy_deg: float, width: int, height: int
 ) -> Callable[[np.ndarray], np.ndarray]:
-    """World points (m) -> ``(n, 2)`` pixels ``(u, v)`` of the free camera's ideal pinhole image."""
-    fwd, right, up = _camera_axes(azimuth_deg, elevation_deg)
+    """World points (m) -> ``(n, 2)`` pixels ``(u, v)`` of free camera ``cam``'s pinhole image."""
+    fwd, right, up = _camera_axes(cam.azimuth, cam.elevation)
     f_px = (height / 2.0) / np.tan(np.radians(fovy_deg) / 2.0)
-    eye = lookat - dist * fwd
+    eye = np.array(cam.lookat) - cam.distance * fwd
 
     def project(p: np.ndarray) -> np.ndarray:
         rel = np.atleast_2d(p) - eye
