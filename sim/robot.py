@@ -50,11 +50,11 @@ from models.kr5_arc.mjcf import (
     build_spec,
 )
 from sim.perturbation import Perturbation
+from sim.robot_checks import check_base_pose, check_kinds, check_stiffness
 from sim.robot_errors import RobotErrors
 from sim.robot_sag import GravitySag
 from sim.robot_session import RobotSession, Visit
 from sim.robot_truth import Frame, RobotTruth
-from sim.sensors_common import check_pose
 
 __all__ = [
     "FIXTURE_GEOM_GROUP",
@@ -117,13 +117,13 @@ class SimRobot(RobotTruth):
         scene_decorators: Iterable[Callable[[mujoco.MjSpec], None]] = (),
         errors: RobotErrors | None = None,
     ) -> None:
-        self.perturbation, self.errors = _check_kinds(perturbation, gravity, errors)
+        self.perturbation, self.errors = check_kinds(perturbation, gravity, errors)
         self.session: RobotSession | None = None
         self.gravity = bool(gravity)
         self.nominal: KinematicModel = nominal_model()
-        self.T_world_base = _check_pose(base_pose)
+        self.T_world_base = check_base_pose(base_pose)
         self.T_base_world = tf.inverse(self.T_world_base)
-        self.stiffness = _check_stiffness(stiffness)
+        self.stiffness = check_stiffness(stiffness)
         self.spec = self._build_spec(scene_decorators)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -399,43 +399,3 @@ class SimRobot(RobotTruth):
             finally:
                 self._sag.set_link_scale(None)
         return q_true.copy()
-
-
-def _check_pose(base_pose: ArrayLike | None) -> Array:
-    if base_pose is None:
-        return np.eye(4)
-    return check_pose(base_pose, "base_pose (T_world_base)")
-
-
-def _check_kinds(
-    perturbation: Perturbation | None, gravity: object, errors: RobotErrors | None
-) -> tuple[Perturbation, RobotErrors]:
-    """The perturbation and errors (``None``: zero, none), their types and gravity's checked."""
-    if perturbation is None:
-        perturbation = Perturbation.zero()
-    if not isinstance(perturbation, Perturbation):
-        raise ValueError(
-            f"perturbation must be a sim.perturbation.Perturbation or None, got "
-            f"{type(perturbation).__name__}"
-        )
-    if not isinstance(gravity, bool | np.bool_):
-        raise ValueError(f"gravity must be True or False, got {gravity!r}")
-    if errors is None:
-        errors = RobotErrors.none()
-    if not isinstance(errors, RobotErrors):
-        raise ValueError(
-            f"errors must be a sim.robot_errors.RobotErrors or None, got {type(errors).__name__}"
-        )
-    return perturbation, errors
-
-
-def _check_stiffness(stiffness: ArrayLike | None) -> Array:
-    """A read-only ``(6,)`` joint stiffness (N m/rad, finite, > 0); ``None``: the default."""
-    k = DEFAULT_STIFFNESS if stiffness is None else np.asarray(stiffness, dtype=np.float64)
-    if k.shape != (_N,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
-        raise ValueError(
-            f"stiffness must be 6 finite values > 0 in N m/rad, got {np.asarray(stiffness)!r}"
-        )
-    k = k.copy()
-    k.setflags(write=False)
-    return k
