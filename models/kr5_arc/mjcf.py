@@ -24,6 +24,9 @@ This module imports mujoco: it is part of the file generator and of ``sim``, nev
 
 from __future__ import annotations
 
+import functools
+from typing import NamedTuple
+
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,7 +38,6 @@ from models.kr5_arc.shapes import (
     PHOTO_TARGET_RADIUS,
     PHOTO_TARGET_THICKNESS,
     SMR_RADIUS,
-    Shape,
     body_masses,
 )
 
@@ -88,32 +90,71 @@ def frame_z_along(normal: Array) -> Array:
     return np.stack([x, np.cross(z, x), z], axis=1)
 
 
-def _add_shape(body: mujoco.MjsBody, shape: Shape, mass: float, group: int, name: str) -> None:
-    geom = body.add_geom(name=name)
-    geom.group = group
-    geom.contype = 0
-    geom.conaffinity = 0
-    geom.rgba = shape.rgba
-    geom.mass = mass
-    if shape.kind == "box":
-        geom.type = mujoco.mjtGeom.mjGEOM_BOX
-        geom.pos = shape.start
-        geom.size = shape.size
-        return
-    geom.type = (
-        mujoco.mjtGeom.mjGEOM_CAPSULE if shape.kind == "capsule" else mujoco.mjtGeom.mjGEOM_CYLINDER
-    )
-    a, b = np.asarray(shape.start), np.asarray(shape.end)
-    geom.pos = 0.5 * (a + b)
-    geom.quat = tf.matrix_to_quaternion(frame_z_along(b - a))
-    geom.size = [shape.size[0], 0.5 * float(np.linalg.norm(b - a)), 0.0]
+class _Placement(NamedTuple):
+    """One shape as a MuJoCo geom in its body's frame: type, position, orientation, size (m)."""
+
+    type: mujoco.mjtGeom
+    pos: tuple[float, ...]
+    quat: tuple[float, ...] | None
+    size: tuple[float, ...]
+    rgba: tuple[float, ...]
+    volume: float
+    total_volume: float
+
+
+@functools.cache
+def _placements(body_name: str) -> tuple[_Placement, ...]:
+    """The geoms of ``BODY_SHAPES[body_name]`` (constant shapes: worked out once per process).
+
+    A box sits at its ``start`` with half-sizes ``size``; a capsule or cylinder between its
+    ``start`` and ``end``, its z axis along them. Each takes the share of the body's mass its
+    volume has.
+    """
+    shapes = BODY_SHAPES[body_name]
+    volumes = np.array([s.volume() for s in shapes])
+    out = []
+    for shape, vol in zip(shapes, volumes, strict=True):
+        total = volumes.sum()
+        if shape.kind == "box":
+            out.append(
+                _Placement(
+                    mujoco.mjtGeom.mjGEOM_BOX,
+                    tuple(shape.start),
+                    None,
+                    tuple(shape.size),
+                    tuple(shape.rgba),
+                    vol,
+                    total,
+                )
+            )
+            continue
+        a, b = np.asarray(shape.start), np.asarray(shape.end)
+        kind = (
+            mujoco.mjtGeom.mjGEOM_CAPSULE
+            if shape.kind == "capsule"
+            else mujoco.mjtGeom.mjGEOM_CYLINDER
+        )
+        quat = tf.matrix_to_quaternion(frame_z_along(b - a))
+        size = (shape.size[0], 0.5 * float(np.linalg.norm(b - a)), 0.0)
+        out.append(
+            _Placement(kind, tuple(0.5 * (a + b)), tuple(quat), size, tuple(shape.rgba), vol, total)
+        )
+    return tuple(out)
 
 
 def _add_shapes(body: mujoco.MjsBody, body_name: str, mass: float, group: int) -> None:
-    shapes = BODY_SHAPES[body_name]
-    volumes = np.array([s.volume() for s in shapes])
-    for k, (shape, vol) in enumerate(zip(shapes, volumes, strict=True)):
-        _add_shape(body, shape, mass * vol / volumes.sum(), group, f"{body_name}_geom{k}")
+    for k, place in enumerate(_placements(body_name)):
+        geom = body.add_geom(name=f"{body_name}_geom{k}")
+        geom.group = group
+        geom.contype = 0
+        geom.conaffinity = 0
+        geom.rgba = place.rgba
+        geom.mass = mass * place.volume / place.total_volume
+        geom.type = place.type
+        geom.pos = place.pos
+        if place.quat is not None:
+            geom.quat = place.quat
+        geom.size = place.size
 
 
 def _check_stack(value: ArrayLike, shape: tuple[int, ...], name: str, unit: str) -> Array:
