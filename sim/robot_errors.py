@@ -19,8 +19,12 @@ perfectly. A real arm also has (issue 13), each switched on separately in
    quadrature over the eigenvalues of ``J J^T`` (:func:`sim.iso9283.rp_per_joint_sigma`). At
    the five ISO cube points of :mod:`sim.iso9283` (SMR target, flange pointing down) the factor
    ``RP / sigma_q`` is 2.90, 2.63, 3.35, 3.37, 2.57 m/rad for ``P1 .. P5``; the data sheet value
-   holds for the whole workspace, so the worst point (P4) sets
+   holds for the whole workspace, so the worst point (P4) sets, to first order,
    ``sigma_q = 0.04 mm / 3.367 m/rad = 1.188e-5 rad = 2.45 arcsec`` (same for all joints).
+   The test itself reports the worst of the five points' 30-cycle estimates, with every other
+   source on, which comes out 8.5 % above that (median over 40 seeds); the default is scaled
+   down by that much, to 2.26 arcsec, so that the virtual arm's median RP is the data sheet's
+   (:data:`ISO_TEST_CORRECTION`).
 2. **Lost motion** (backlash and hysteresis, per visit). The attained angle of joint ``j``
    sits ``b_j / 2`` off the command on the side the gear is loaded against:
    ``dq_j = -s_j b_j / 2``. A joint whose gravity torque ``g_j`` (:meth:`sim.robot.SimRobot.
@@ -62,6 +66,8 @@ __all__ = [
     "DEFAULT_THERMAL_TIME_CONSTANT_S",
     "DEFAULT_TRANSMISSION_AMPLITUDES_RAD",
     "DEFAULT_TRANSMISSION_ORDERS",
+    "FIRST_ORDER_JITTER_STD_RAD",
+    "ISO_TEST_CORRECTION",
     "RobotErrorConfig",
     "RobotErrors",
     "error_budget_entries",
@@ -72,10 +78,19 @@ Array = NDArray[np.float64]
 N_JOINTS = 6
 _ARCSEC = math.pi / (180.0 * 3600.0)
 
-#: Per-visit joint jitter, rad (2.45 arcsec). Basis: KUKA KR 5 arc data sheet, pose
-#: repeatability (ISO 9283) +-0.04 mm, converted through the joint Jacobian at the ISO cube's
-#: worst point (module docstring, item 1; checked by tests/sim/test_robot_errors.py).
-DEFAULT_JOINT_JITTER_STD_RAD = 1.188e-5
+#: The first-order sizing of item 1: the jitter whose expected RP at the ISO cube's worst
+#: point (P4) is the data sheet's 0.04 mm, rad (2.45 arcsec; tests/sim/test_robot_errors.py).
+FIRST_ORDER_JITTER_STD_RAD = 1.188e-5
+#: What the ISO 9283 test reports is more than that first-order figure: the worst of five
+#: points, each RP estimated from 30 cycles (the maximum of noisy estimates is biased up;
+#: P3's factor is within 0.5 % of P4's), with every other source on. At the first-order
+#: jitter ``python -m scenarios.iso9283`` gave a median RP of 0.0434 mm over seeds 0-39
+#: (5-95 %: 0.040 to 0.052 mm): 8.5 % high. The default is scaled by 0.04 / 0.0434.
+ISO_TEST_CORRECTION = 0.04 / 0.0434
+#: Per-visit joint jitter, rad (2.26 arcsec). Basis: KUKA KR 5 arc data sheet, pose
+#: repeatability (ISO 9283) +-0.04 mm: the median RP of the virtual arm's ISO test (module
+#: docstring, item 1, and the two figures above).
+DEFAULT_JOINT_JITTER_STD_RAD = FIRST_ORDER_JITTER_STD_RAD * ISO_TEST_CORRECTION
 
 #: Lost motion per joint, rad (6 arcsec = 0.1 arcmin). Basis: precision reducers of the
 #: KR 5 class (cycloidal RV, harmonic drive) are catalogued with lost motion around 1 arcmin,
@@ -331,7 +346,8 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
             "size": max(config.joint_jitter_std_rad) / _ARCSEC,
             "unit": "arcsec (1 sigma, each joint)",
             "basis": "KR 5 arc data sheet: ISO 9283 RP +-0.04 mm, through the joint Jacobian at "
-            "the ISO cube's worst point",
+            "the ISO cube's worst point (2.45 arcsec), scaled by 0.922 so that the median RP of "
+            "the virtual arm's ISO test (worst of five points, 30 cycles) is 0.04 mm",
             "enabled": config.repeatability,
         },
         {

@@ -51,9 +51,10 @@ def test_robot_without_errors_repeats_exactly_and_ap_is_its_static_error(command
 
 def test_rp_of_the_default_on_robot_matches_the_data_sheet_over_10_seeds(commands):
     # Every source on at its default size, the arm warm (4 h into the session), 2 s per pose.
-    # The robot's RP is the worst of its five poses (what a data sheet states). One seed's
-    # 30-cycle RP scatters by about +-10 % and the worst of five is biased up a little, so
-    # the median over 10 seeds is held to 25 %; each seed only to 50 % (a gross check).
+    # The robot's RP is the worst of its five poses (what a data sheet states); one seed's
+    # 30-cycle RP scatters by about +-10 %. Each of the 10 seeds is held to 25 % of the data
+    # sheet, their median to 10 % (tests/scenarios/test_iso9283.py: the same through the
+    # tracker, as the scenario measures it).
     q, positions = commands
     rp = []
     for seed in range(10):
@@ -64,8 +65,8 @@ def test_rp_of_the_default_on_robot_matches_the_data_sheet_over_10_seeds(command
         x = run_iso9283_cycles(robot, q, np.random.default_rng(ss[2]), t0_s=4 * 3600.0, dwell_s=2.0)
         rp.append(evaluate(x, positions).rp_m.max())
     rp = np.array(rp)
-    assert np.median(rp) == pytest.approx(DATA_SHEET_RP_M, rel=0.25), rp
-    assert np.all(np.abs(rp / DATA_SHEET_RP_M - 1) < 0.5), rp
+    assert np.median(rp) == pytest.approx(DATA_SHEET_RP_M, rel=0.10), rp
+    assert np.all(np.abs(rp / DATA_SHEET_RP_M - 1) < 0.25), rp
 
 
 def test_each_cycle_is_a_new_visit(commands):

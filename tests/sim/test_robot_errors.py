@@ -118,11 +118,16 @@ def test_session_end_and_new_visits_never_return_stale_states(perturbation):
 
 
 def test_default_jitter_is_the_data_sheet_repeatability_through_the_jacobian():
+    """First order: 0.04 mm at P4 through the Jacobian; the default: that, scaled for the test."""
     from sim.iso9283 import joint_jitter_std_for_rp
+    from sim.robot_errors import FIRST_ORDER_JITTER_STD_RAD, ISO_TEST_CORRECTION
 
     sigma, factor = joint_jitter_std_for_rp(NOMINAL, 0.04e-3)
-    assert sigma == pytest.approx(DEFAULT_JOINT_JITTER_STD_RAD, rel=1e-3)
+    assert sigma == pytest.approx(FIRST_ORDER_JITTER_STD_RAD, rel=1e-3)
     assert factor.shape == (5,) and np.all(factor > 2.0) and np.all(factor < 4.0)
+    # the worst of five noisy estimates is biased up by several per cent, not by tens
+    assert 0.85 < ISO_TEST_CORRECTION < 1.0
+    assert DEFAULT_JOINT_JITTER_STD_RAD == pytest.approx(sigma * ISO_TEST_CORRECTION, rel=1e-3)
 
 
 # ---------------------------------------------------------------- lost motion
@@ -309,7 +314,7 @@ def test_budget_entries_carry_size_unit_and_basis():
     assert [e["enabled"] for e in entries] == [True] * 5
     for e in entries:
         assert {"source", "size", "unit", "basis"} <= set(e) and e["basis"]
-    assert entries[0]["size"] == pytest.approx(2.45, abs=0.01)  # arcsec
+    assert entries[0]["size"] == pytest.approx(2.26, abs=0.01)  # arcsec
     assert entries[1]["size"] == pytest.approx(6.0)
     assert entries[2]["size"] == pytest.approx(12.0)  # N m, 3 % of 400 N m
 
