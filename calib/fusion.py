@@ -69,29 +69,13 @@ def to_frame(points: ArrayLike, cov: ArrayLike, T_target_source: ArrayLike) -> t
     return p @ r.T + t[:3, 3], r @ c @ r.T
 
 
-def fuse(
+def _checked_inputs(
     points: Sequence[ArrayLike],
     covs: Sequence[ArrayLike],
-    valid: Sequence[ArrayLike] | None = None,
-    *,
-    frames: Sequence[str] | None = None,
-) -> Fusion:
-    """Fuse ``S`` sensors' estimates of the same ``N`` points by inverse-covariance weighting.
-
-    Args:
-        points: ``S`` arrays ``(N, 3)`` in one common frame, m; rows of missing points may be NaN.
-        covs: ``S`` arrays ``(N, 3, 3)``, m^2, symmetric positive definite where valid.
-        valid: ``S`` arrays ``(N,)`` bool; default: rows whose point and covariance are finite.
-        frames: optional frame name of each input (e.g. ``"base"``); all must be equal, so that
-            points still in their sensor's own frame are refused rather than averaged.
-
-    Returns:
-        A :class:`Fusion`.
-
-    Raises:
-        ValueError: on mismatched shapes, on a valid row whose point or covariance is not finite,
-            or on a covariance that is not positive definite.
-    """
+    valid: Sequence[ArrayLike] | None,
+    frames: Sequence[str] | None,
+) -> tuple[list[Array], list[Array], list[Array]]:
+    """:func:`fuse`'s inputs checked: the point stacks, covariance stacks and validity masks."""
     if len(points) == 0 or len(points) != len(covs):
         raise ValueError(
             f"points/covs: need one covariance stack per point stack, got {len(points)} and "
@@ -132,6 +116,34 @@ def fuse(
                 raise ValueError(
                     f"points[{s}]/covs[{s}]: NaN or inf in a row marked valid; mark it missing"
                 )
+    return ps, cs, vs
+
+
+def fuse(
+    points: Sequence[ArrayLike],
+    covs: Sequence[ArrayLike],
+    valid: Sequence[ArrayLike] | None = None,
+    *,
+    frames: Sequence[str] | None = None,
+) -> Fusion:
+    """Fuse ``S`` sensors' estimates of the same ``N`` points by inverse-covariance weighting.
+
+    Args:
+        points: ``S`` arrays ``(N, 3)`` in one common frame, m; rows of missing points may be NaN.
+        covs: ``S`` arrays ``(N, 3, 3)``, m^2, symmetric positive definite where valid.
+        valid: ``S`` arrays ``(N,)`` bool; default: rows whose point and covariance are finite.
+        frames: optional frame name of each input (e.g. ``"base"``); all must be equal, so that
+            points still in their sensor's own frame are refused rather than averaged.
+
+    Returns:
+        A :class:`Fusion`.
+
+    Raises:
+        ValueError: on mismatched shapes, on a valid row whose point or covariance is not finite,
+            or on a covariance that is not positive definite.
+    """
+    ps, cs, vs = _checked_inputs(points, covs, valid, frames)
+    n = ps[0].shape[0]
     src = np.stack(vs, axis=1)
     info = np.zeros((n, 3, 3))
     vec = np.zeros((n, 3))
