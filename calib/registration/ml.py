@@ -202,13 +202,7 @@ def ml_batch(
     nmat = np.sum(jtw @ j, axis=1)
     chi2 = np.einsum("bni,bnij,bnj->b", res, wi, res)
     cov_n = inv(nmat)
-    # Back to the caller's frame: t = mb + s t' - R ma; dt = [R ma]x w + s dt'.
-    t_out = mb + s[:, None] * t - np.einsum("bij,bj->bi", r, ma)
-    jb = np.zeros((nb, 6, 6))
-    jb[:, :3, :3] = eye
-    jb[:, 3:, :3] = skew(np.einsum("bij,bj->bi", r, ma))
-    jb[:, 3:, 3:] = s[:, None, None] * eye
-    cov = jb @ cov_n @ np.swapaxes(jb, -1, -2)
+    t_out, cov = _to_caller_frame(r, t, cov_n, ma, mb, s)
     dof = 3 * n - 6
     chi2_out = chi2  # with given covariances, cov is already in m^2 and rad^2
     costs = hist["costs"]
@@ -233,6 +227,32 @@ def ml_batch(
         "rejected": hist["rejected"],
         "last_step": hist["last_step"],
     }
+
+
+def _to_caller_frame(
+    r: Array, t: Array, cov_n: Array, ma: Array, mb: Array, s: Array
+) -> tuple[Array, Array]:
+    """Translation and covariance from the normalised problem back to the caller's frame.
+
+    ``t = mb + s t' - R ma``; a change ``(w, dt')`` moves it by ``dt = [R ma]x w + s dt'``, so
+    the covariance is ``J C J^T`` with that ``(6, 6)`` Jacobian ``J`` (rotation first).
+
+    Args:
+        r: ``(B, 3, 3)`` rotations.
+        t: ``(B, 3)`` normalised translations.
+        cov_n: ``(B, 6, 6)`` their covariance (rad^2, normalised length^2).
+        ma: ``(B, 3)`` the weighted centroid of the source.
+        mb: ``(B, 3)`` the weighted centroid of the target.
+        s: ``(B,)`` the length scale.
+    """
+    eye = np.eye(3)
+    rma = np.einsum("bij,bj->bi", r, ma)
+    t_out = mb + s[:, None] * t - rma
+    jb = np.zeros((r.shape[0], 6, 6))
+    jb[:, :3, :3] = eye
+    jb[:, 3:, :3] = skew(rma)
+    jb[:, 3:, 3:] = s[:, None, None] * eye
+    return t_out, jb @ cov_n @ np.swapaxes(jb, -1, -2)
 
 
 def _levenberg_marquardt(
