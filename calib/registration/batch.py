@@ -165,6 +165,39 @@ def _unscale_batch(out: BatchRegistration, f: float) -> BatchRegistration:
         )
 
 
+def _batch_by_loop(
+    method: str, a: Array, b: Array, options: dict[str, Any]
+) -> tuple[BatchRegistration, dict[str, Array]]:
+    """A method without a batched form: :func:`register` on each trial, its warnings as flags."""
+    nb, n, _ = a.shape
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", MirroredDataWarning)
+        warnings.simplefilter("ignore", SuspiciousRegistrationWarning)
+        from calib.registration import register  # the single problem, one at a time
+
+        regs = [register(a[i], b[i], method, **options) for i in range(nb)]
+    out = BatchRegistration(
+        transforms=np.stack([g.transform for g in regs]),
+        rotations=np.stack([g.rotation for g in regs]),
+        translations=np.stack([g.translation for g in regs]),
+        residuals=np.stack([g.residuals for g in regs]),
+        rms=np.array([g.rms for g in regs]),
+        method=method,
+        singular_values=np.stack([g.singular_values for g in regs]),
+        condition=np.array([g.condition for g in regs]),
+        reflection=np.array([g.reflection for g in regs]),
+        dof=3 * n - 6,
+        converged=np.ones(nb, dtype=bool),
+    )
+    flags = {
+        "scale": np.array([any(w.startswith("scale:") for w in g.warnings) for g in regs]),
+        "residuals": np.array([any(w.startswith("residuals") for w in g.warnings) for g in regs]),
+        "ml": np.zeros(nb, dtype=bool),
+        "ratio": np.array([g.details["scale_ratio"] for g in regs]),
+    }
+    return out, flags
+
+
 def _batch(
     method: str,
     a: Array,
@@ -177,34 +210,7 @@ def _batch(
     """The batch on points of sane magnitude, and per-trial flags of the checks."""
     nb, n, _ = a.shape
     if method not in ("svd", "quaternion", "ml"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", MirroredDataWarning)
-            warnings.simplefilter("ignore", SuspiciousRegistrationWarning)
-            from calib.registration import register  # the single problem, one at a time
-
-            regs = [register(a[i], b[i], method, **options) for i in range(nb)]
-        out = BatchRegistration(
-            transforms=np.stack([g.transform for g in regs]),
-            rotations=np.stack([g.rotation for g in regs]),
-            translations=np.stack([g.translation for g in regs]),
-            residuals=np.stack([g.residuals for g in regs]),
-            rms=np.array([g.rms for g in regs]),
-            method=method,
-            singular_values=np.stack([g.singular_values for g in regs]),
-            condition=np.array([g.condition for g in regs]),
-            reflection=np.array([g.reflection for g in regs]),
-            dof=3 * n - 6,
-            converged=np.ones(nb, dtype=bool),
-        )
-        flags = {
-            "scale": np.array([any(w.startswith("scale:") for w in g.warnings) for g in regs]),
-            "residuals": np.array(
-                [any(w.startswith("residuals") for w in g.warnings) for g in regs]
-            ),
-            "ml": np.zeros(nb, dtype=bool),
-            "ratio": np.array([g.details["scale_ratio"] for g in regs]),
-        }
-        return out, flags
+        return _batch_by_loop(method, a, b, options)
     collinear_tol = options.pop("collinear_tol", COLLINEAR_TOL)
     ca = a.mean(axis=1)
     cb = b.mean(axis=1)
