@@ -57,6 +57,14 @@ def build_parser() -> argparse.ArgumentParser:
         "registration, 200 for calibration, 100 seeds for crossover, 20 with --quick); a rerun "
         "with more trials runs only the new ones",
     )
+    _add_workers(p)
+    _add_study_options(p)
+    _add_run_switches(p)
+    return p
+
+
+def _add_workers(p: argparse.ArgumentParser) -> None:
+    """Where the trials run: --jobs, --force-jobs, --backend, --scheduler."""
     p.add_argument(
         "--jobs",
         type=positive_int,
@@ -85,6 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
         "of starting a local cluster; implies --backend dask; the workers need this project "
         "installed, not the output folder",
     )
+
+
+def _add_study_options(p: argparse.ArgumentParser) -> None:
+    """What the trials are: --seed, --out, --noise, --repeats, --set."""
     p.add_argument(
         "--seed",
         type=seed_int,
@@ -120,6 +132,10 @@ def build_parser() -> argparse.ArgumentParser:
         "identifier, camera_identifier, n_test, bootstrap_resamples, bootstrap_seed. Other "
         "options give another study: use a new --out",
     )
+
+
+def _add_run_switches(p: argparse.ArgumentParser) -> None:
+    """How the run goes: --quick, --restart, --no-progress, --no-recording."""
     p.add_argument(
         "--quick",
         action="store_true",
@@ -133,7 +149,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--no-recording", action="store_true", help="do not write the .rrd file")
-    return p
 
 
 def check_outputs(out: Path, study: str, *, recording: bool) -> None:
