@@ -122,6 +122,17 @@ class Cell:
         """Pose of the robot base frame in the world (truth)."""
         return self.robot.T_world_base
 
+    @property
+    def T_world_base_planned(self) -> Array:
+        """The base pose a user plans with: as installed, level.
+
+        ``config.base_pose`` (default the world origin). The mounting tilt
+        (:mod:`sim.base_tilt`) is unknown to the user, so the poses a program commands do not
+        depend on it.
+        """
+        pose = self.config.base_pose
+        return np.eye(4) if pose is None else np.array(pose, dtype=np.float64)
+
     def T_base(self, sensor: Any) -> Array:
         """True ``T_base_sensor`` (maps sensor-frame points into the base frame)."""
         return tf.inverse(self.robot.T_world_base) @ _sensor_pose(sensor)

@@ -189,8 +189,12 @@ def sensor_position_world(sensor: Any) -> Array:
 
 
 def _mean_direction(cell: Cell, centre_base: Array, sensors: Sequence[Any]) -> Array:
-    """Mean of the unit vectors from ``centre_base`` to each sensor, base frame (not unit)."""
-    t_base_world = tf.inverse(cell.T_world_base)
+    """Mean of the unit vectors from ``centre_base`` to each sensor, base frame (not unit).
+
+    Planned as a user plans: with the base as installed (:attr:`sim.cell.Cell.
+    T_world_base_planned`), not with its unknown mounting tilt.
+    """
+    t_base_world = tf.inverse(cell.T_world_base_planned)
     dirs = []
     for s in sensors:
         d = tf.apply(t_base_world, sensor_position_world(s)) - centre_base

@@ -64,7 +64,8 @@ def compute(
 
     cell = build_cell(config.cell, config.seed)
     pose_rng, truth_rng = cell.rngs["scenario"].spawn(2)
-    facing = tf.apply(tf.inverse(cell.T_world_base), cell.tracker.head_position)
+    # planned with the base as installed: the user does not know its mounting tilt
+    facing = tf.apply(tf.inverse(cell.T_world_base_planned), cell.tracker.head_position)
     visible = poses_mod.tracker_visibility(cell.robot, cell.tracker)
     cube_q, cube_run, noise_states = _cube_registrations(cell, config, clock)
     T_base: dict[str, Array] = {m: tf.inverse(cube_run.registrations[m].transform) for m in METHODS}

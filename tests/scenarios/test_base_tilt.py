@@ -121,3 +121,18 @@ def test_cli_flags_switch_the_tilt():
     )
     assert old_rig == CellConfig.legacy()
     assert cell_config_from_args(p.parse_args(["--ideal"])) == CellConfig.ideal()
+
+
+def test_programs_are_planned_without_the_unknown_tilt():
+    """The user plans with the base as installed: the cube's commands are the same whatever the
+    cell's (unknown) tilt, and so the robot prior that ml needs is computed once per program."""
+    from sim import robot_prior
+
+    cells = [build_cell(CellConfig(), seed) for seed in (0, 1)]
+    assert not np.allclose(cells[0].T_world_base, cells[1].T_world_base)  # different tilts
+    for cell in cells:
+        np.testing.assert_array_equal(cell.T_world_base_planned, np.eye(4))
+    q0, q1 = (plan_paper_cube(cell).q_cmd for cell in cells)
+    np.testing.assert_array_equal(q0, q1)
+    first = robot_prior.nominal_point_errors(cells[0].config, q0, draws=2)
+    assert robot_prior.nominal_point_errors(cells[1].config, q1, draws=2) is first  # cached
