@@ -112,9 +112,9 @@ def _placements(body_name: str) -> tuple[_Placement, ...]:
     """
     shapes = BODY_SHAPES[body_name]
     volumes = np.array([s.volume() for s in shapes])
+    total = volumes.sum()
     out = []
     for shape, vol in zip(shapes, volumes, strict=True):
-        total = volumes.sum()
         if shape.kind == "box":
             out.append(
                 _Placement(

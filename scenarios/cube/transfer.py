@@ -201,6 +201,7 @@ def station_transfer(
     cov1 = cell.tracker.covariance_at(st1, r)
     cov2 = tracker2.covariance_at(st2, r)
     regs, stats, times, mc = {}, {}, {}, {}
+    source, target = np.swapaxes(raw1, 0, 1), np.swapaxes(raw2, 0, 1)  # (trials, K, 3)
     ml_covs = {"source_cov": cov1, "target_cov": cov2}
     if cell.config.ml_covariances:
         # The instrument's systematic part as the common mode it is (same theta at both).
@@ -215,7 +216,6 @@ def station_transfer(
             register(st1, st2, method, **covs)
             t_calls.append(clock() - t0)
         times[method] = float(np.median(t_calls))
-        source, target = np.swapaxes(raw1, 0, 1), np.swapaxes(raw2, 0, 1)  # (trials, K, 3)
         mc[method] = _batch_stats(method, source, target, ml_covs, truth1, T_true)
     return TransferRun(
         points_base=points_base,
