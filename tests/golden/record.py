@@ -26,14 +26,18 @@ SEEDS = (0, 1, 2, 3, 4)
 MC_TRIALS = (0, 1, 2, 3, 4)
 
 
+#: Keys that describe the run's machine and moment, not its science: wall-clock times and file
+#: listings are dropped when recording; ``versions`` is kept in the files for provenance. None of
+#: them is ever compared (``tests/golden/test_golden.py``).
+UNTIMED_KEYS = ("timing", "files", "time_us", "trial_s", "elapsed_s")
+PROVENANCE_KEYS = frozenset((*UNTIMED_KEYS, "versions", "paths", "hostname", "host", "machine"))
+PROVENANCE_PATH = HERE / "provenance.json"
+
+
 def _strip(obj: Any) -> Any:
     """Drop wall-clock and file-listing keys, recursively."""
     if isinstance(obj, dict):
-        return {
-            k: _strip(v)
-            for k, v in obj.items()
-            if k not in ("timing", "files", "time_us", "trial_s", "elapsed_s")
-        }
+        return {k: _strip(v) for k, v in obj.items() if k not in UNTIMED_KEYS}
     if isinstance(obj, list | tuple):
         return [_strip(v) for v in obj]
     return obj
@@ -78,8 +82,32 @@ def golden_path(kind: str, name: str, index: int) -> Path:
     return HERE / f"{kind}_{name}_{index}.json"
 
 
+def recorded_versions(expected: dict[str, Any]) -> dict[str, str]:
+    """The package versions a golden figure set was recorded with.
+
+    A scenario file holds its own ``versions``; the Monte Carlo trial files hold none, so theirs
+    come from ``provenance.json``, written with every recording.
+    """
+    if isinstance(expected.get("versions"), dict):
+        return expected["versions"]
+    return json.loads(PROVENANCE_PATH.read_text())["versions"]
+
+
 def main() -> int:
     """Record everything."""
+    from scenarios.io import versions
+
+    PROVENANCE_PATH.write_text(
+        json.dumps(
+            {
+                "note": json.loads(PROVENANCE_PATH.read_text())["note"],
+                "versions": versions(),
+            },
+            indent=1,
+            sort_keys=True,
+        )
+        + "\n"
+    )
     for name in ("cube_registration", "regional_accuracy"):
         for seed in SEEDS:
             golden_path("scenario", name, seed).write_text(
