@@ -1,0 +1,74 @@
+"""The one home of unit factors: SI inside the code, these factors at the edges users read.
+
+Multiply an SI value by a ``*_PER_*`` factor to get the unit users read, divide to come back:
+``rms_m * MM_PER_M`` is millimetres, ``angle_rad * ARCSEC_PER_RAD`` arc-seconds. The helpers
+``to_mm``, ``to_um``, ``to_deg`` and ``to_arcsec`` do the same for floats and numpy arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TypeVar
+
+import numpy as np
+
+__all__ = [
+    "ARCSEC",
+    "ARCSEC_PER_RAD",
+    "DEG_PER_RAD",
+    "MM",
+    "MM2_PER_M2",
+    "MM_PER_M",
+    "PPM",
+    "UM",
+    "UM_PER_M",
+    "URAD",
+    "to_arcsec",
+    "to_deg",
+    "to_mm",
+    "to_um",
+]
+
+#: Millimetres per metre.
+MM_PER_M = 1e3
+#: Micrometres per metre.
+UM_PER_M = 1e6
+#: Square millimetres per square metre (covariances).
+MM2_PER_M2 = 1e6
+#: Degrees per radian.
+DEG_PER_RAD = 180.0 / math.pi
+#: Arc-seconds per radian (206264.8...).
+ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
+
+#: One millimetre in metres.
+MM = 1e-3
+#: One micrometre in metres.
+UM = 1e-6
+#: One arc-second in radians.
+ARCSEC = math.pi / (180.0 * 3600.0)
+#: One microradian in radians.
+URAD = 1e-6
+#: One part per million, as a fraction.
+PPM = 1e-6
+
+_Value = TypeVar("_Value", float, np.ndarray)
+
+
+def to_mm(value_m: _Value) -> _Value:
+    """Metres to millimetres."""
+    return value_m * MM_PER_M
+
+
+def to_um(value_m: _Value) -> _Value:
+    """Metres to micrometres."""
+    return value_m * UM_PER_M
+
+
+def to_deg(value_rad: _Value) -> _Value:
+    """Radians to degrees."""
+    return value_rad * DEG_PER_RAD
+
+
+def to_arcsec(value_rad: _Value) -> _Value:
+    """Radians to arc-seconds."""
+    return value_rad * ARCSEC_PER_RAD
