@@ -138,7 +138,8 @@ def rodrigues_rotation(
     ``R' = R F^T`` with the source pre-rotated by a half-turn ``F`` from ``{I, Rx(pi), Ry(pi),
     Rz(pi)}``: these multiply the quaternion by ``1, i, j, k``, permuting its components, so one
     of them leaves ``|w| >= 1/2`` (angle <= 120 deg, ``|u| <= sqrt(3)``). The start whose normal
-    matrix is best conditioned (largest ratio of smallest to largest eigenvalue) is used and
+    matrix is best conditioned (largest ratio of its smallest eigenvalue to the largest
+    eigenvalue of all four starts) is used and
     ``R = R' F``, with the Cayley transform in closed form,
     ``R' = I + 2 ([u]x + [u]x^2) / (1 + |u|^2)`` (``|u| <= sqrt(3)`` here, so it is well
     conditioned).
@@ -157,11 +158,16 @@ def rodrigues_rotation(
     m = cc.trace(axis1=1, axis2=2)[:, None, None] * _EYE3 - cc
     eig = eigvalsh(m)
     # The best-conditioned start (smallest angle left for R'); at 180 deg the identity start is
-    # exactly singular (all a + R a are parallel to the axis).
-    # A start can have m = 0 exactly (mirrored data b = -F a: every a + F b vanishes); its ratio
-    # counts as 0, not 0/0.
+    # exactly singular (all a + R a are parallel to the axis). Each start's smallest eigenvalue
+    # is measured against the largest eigenvalue of all starts, not its own: a start whose
+    # m is nothing but noise (planar points turned by a half-turn about an axis in their plane:
+    # every a + F b is about 0) has noise eigenvalues of similar size, a good ratio of its own,
+    # and a rotation 50 deg or more off.
+    # A start can have m = 0 exactly (mirrored data b = -F a: every a + F b vanishes); it
+    # counts as 0.
     eig_l = eig.tolist()
-    ratio = [lo / hi if hi > 0 else 0.0 for lo, _, hi in eig_l]
+    top = max(hi for _, _, hi in eig_l)
+    ratio = [lo / top if top > 0 else 0.0 for lo, _, _ in eig_l]
     best = (1 - 1e-9) * max(ratio)
     k = next(i for i, x in enumerate(ratio) if x >= best)  # ties: first, unit-free
     e_lo, _, e_hi = eig_l[k]

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from calib import transforms as tf
 from calib.registration import Registration, _checks, _vec, register
 
 
@@ -224,10 +225,10 @@ def test_one_skew_and_batched_helpers_raise(rng):
 @pytest.mark.parametrize("flip", [(1, 1, -1), (1, -1, 1), (-1, 1, 1)])
 def test_rodrigues_exactly_mirrored_data_is_flagged_not_crashing(rng, flip):
     # b = diag(flip) a = -F a for a half-turn F: one Cayley start has a zero normal matrix.
-    from calib.registration import MirroredDataWarning
+    from calib.registration import MirroredDataWarning, SuspiciousRegistrationWarning
 
     p = rng.normal(size=(10, 3))
-    with pytest.warns(MirroredDataWarning):
+    with pytest.warns(MirroredDataWarning), pytest.warns(SuspiciousRegistrationWarning):
         reg = register(p, p * np.array(flip, float), "rodrigues")
     assert reg.reflection
     assert np.isclose(np.linalg.det(reg.rotation), 1.0)
@@ -276,3 +277,21 @@ def test_vec3_helpers_sum_left_to_right(rng):
         tu, tv = tuple(u.tolist()), tuple(v.tolist())
         assert _vec.dot(tu, tv) == (u * v).sum()
         assert _vec.norm(tu) == pytest.approx(np.linalg.norm(u), rel=1e-15)
+
+
+@pytest.mark.parametrize("plane_normal", [0, 1, 2])
+def test_rodrigues_on_planar_points_turned_half_way_about_their_normal(rng, plane_normal):
+    # Found on a camera rig's 20-point cube slice: every point in one plane, the sensor turned
+    # 180 deg about the plane's normal. The half-turn start about an axis in the plane leaves
+    # a + F b ~ 0 for every point: its normal matrix is noise, with noise eigenvalues whose
+    # own ratio looked well conditioned, and rodrigues returned a rotation 48 deg off.
+    p = rng.uniform(-0.2, 0.2, size=(20, 3))
+    p[:, plane_normal] = 0.0
+    axis = np.eye(3)[plane_normal] + rng.normal(0, 2e-4, 3)
+    r = tf.axis_angle_matrix(axis, np.pi - 1e-4)
+    q = p @ r.T + [0.9, 0.05, -0.93] + rng.normal(0, 5e-5, p.shape)
+    reg = register(p, q, "rodrigues")
+    ref = register(p, q, "svd")
+    assert not reg.warnings
+    assert np.degrees(np.linalg.norm(tf.matrix_to_rotvec(reg.rotation @ ref.rotation.T))) < 0.01
+    assert reg.rms == pytest.approx(ref.rms, rel=1e-3)
