@@ -191,8 +191,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     backend = args.backend or ("dask" if args.scheduler else "local")
     out = Path("out") / "monte_carlo" / args.study if args.out is None else args.out
     try:
-        check_outputs(out, args.study, recording=not args.no_recording)
+        # the backend's arguments first: a refused command creates no output folder
         with execution(backend, args.scheduler, args.force_jobs):
+            check_outputs(out, args.study, recording=not args.no_recording)
             run = run_study(
                 args.study,
                 trials,

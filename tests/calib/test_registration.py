@@ -14,6 +14,7 @@ from calib.registration import (
     DegenerateGeometryError,
     MirroredDataWarning,
     Registration,
+    SuspiciousRegistrationWarning,
     register,
     register_batch,
 )
@@ -70,7 +71,9 @@ def test_closed_forms_agree_with_align_vectors():
     for _ in range(20):
         p = rng.normal(size=(12, 3))
         r = _random_rotation(rng)
-        q = p @ r.T + rng.normal(size=3) + rng.normal(0, 0.05, size=p.shape)
+        # noise 2 % of the cloud's radius: inside the gross-residual check's 5 %, so no
+        # registration here is suspicious (any warning would show in the summary)
+        q = p @ r.T + rng.normal(size=3) + rng.normal(0, 0.02, size=p.shape)
         regs = {m: register(p, q, m) for m in ("svd", "quaternion", "ml")}
         ref, _ = Rotation.align_vectors(q - q.mean(0), p - p.mean(0))
         for m, reg in regs.items():
@@ -120,7 +123,8 @@ def test_mirrored_points_flagged(method):
     rng = np.random.default_rng(9)
     p = rng.normal(size=(10, 3))
     q = (p @ _random_rotation(rng).T) * np.array([1, 1, -1])
-    with pytest.warns(MirroredDataWarning):
+    # a mirror also leaves residuals no rotation explains
+    with pytest.warns(MirroredDataWarning), pytest.warns(SuspiciousRegistrationWarning):
         reg = register(p, q, method)
     assert reg.reflection and reg.warnings
     assert np.linalg.det(reg.rotation) == pytest.approx(1.0)
@@ -346,6 +350,6 @@ def test_summary_reports_units_and_warnings():
     q = p @ tf.rot_z(0.5).T + rng.normal(0, 1e-5, p.shape)
     text = register(p, q, "ml", source_cov=1e-10, target_cov=1e-10).summary()
     assert "rotation angle 28.6" in text and "mm" in text and "chi2" in text and "arcsec" in text
-    with pytest.warns(MirroredDataWarning):
+    with pytest.warns(MirroredDataWarning), pytest.warns(SuspiciousRegistrationWarning):
         mirrored = register(p, p * [1, 1, -1])
     assert "WARNING: mirrored" in mirrored.summary()

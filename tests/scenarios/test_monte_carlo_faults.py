@@ -201,14 +201,18 @@ def test_outputs_are_checked_before_any_trial(tmp_path, capsys):
     assert not list((out / "trials").glob("trial_*.json"))
 
 
-def test_bad_backend_arguments(tmp_path, capsys):
+def test_bad_backend_arguments(tmp_path, capsys, monkeypatch):
     args = {"study": "toy", "options": {}, "trials": 1, "seed": 0, "out_dir": tmp_path}
     with pytest.raises(ValueError, match="backend must be one of"):
         runner.run_trials(interrupting_trial, backend="mpi", **args)
     with pytest.raises(ValueError, match="needs --backend dask"):
         runner.run_trials(interrupting_trial, backend="local", scheduler="tcp://x:1", **args)
+    here = tmp_path / "cwd"
+    here.mkdir()
+    monkeypatch.chdir(here)  # the default --out is relative: out/monte_carlo/<study>
     code = main(["--study", "registration", "--backend", "local", "--scheduler", "tcp://x:1"])
     assert code == 2 and "needs --backend dask" in capsys.readouterr().err
+    assert list(here.iterdir()) == [], "a refused command created its output folder"
 
 
 def test_errors_derive_from_the_project_base():
