@@ -12,8 +12,7 @@ import argparse
 import numpy as np
 
 from models.kr5_arc import SMR_OFFSET, axes_to_q
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 
 __all__ = ["NAMED_POSES_DEG", "main", "report"]
 

@@ -149,8 +149,7 @@ def _scipy_problem(problem: dict[str, Any], names: tuple[str, ...], weighted: bo
 def gravity_floor() -> dict[str, float] | None:
     """Held-out residual a geometric model leaves on the MuJoCo robot with gravity on."""
     try:
-        from sim.perturbation import Perturbation, PerturbationConfig
-        from sim.robot import SimRobot
+        from sim.robot import Perturbation, PerturbationConfig, SimRobot
     except ImportError:  # pragma: no cover - sim not available
         return None
     lo, hi = JOINT_LIMITS.T

@@ -6,7 +6,7 @@ mean direction from the point to its four cameras), from the covariances the sen
 
 * tracker (default station): one reading and the mean of 20;
 * camera rig (default pose, all four cameras): one shot and the mean of 20 (random part), the
-  systematic calibration part (default :class:`sim.camera_rig.RigCalibrationError`, the same for
+  systematic calibration part (default :class:`sim.camera.RigCalibrationErrorModel`, the same for
   every repeat), and their sum;
 * both fused in the world frame (:func:`calib.fusion.fuse`, known station poses).
 
@@ -30,7 +30,7 @@ from calib.ik import solve
 from calib.triangulation import triangulate
 from calib.uncertainty import covariance_along_across
 from models.kr5_arc import FIXTURE_TARGETS, SMR_OFFSET
-from sim.camera_rig import CameraRig
+from sim.camera import CameraRig
 from sim.robot import SimRobot
 from sim.tracker import LaserTracker
 

@@ -20,7 +20,7 @@ from calib import transforms as tf
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.axis_method import sweep_reference
 from sim.cell import Cell, CellConfig, build_cell, stream_generator
-from sim.perturbation import PerturbationConfig
+from sim.robot import PerturbationConfig
 
 __all__ = [
     "FLOORS",

@@ -29,7 +29,7 @@ from calib import transforms as tf
 from calib.errors import CalibError
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q
 from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
-from sim.camera_layouts import RIG_LAYOUTS
+from sim.camera import RIG_LAYOUTS
 from sim.cell import Cell
 
 __all__ = [

@@ -29,16 +29,15 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration import register
-from sim.camera_common_mode import rig_common_mode
-from sim.cell import Cell
+from sim.camera import rig_common_mode
+from sim.cell import Cell, nominal_point_errors
 from sim.common_mode import (
     map_common_to_target,
     motion_carrier,
     rigid_fit,
     split_second_moments,
 )
-from sim.robot_prior import nominal_point_errors
-from sim.tracker_errors import common_mode_split, parameter_std, systematic_jacobian
+from sim.tracker import common_mode_split, parameter_std, systematic_jacobian
 
 __all__ = ["MlCovariances", "ml_covariances", "transfer_covariances"]
 

@@ -9,8 +9,8 @@ from calib import transforms as tf
 from calib.registration import register
 from scenarios.pipeline.axis_method import axis_rotation
 from scenarios.pipeline.cube_plan import plan_paper_cube
-from sim.base_tilt import DEFAULT_BASE_TILT_STD_RAD, draw_base_tilt, tilted_base_pose
 from sim.cell import CellConfig, build_cell
+from sim.robot import DEFAULT_BASE_TILT_STD_RAD, draw_base_tilt, tilted_base_pose
 
 TILT_ONLY = CellConfig.ideal().with_(base_tilt=True)
 #: Every fourth pose of the paper's cube, planned in the level cell (the program is written once).
@@ -126,7 +126,7 @@ def test_cli_flags_switch_the_tilt():
 def test_programs_are_planned_without_the_unknown_tilt():
     """The user plans with the base as installed: the cube's commands are the same whatever the
     cell's (unknown) tilt, and so the robot prior that ml needs is computed once per program."""
-    from sim import robot_prior
+    from sim.cell import nominal_point_errors
 
     cells = [build_cell(CellConfig(), seed) for seed in (0, 1)]
     assert not np.allclose(cells[0].T_world_base, cells[1].T_world_base)  # different tilts
@@ -134,5 +134,5 @@ def test_programs_are_planned_without_the_unknown_tilt():
         np.testing.assert_array_equal(cell.T_world_base_planned, np.eye(4))
     q0, q1 = (plan_paper_cube(cell).q_cmd for cell in cells)
     np.testing.assert_array_equal(q0, q1)
-    first = robot_prior.nominal_point_errors(cells[0].config, q0, draws=2)
-    assert robot_prior.nominal_point_errors(cells[1].config, q1, draws=2) is first  # cached
+    first = nominal_point_errors(cells[0].config, q0, draws=2)
+    assert nominal_point_errors(cells[1].config, q1, draws=2) is first  # cached

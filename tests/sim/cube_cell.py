@@ -12,9 +12,8 @@ import numpy as np
 from calib.ik import solve
 from calib.registration import register
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q
-from sim.camera_rig import CameraRig, CameraRigConfig
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
+from sim.camera import CameraRig, CameraRigConfig
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 from sim.tracker import LaserTracker, TrackerConfig
 
 #: The paper's cube: corner (895, 30, 875) mm in the base frame, 200 mm edge, 4 x 4 x 5 levels.

@@ -6,16 +6,15 @@ from scipy import stats
 
 from calib import transforms as tf
 from calib.uncertainty import mahalanobis_squared
-from sim.camera_errors import RigSystematicErrors
-from sim.camera_rig import (
+from sim.camera import (
     LEGACY_LAYOUT,
     RIG_LAYOUTS,
+    CameraErrorModel,
     CameraRig,
     CameraRigConfig,
-    RigCalibrationError,
+    RigCalibrationErrorModel,
 )
-from sim.tracker import TrackerConfig
-from sim.tracker_errors import TrackerErrorModel
+from sim.tracker import TrackerConfig, TrackerErrorModel
 from tests.sim import cube_cell
 
 PHOTO = ("photo_0", "photo_1", "photo_2", "photo_3")
@@ -23,7 +22,7 @@ SEEDS = range(10)
 TRACKER = TrackerConfig(errors=TrackerErrorModel())
 #: The first layout, on which the error sizes were first set; cube_cell orients the tool to the
 #: mean of the sensors, that layout's rule (the default layout: tests/scenarios/test_rig_layout).
-RIG = CameraRigConfig.with_layout(LEGACY_LAYOUT, systematic_errors=RigSystematicErrors())
+RIG = CameraRigConfig.with_layout(LEGACY_LAYOUT, systematic_errors=CameraErrorModel())
 
 
 def test_cube_residual_ratio_camera_to_tracker_3_to_15():
@@ -75,7 +74,7 @@ def test_reported_covariance_covers_errors_over_rigs(few_poses):
     """Over rigs (a new draw each), the error of a point follows the reported total cov."""
     robot, q = few_poses
     config = CameraRigConfig(
-        systematic_errors=RigSystematicErrors(), calibration_error=RigCalibrationError.zero()
+        systematic_errors=CameraErrorModel(), calibration_error=RigCalibrationErrorModel.zero()
     )
     n_rigs = 100
     seeds = np.random.SeedSequence(11).spawn(2 * n_rigs)
@@ -111,7 +110,7 @@ def test_errors_do_not_average_out(few_poses):
 
 def test_zero_sizes_equal_no_errors(few_poses):
     robot, q = few_poses
-    zero = RigSystematicErrors(0.0, 6, 0.0, 0.0)
+    zero = CameraErrorModel(0.0, 6, 0.0, 0.0)
     base = CameraRigConfig.with_layout(LEGACY_LAYOUT)
     a = CameraRig(base, rng=np.random.default_rng(1))
     b = CameraRig(
@@ -123,7 +122,7 @@ def test_zero_sizes_equal_no_errors(few_poses):
     np.testing.assert_allclose(ma.points, mb.points, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ma.cov, mb.cov, rtol=1e-9, atol=1e-20)
     with pytest.raises(ValueError, match="distortion_residual_order"):
-        RigSystematicErrors(distortion_residual_order=0)
+        CameraErrorModel(distortion_residual_order=0)
     with pytest.raises(ValueError, match="layout"):
         CameraRigConfig.with_layout("ring")
     # on a config, with_layout keeps its other fields

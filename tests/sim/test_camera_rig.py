@@ -5,16 +5,15 @@ from calib import transforms as tf
 from calib.ik import solve
 from calib.uncertainty import chi2_consistency
 from models.kr5_arc import FIXTURE_TARGETS, JOINT_LIMITS
-from sim.camera_rig import (
+from sim.camera import (
     LEGACY_LAYOUT,
     NOISE_PRESETS,
     CameraRig,
     CameraRigConfig,
-    RigCalibrationError,
+    RigCalibrationErrorModel,
     default_rig_pose,
 )
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 from tests.sim.readings import assert_readings_follow
 
 PHOTO_1 = next(t for t in FIXTURE_TARGETS if t.name == "photo_1")
@@ -22,7 +21,9 @@ CUBE = np.array([[0.9, 0.0, 0.8], [1.1, 0.2, 1.0], [1.0, 0.1, 0.9], [0.75, 0.0, 
 #: A perfectly calibrated rig in the first layout (cameras in front of the robot), where the
 #: poses below that turn photo_1 to the cameras are reachable; these tests are of the sensor
 #: model, the default layout's visibility of the cube is tested in tests/scenarios.
-PERFECT = CameraRigConfig.with_layout(LEGACY_LAYOUT, calibration_error=RigCalibrationError.zero())
+PERFECT = CameraRigConfig.with_layout(
+    LEGACY_LAYOUT, calibration_error=RigCalibrationErrorModel.zero()
+)
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +90,8 @@ def test_noise_free_returns_truth_in_rig_frame(cell):
 def test_noise_free_with_distortion_corrected(cell):
     robot, _ = cell
     cfg = CameraRigConfig(
-        distortion=(-0.12, 0.06, 2e-4, -1e-4, -0.01), calibration_error=RigCalibrationError.zero()
+        distortion=(-0.12, 0.06, 2e-4, -1e-4, -0.01),
+        calibration_error=RigCalibrationErrorModel.zero(),
     )
     rig = CameraRig(cfg)
     q = _facing_rig(robot, rig, CUBE)
@@ -106,7 +108,8 @@ def test_statistics_match_covariance(cell, preset):
     robot, _ = cell
     rig = CameraRig(
         CameraRigConfig(
-            centroid_sigma_px=NOISE_PRESETS[preset], calibration_error=RigCalibrationError.zero()
+            centroid_sigma_px=NOISE_PRESETS[preset],
+            calibration_error=RigCalibrationErrorModel.zero(),
         )
     )
     q = _facing_rig(robot, rig, CUBE[:2])
@@ -213,7 +216,7 @@ def test_bad_input(cell):
     with pytest.raises(ValueError, match="focal_length_m"):
         CameraRigConfig(focal_length_m=-6e-3)
     with pytest.raises(ValueError, match="position_std_m"):
-        RigCalibrationError(position_std_m=-1.0)
+        RigCalibrationErrorModel(position_std_m=-1.0)
     with pytest.raises(ValueError, match="sees nothing of the working volume"):
         CameraRig(T_world_rig=tf.homogeneous(np.eye(3), [0.9, -10.0, 0.9]))
     with pytest.raises(ValueError, match="q_cmd"):

@@ -7,8 +7,7 @@ import pytest
 
 from calib import transforms as tf
 from sim.common_mode import map_common_to_target, rigid_fit, split_second_moments
-from sim.tracker import TrackerConfig
-from sim.tracker_errors import TrackerErrorModel, common_mode_split, systematic_jacobian
+from sim.tracker import TrackerConfig, TrackerErrorModel, common_mode_split, systematic_jacobian
 
 RNG = np.random.default_rng(13)
 POINTS = RNG.uniform(-0.1, 0.1, (40, 3)) + np.array([2.0, 0.3, -0.2])
@@ -47,7 +46,7 @@ def test_tracker_split_holds_the_station_error_a_registration_cannot_see():
     cfg = TrackerConfig(errors=TrackerErrorModel())
     per_point, common = common_mode_split(POINTS, cfg)
     # Drawn stations: the rigid fit of each one's error field has the predicted second moment.
-    from sim.tracker_errors import draw_parameters
+    from sim.tracker import draw_parameters
 
     thetas = np.array([draw_parameters(cfg, np.random.default_rng(s)) for s in range(2000)])
     fields = np.einsum("nik,mk->mni", systematic_jacobian(POINTS), thetas)
@@ -61,7 +60,7 @@ def test_tracker_split_holds_the_station_error_a_registration_cannot_see():
     np.testing.assert_allclose(emp_pp / norm, per_point / norm, atol=0.1)
     # At a small volume 2 m away most of the station's error is rigid: the remainder per point
     # is a small part of the systematic covariance the tracker reports there.
-    from sim.tracker_errors import systematic_covariance
+    from sim.tracker import systematic_covariance
 
     total = np.trace(systematic_covariance(POINTS, cfg), axis1=1, axis2=2)
     assert np.mean(np.trace(per_point, axis1=1, axis2=2) / total) < 0.5

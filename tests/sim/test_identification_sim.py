@@ -10,8 +10,7 @@ from calib.identifiability import full_jacobian, full_parameter_names
 from calib.identification import identify, parameter_values
 from calib.validation import prediction_errors
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 
 LO, HI = JOINT_LIMITS.T
 TRACKER_POS = np.array([2.6, 0.8, 0.9])

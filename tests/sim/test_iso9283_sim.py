@@ -12,9 +12,7 @@ from sim.iso9283 import (
     iso_test_commands,
     run_iso9283_cycles,
 )
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
-from sim.robot_errors import RobotErrorConfig, RobotErrors
+from sim.robot import Perturbation, PerturbationConfig, RobotErrorConfig, RobotErrorModel, SimRobot
 
 NOMINAL = nominal_model()
 DATA_SHEET_RP_M = 0.04e-3  # KUKA KR 5 arc data sheet: pose repeatability (ISO 9283) +-0.04 mm
@@ -60,7 +58,7 @@ def test_rp_of_the_default_on_robot_matches_the_data_sheet_over_10_seeds(command
     for seed in range(10):
         ss = np.random.SeedSequence(seed).spawn(3)
         pert = Perturbation.draw(PerturbationConfig(), np.random.default_rng(ss[0]))
-        errors = RobotErrors.draw(RobotErrorConfig.all_on(), np.random.default_rng(ss[1]))
+        errors = RobotErrorModel.draw(RobotErrorConfig.all_on(), np.random.default_rng(ss[1]))
         robot = SimRobot(pert, errors=errors)
         x = run_iso9283_cycles(robot, q, np.random.default_rng(ss[2]), t0_s=4 * 3600.0, dwell_s=2.0)
         rp.append(evaluate(x, positions).rp_m.max())
@@ -71,7 +69,7 @@ def test_rp_of_the_default_on_robot_matches_the_data_sheet_over_10_seeds(command
 
 def test_each_cycle_is_a_new_visit(commands):
     q, _ = commands
-    errors = RobotErrors.draw(RobotErrorConfig(repeatability=True), np.random.default_rng(0))
+    errors = RobotErrorModel.draw(RobotErrorConfig(repeatability=True), np.random.default_rng(0))
     robot = SimRobot(gravity=False, errors=errors)
     x = run_iso9283_cycles(robot, q, np.random.default_rng(1), n_cycles=3)
     assert x.shape == (3, 5, 3)

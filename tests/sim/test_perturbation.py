@@ -5,7 +5,7 @@ import pytest
 
 from calib import transforms as tf
 from models.kr5_arc import nominal_model
-from sim.perturbation import Perturbation, PerturbationConfig
+from sim.robot import Perturbation, PerturbationConfig
 
 N_DRAWS = 2000
 

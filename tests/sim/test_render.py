@@ -41,7 +41,7 @@ def _smr_facing(robot, aim, pts):
 def _render_main() -> None:
     import mujoco
 
-    from sim.camera_rig import CameraRig
+    from sim.camera import CameraRig
     from sim.robot import SimRobot
     from tests.sim.test_camera_rig import PERFECT, _facing_rig
 

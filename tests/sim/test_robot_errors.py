@@ -7,13 +7,14 @@ import pytest
 from scipy import stats
 
 from models.kr5_arc import DH_A, DH_D, SMR_OFFSET, axes_to_q, nominal_model
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
-from sim.robot_errors import (
+from sim.robot import (
     DEFAULT_JOINT_JITTER_STD_RAD,
     DEFAULT_LOST_MOTION_RAD,
+    Perturbation,
+    PerturbationConfig,
     RobotErrorConfig,
-    RobotErrors,
+    RobotErrorModel,
+    SimRobot,
     error_budget_entries,
 )
 
@@ -24,7 +25,7 @@ Q_BATCH = np.stack([Q0, axes_to_q([-20.0, -100.0, 80.0, -10.0, 60.0, 15.0])])
 
 
 def robot(seed=0, gravity=False, perturbation=None, **switches):
-    errors = RobotErrors.draw(RobotErrorConfig(**switches), np.random.default_rng(seed))
+    errors = RobotErrorModel.draw(RobotErrorConfig(**switches), np.random.default_rng(seed))
     return SimRobot(perturbation, gravity=gravity, errors=errors)
 
 
@@ -43,7 +44,7 @@ def test_defaults_are_all_off():
 def test_all_off_is_bit_identical_to_the_robot_without_errors(perturbation):
     plain = SimRobot(perturbation)
     off = SimRobot(
-        perturbation, errors=RobotErrors.draw(RobotErrorConfig(), np.random.default_rng(1))
+        perturbation, errors=RobotErrorModel.draw(RobotErrorConfig(), np.random.default_rng(1))
     )
     ref_q = plain.deflected(Q_BATCH)
     ref_pos, ref_nrm = plain.target_positions_and_normals(Q_BATCH, frame="base")
@@ -120,7 +121,7 @@ def test_session_end_and_new_visits_never_return_stale_states(perturbation):
 def test_default_jitter_is_the_data_sheet_repeatability_through_the_jacobian():
     """First order: 0.04 mm at P4 through the Jacobian; the default: that, scaled for the test."""
     from sim.iso9283 import joint_jitter_std_for_rp
-    from sim.robot_errors import FIRST_ORDER_JITTER_STD_RAD, ISO_TEST_CORRECTION
+    from sim.robot import FIRST_ORDER_JITTER_STD_RAD, ISO_TEST_CORRECTION
 
     sigma, factor = joint_jitter_std_for_rp(NOMINAL, 0.04e-3)
     assert sigma == pytest.approx(FIRST_ORDER_JITTER_STD_RAD, rel=1e-3)
@@ -217,9 +218,9 @@ def test_transmission_error_reproduces_its_harmonics_at_the_joint_angle():
 
 def test_transmission_phases_follow_the_seed():
     config = RobotErrorConfig(transmission=True)
-    a = RobotErrors.draw(config, np.random.default_rng(5)).transmission_phases
-    b = RobotErrors.draw(config, np.random.default_rng(5)).transmission_phases
-    c = RobotErrors.draw(config, np.random.default_rng(6)).transmission_phases
+    a = RobotErrorModel.draw(config, np.random.default_rng(5)).transmission_phases
+    b = RobotErrorModel.draw(config, np.random.default_rng(5)).transmission_phases
+    c = RobotErrorModel.draw(config, np.random.default_rng(6)).transmission_phases
     assert np.array_equal(a, b) and not np.array_equal(a, c)
 
 
@@ -290,7 +291,7 @@ def test_the_tracker_sees_the_visits_through_the_robot_interface():
     from sim.tracker import LaserTracker
 
     tracker = LaserTracker()
-    errors = RobotErrors.draw(RobotErrorConfig.all_on(), np.random.default_rng(0))
+    errors = RobotErrorModel.draw(RobotErrorConfig.all_on(), np.random.default_rng(0))
     r = SimRobot(errors=errors, scene_decorators=[tracker.add_to_spec])
     q = axes_to_q(
         [[-36.6, -71.5, 90.9, -38.6, -53.5, -21.0], [-16.2, -97.4, 107.9, -55.1, -13.1, 53.6]]

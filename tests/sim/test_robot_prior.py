@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from models.kr5_arc import axes_to_q
-from sim.cell import CellConfig, build_cell
-from sim.robot_prior import nominal_point_errors
+from sim.cell import CellConfig, build_cell, nominal_point_errors
 
 Q = np.stack([axes_to_q([a, -85.0, 95.0, 0.0, 50.0, 10.0]) for a in (-20.0, 0.0, 20.0)])
 

@@ -1,13 +1,11 @@
-"""Error budgets as data (sim.sensor_errors.error_budget_entries)."""
+"""Error budgets as data (sim.sensor_errors.sensor_budget_entries)."""
 
 import numpy as np
 import pytest
 
-from sim.camera_errors import RigSystematicErrors
-from sim.camera_rig import CameraRigConfig
-from sim.sensor_errors import error_budget_entries
-from sim.tracker import LaserTracker, TrackerConfig
-from sim.tracker_errors import PARAMETER_NAMES, TrackerErrorModel
+from sim.camera import CameraErrorModel, CameraRigConfig
+from sim.error_budget import sensor_budget_entries
+from sim.tracker import PARAMETER_NAMES, LaserTracker, TrackerConfig, TrackerErrorModel
 
 
 def _check_shape(entries):
@@ -19,7 +17,7 @@ def _check_shape(entries):
 
 def test_tracker_entries_match_the_simulated_covariance():
     config = TrackerConfig(errors=TrackerErrorModel())
-    entries = {e["source"]: e for e in error_budget_entries(config)}
+    entries = {e["source"]: e for e in sensor_budget_entries(config)}
     _check_shape(entries.values())
     assert sum(s.startswith("systematic per station") for s in entries) == len(PARAMETER_NAMES)
     # along the beam at a level sight 2 m out: ADM zero and scale in quadrature
@@ -28,15 +26,15 @@ def test_tracker_entries_match_the_simulated_covariance():
     scale = entries["systematic per station: adm_scale"]["size"] * 1e-6
     cov = LaserTracker(config).systematic_covariance_at([[r, 0.0, 0.0]])[0]
     assert np.sqrt(cov[0, 0]) == pytest.approx(np.hypot(zero, scale * r), rel=1e-9)
-    plain = error_budget_entries(TrackerConfig())
+    plain = sensor_budget_entries(TrackerConfig())
     assert [e["size"] for e in plain] == pytest.approx([5.0, 0.55, 7.5, 3.0])
 
 
 def test_camera_entries_list_the_nonrigid_sources_when_on():
-    off = {e["source"] for e in error_budget_entries(CameraRigConfig())}
-    on = error_budget_entries(CameraRigConfig(systematic_errors=RigSystematicErrors()))
+    off = {e["source"] for e in sensor_budget_entries(CameraRigConfig())}
+    on = sensor_budget_entries(CameraRigConfig(systematic_errors=CameraErrorModel()))
     _check_shape(on)
     new = {e["source"] for e in on} - off
     assert any("distortion" in s for s in new) and any("incidence" in s for s in new)
     with pytest.raises(ValueError, match="TrackerConfig or a CameraRigConfig"):
-        error_budget_entries(object())
+        sensor_budget_entries(object())

@@ -5,8 +5,7 @@ from calib import transforms as tf
 from calib.ik import solve
 from calib.uncertainty import chi2_consistency, covariance_along_across
 from models.kr5_arc import SMR_OFFSET
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 from sim.tracker import LaserTracker, TrackerConfig, default_tracker_pose, second_station_pose
 from tests.sim.readings import assert_readings_follow
 

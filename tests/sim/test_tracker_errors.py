@@ -10,9 +10,8 @@ from calib import transforms as tf
 from calib.ik import solve
 from calib.uncertainty import mahalanobis_squared
 from models.kr5_arc import SMR_OFFSET
-from sim import tracker_errors as terr
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
+from sim import tracker as terr
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 from sim.tracker import LaserTracker, TrackerConfig
 
 PTS = np.array([[0.9, 0.0, 0.8], [1.1, 0.2, 1.0], [1.0, 0.1, 0.9], [0.75, 0.0, 1.0]])

@@ -1,6 +1,6 @@
 """A session of the physical robot: the commanded poses in the order visited, and their state.
 
-Per-visit errors (:mod:`sim.robot_errors`: jitter, lost motion, thermal growth) need to know
+Per-visit errors (:mod:`sim.robot`: jitter, lost motion, thermal growth) need to know
 which visit of a pose a measurement sees, the move that led into it and the session time. A
 :class:`RobotSession` records them: :meth:`RobotSession.visit` takes a program of commanded
 poses in the order the arm moves through them, and stores for each a :class:`Visit` (approach
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sim.robot_errors import N_JOINTS, RobotErrors
+from sim.robot._error_model import N_JOINTS, RobotErrorModel
 
 __all__ = ["RobotSession", "Visit"]
 
@@ -74,9 +74,9 @@ class RobotSession:
         t_s: the session time of the latest visit (``t0_s`` before the first).
     """
 
-    def __init__(self, errors: RobotErrors, q_start: ArrayLike, *, t0_s: float = 0.0) -> None:
-        if not isinstance(errors, RobotErrors):
-            raise ValueError(f"errors must be a RobotErrors, got {type(errors).__name__}")
+    def __init__(self, errors: RobotErrorModel, q_start: ArrayLike, *, t0_s: float = 0.0) -> None:
+        if not isinstance(errors, RobotErrorModel):
+            raise ValueError(f"errors must be a RobotErrorModel, got {type(errors).__name__}")
         q0 = np.array(q_start, dtype=np.float64)
         if q0.shape != (N_JOINTS,) or not np.all(np.isfinite(q0)):
             raise ValueError(f"q_start must be 6 finite joint angles in rad, got {q0.shape}")
@@ -109,7 +109,7 @@ class RobotSession:
             t_s: session time of each visit, s: ``(N,)``, one value for all, or ``None`` for
                 the session's current time. Must not run backwards.
             gravity_torque: ``(N, 6)`` gravity torque the servos hold at each pose, N m; it
-                preloads the lost motion (:meth:`sim.robot_errors.RobotErrors.
+                preloads the lost motion (:meth:`sim.robot.RobotErrorModel.
                 lost_motion_sign`). ``None``: the approach direction decides.
 
         Returns:

@@ -9,7 +9,7 @@ What a user can know of it is its distribution over robots built to that budget,
 robot's draw. :func:`nominal_point_errors` samples it: ``draws`` virtual robots, each with its
 own perturbation, non-geometric errors and base tilt drawn from the :class:`sim.cell.CellConfig`
 prior, driven through the program in order as :meth:`sim.cell.Cell.visit` drives the cell's
-robot (a warm arm, :data:`sim.cell_config.SECONDS_PER_POSE` per pose), give
+robot (a warm arm, :data:`sim.cell.SECONDS_PER_POSE` per pose), give
 ``true - nominal`` at every pose and fixture target in the base frame.
 
 The draws use their own seed (:data:`PRIOR_SEED`), not the cell's: the prior is a property of the
@@ -27,11 +27,8 @@ import functools
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sim.base_tilt import draw_base_tilt, tilted_base_pose
-from sim.cell_config import SECONDS_PER_POSE, WARM_UP_S, CellConfig
-from sim.perturbation import Perturbation
-from sim.robot import SimRobot
-from sim.robot_errors import RobotErrors
+from sim.cell._config import SECONDS_PER_POSE, WARM_UP_S, CellConfig
+from sim.robot import Perturbation, RobotErrorModel, SimRobot, draw_base_tilt, tilted_base_pose
 
 __all__ = ["PRIOR_DRAWS", "PRIOR_SEED", "nominal_point_errors"]
 
@@ -88,7 +85,7 @@ def _cached(robot_key: tuple, q_bytes: bytes, n: int, draws: int, seed: int) -> 
     for child in np.random.SeedSequence(seed).spawn(draws):
         g_pert, g_err, g_tilt, g_visit = (np.random.default_rng(s) for s in child.spawn(4))
         pert = Perturbation.draw(perturbation, g_pert)
-        errors = RobotErrors.draw(rcfg, g_err)
+        errors = RobotErrorModel.draw(rcfg, g_err)
         base = tilted_base_pose(base0, draw_base_tilt(g_tilt)) if tilted else base0
         robot = SimRobot(pert, errors=errors, gravity=gravity, base_pose=base)
         if per_visit:

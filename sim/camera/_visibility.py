@@ -9,11 +9,18 @@ that fails is reported.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
 from sim.sensors_common import line_of_sight
+
+if TYPE_CHECKING:
+    from sim.camera._rig import CameraRig
+    from sim.robot import SimRobot
+
 
 __all__ = ["camera_visibility", "incidence_angles_deg"]
 
@@ -24,12 +31,12 @@ _MIN_DEPTH_M = 0.05
 
 
 def camera_visibility(
-    rig: object, robot: object, q_cmd: Array, target: str, pos_w: Array, nrm_w: Array
+    rig: CameraRig, robot: SimRobot, q_cmd: Array, target: str, pos_w: Array, nrm_w: Array
 ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
     """Per-camera visibility of ``target`` at each pose.
 
     Args:
-        rig: a :class:`sim.camera_rig.CameraRig`.
+        rig: a :class:`sim.camera.CameraRig`.
         robot: a :class:`sim.robot.SimRobot` (its scene is ray-cast).
         q_cmd: ``(N, 6)`` commanded joint angles, rad.
         target: the fixture target's name.
@@ -71,7 +78,7 @@ def camera_visibility(
     return why == "", why.astype(str), pos_w
 
 
-def incidence_angles_deg(rig: object, pos_w: Array, nrm_w: Array) -> Array:
+def incidence_angles_deg(rig: CameraRig, pos_w: Array, nrm_w: Array) -> Array:
     """``(N, C)`` angle between each target normal and the line to each camera, deg."""
     to_cam = rig.camera_centers_world()[None] - pos_w[:, None]
     cos_i = np.einsum("nci,ni->nc", to_cam, nrm_w) / np.linalg.norm(to_cam, axis=2)

@@ -3,7 +3,7 @@
 A rig believes its cameras to be where its calibration put them. :func:`draw_calibration`
 draws, once per rig, how far that belief is off (focal length, principal point, camera pose,
 residual ``k1``, the scale of the whole rig) with the 1-sigma sizes of
-:class:`sim.camera_config.RigCalibrationError`, and returns the *calibrated* cameras the rig
+:class:`sim.camera.RigCalibrationErrorModel`, and returns the *calibrated* cameras the rig
 triangulates with; :func:`calibration_covariance` propagates the same sizes to the triangulated
 points. Both work in the rig frame.
 """
@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.triangulation import PinholeCamera
-from sim.camera_config import RigCalibrationError
+from sim.camera._config import RigCalibrationErrorModel
 
 __all__ = ["calibration_covariance", "draw_calibration", "scaled_cameras"]
 
@@ -26,7 +26,7 @@ Array = NDArray[np.float64]
 
 
 def draw_calibration(
-    cameras: Sequence[PinholeCamera], error: RigCalibrationError, rng: np.random.Generator
+    cameras: Sequence[PinholeCamera], error: RigCalibrationErrorModel, rng: np.random.Generator
 ) -> tuple[Array, float, list[PinholeCamera]]:
     """Draw the rig's calibration error and the cameras as the rig believes them.
 
@@ -78,7 +78,7 @@ def scaled_cameras(cameras: Sequence[PinholeCamera], scale: float) -> list[Pinho
 
 def calibration_covariance(
     cameras: Sequence[PinholeCamera],
-    error: RigCalibrationError,
+    error: RigCalibrationErrorModel,
     points_rig: Array,
     sensitivity: Array,
     mask: NDArray[np.bool_],

@@ -44,6 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sim.common_mode import split_second_moments
+
 __all__ = [
     "PARAMETER_NAMES",
     "TrackerErrorModel",
@@ -254,8 +256,6 @@ def common_mode_split(points_tracker: ArrayLike, config: object) -> tuple[Array,
         ``(per_point (N, 3, 3) m^2, common (6, 6))``: the non-rigid remainder's covariance per
         point and the common rigid motion's (rotation rad^2 first, then translation m^2).
     """
-    from sim.common_mode import split_second_moments
-
     p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
     columns = np.moveaxis(systematic_jacobian(p), 2, 0)  # (14, N, 3): one field per parameter
     return split_second_moments(p, columns, weights=parameter_std(config) ** 2)

@@ -13,13 +13,17 @@ read (mm, um, arc-seconds, ppm).
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ErrorSource", "cell_error_budget", "markdown_table"]
+from calib.units import ARCSEC_PER_RAD
+from sim.cell import CellConfig, rig_config, tracker_config
+from sim.error_budget._sensors import sensor_budget_entries
+from sim.robot import base_tilt_budget_entry, error_budget_entries
+
+__all__ = ["ErrorSource", "cell_error_budget", "main", "markdown_table", "sensor_budget_entries"]
 
 
 @dataclass(frozen=True)
@@ -43,8 +47,6 @@ class ErrorSource:
         return {"source": self.source, "size": self.size, "unit": self.unit, "basis": self.basis}
 
 
-ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
-
 _GEOMETRY_BASIS = (
     "typical manufacturing deviations of a small six-axis arm: identified link-length errors "
     "of 0.1 to 0.5 mm and angle errors of 0.01 to 0.05 deg, giving about 1 mm uncalibrated "
@@ -58,7 +60,7 @@ _STIFFNESS_BASIS = (
 )
 
 
-def _robot_geometry(config: Any) -> list[ErrorSource]:
+def _robot_geometry(config: CellConfig) -> list[ErrorSource]:
     p = config.effective_perturbation()
     return [
         ErrorSource(
@@ -96,35 +98,32 @@ def _robot_geometry(config: Any) -> list[ErrorSource]:
     ]
 
 
-def cell_error_budget(config: Any) -> list[ErrorSource]:
+def cell_error_budget(config: CellConfig) -> list[ErrorSource]:
     """Every error source of the cell described by ``config`` (a :class:`sim.cell.CellConfig`).
 
     The rows of the robot's geometry and gravity come first, then the base's mounting tilt
-    (:mod:`sim.base_tilt`), the robot's error floor (:mod:`sim.robot_errors`; a source
+    (:mod:`sim.robot`), the robot's error floor (:mod:`sim.robot`; a source
     switched off has size 0; the tilt and the lost motion's gravity preload, which the cell
     before its error floor did not have, are listed only when on), then the laser tracker's
-    and the camera rig's sources (:mod:`sim.sensor_errors`; an all-random or noise-free sensor
+    and the camera rig's sources (:mod:`sim.error_budget`; an all-random or noise-free sensor
     lists only what it has).
     """
-    from sim import base_tilt, robot_errors, sensor_errors
-    from sim import cell as cell_mod
-
     rows = _robot_geometry(config)
     if config.base_tilt:
         # Listed only when on: the cell before the error floor had no such row.
-        t = base_tilt.error_budget_entry()
+        t = base_tilt_budget_entry()
         rows.append(ErrorSource(f"robot: {t['source']}", float(t["size"]), t["unit"], t["basis"]))
-    for entry in robot_errors.error_budget_entries(config.robot_error_config()):
+    for entry in error_budget_entries(config.robot_error_config()):
         size = float(entry["size"]) if entry.get("enabled", True) else 0.0
         rows.append(
             ErrorSource(f"robot: {entry['source']}", size, str(entry["unit"]), str(entry["basis"]))
         )
     sensors = (
-        ("laser tracker", cell_mod.tracker_config(config), config.tracker_noise),
-        ("camera rig", cell_mod.rig_config(config), config.camera_noise),
+        ("laser tracker", tracker_config(config), config.tracker_noise),
+        ("camera rig", rig_config(config), config.camera_noise),
     )
     for name, sensor_config, preset in sensors:
-        for entry in sensor_errors.error_budget_entries(sensor_config):
+        for entry in sensor_budget_entries(sensor_config):
             size = 0.0 if preset == "off" else float(entry["size"])
             rows.append(
                 ErrorSource(
@@ -144,12 +143,6 @@ def markdown_table(rows: Iterable[ErrorSource]) -> str:
 
 def main() -> int:
     """Print the default cell's budget as markdown."""
-    from sim.cell import CellConfig
-
     sys.stdout.write("# Error budget of the default virtual cell\n\n")
     sys.stdout.write(markdown_table(cell_error_budget(CellConfig())))
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

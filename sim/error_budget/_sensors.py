@@ -1,7 +1,7 @@
 """The sensors' error budgets as data: one ``{"source", "size", "unit", "basis"}`` per source.
 
-:func:`error_budget_entries` lists what a :class:`sim.tracker.TrackerConfig` or a
-:class:`sim.camera_rig.CameraRigConfig` simulates, with each 1-sigma size in the unit a user
+:func:`sensor_budget_entries` lists what a :class:`sim.tracker.TrackerConfig` or a
+:class:`sim.camera.CameraRigConfig` simulates, with each 1-sigma size in the unit a user
 reads (um, ppm, urad, px, mm) and the basis of its default, so that reports and results files
 can print the budget beside the results. Sources switched off are left out.
 """
@@ -12,11 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from sim import tracker_errors as terr
-from sim.camera_rig import CameraRigConfig
-from sim.tracker import TrackerConfig
+from sim.camera import CameraRigConfig
+from sim.tracker import PARAMETER_NAMES, TrackerConfig, parameter_std
 
-__all__ = ["error_budget_entries"]
+__all__ = ["sensor_budget_entries"]
 
 _MPE = "ISO 10360-10 MPE, typical results about half of it (mpe_to_sigma)"
 _TRACKER_BASIS = {
@@ -58,7 +57,7 @@ def _tracker_entries(config: TrackerConfig) -> list[dict[str, Any]]:
     ]
     if model is not None:
         units = {"_m": ("um", 1e6), "_rad": ("urad", 1e6), "scale": ("ppm", 1e6)}
-        for name, std in zip(terr.PARAMETER_NAMES, terr.parameter_std(config), strict=True):
+        for name, std in zip(PARAMETER_NAMES, parameter_std(config), strict=True):
             unit, factor = next(v for k, v in units.items() if name.endswith(k))
             label = name.removesuffix("_m").removesuffix("_rad")
             out.append(
@@ -126,11 +125,11 @@ def _camera_entries(config: CameraRigConfig) -> list[dict[str, Any]]:
     return [e for e in out if e["size"] != 0.0 and np.isfinite(e["size"])]
 
 
-def error_budget_entries(config: TrackerConfig | CameraRigConfig) -> list[dict[str, Any]]:
+def sensor_budget_entries(config: TrackerConfig | CameraRigConfig) -> list[dict[str, Any]]:
     """The error sources a sensor configuration simulates, 1 sigma each.
 
     Args:
-        config: a :class:`sim.tracker.TrackerConfig` or :class:`sim.camera_rig.CameraRigConfig`.
+        config: a :class:`sim.tracker.TrackerConfig` or :class:`sim.camera.CameraRigConfig`.
 
     Returns:
         A list of ``{"source": str, "size": float, "unit": str, "basis": str}``.

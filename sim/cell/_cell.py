@@ -27,11 +27,11 @@ stream                      draws
 ``camera_systematic``       the rig's non-rigid systematic errors
 ``robot_errors``            the robot's per-robot error draws (transmission phases)
 ``robot_visits``            the per-visit jitter
-``base_tilt``               the robot base's mounting tilt (:mod:`sim.base_tilt`)
+``base_tilt``               the robot base's mounting tilt (:mod:`sim.robot`)
 ==========================  ============================================================
 
 The configuration (:class:`CellConfig`, :data:`STREAMS`, the presets) lives in
-:mod:`sim.cell_config` and is re-exported here.
+:mod:`sim.cell` and is re-exported here.
 
 Error switches. :class:`CellConfig` has one switch per error source (link errors, joint
 offsets, fixture error, gravity, tracker noise, camera noise) and the noise presets of
@@ -51,11 +51,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.kinematics import KinematicModel
-from sim import camera_rig as cam_mod
-from sim import tracker as trk_mod
-from sim.base_tilt import draw_base_tilt, tilted_base_pose
-from sim.camera_errors import RigSystematicErrors
-from sim.cell_config import (
+from sim.camera import (
+    NOISE_PRESETS as CENTROID_NOISE_PX,
+)
+from sim.camera import (
+    CameraErrorModel,
+    CameraRig,
+    CameraRigConfig,
+    RigCalibrationErrorModel,
+    default_rig_pose,
+)
+from sim.cell._config import (
     NOISE_PRESETS,
     SECONDS_PER_POSE,
     STREAMS,
@@ -65,10 +71,14 @@ from sim.cell_config import (
     stream_generator,
 )
 from sim.measurement import Measurement
-from sim.perturbation import Perturbation
-from sim.robot import SimRobot
-from sim.robot_errors import RobotErrors
-from sim.tracker_errors import TrackerErrorModel
+from sim.robot import (
+    Perturbation,
+    RobotErrorModel,
+    SimRobot,
+    draw_base_tilt,
+    tilted_base_pose,
+)
+from sim.tracker import LaserTracker, TrackerConfig, TrackerErrorModel, default_tracker_pose
 
 __all__ = [
     "NOISE_PRESETS",
@@ -99,15 +109,15 @@ class Cell:
         rngs: one generator per stream of :data:`STREAMS`, consumed as the run measures.
         session_time_s: the robot's session time after the last visit, s (:meth:`visit`).
         base_tilt_rad: ``(3,)`` rotation vector of the base's mounting tilt in the world frame,
-            rad (zeros when ``config.base_tilt`` is off; :mod:`sim.base_tilt`).
+            rad (zeros when ``config.base_tilt`` is off; :mod:`sim.robot`).
     """
 
     config: CellConfig
     seed: int
     robot: SimRobot
     perturbation: Perturbation
-    tracker: trk_mod.LaserTracker
-    camera_rig: cam_mod.CameraRig
+    tracker: LaserTracker
+    camera_rig: CameraRig
     rngs: dict[str, np.random.Generator]
     session_time_s: float = WARM_UP_S
     base_tilt_rad: Array = field(default_factory=lambda: np.zeros(3))
@@ -127,7 +137,7 @@ class Cell:
         """The base pose a user plans with: as installed, level.
 
         ``config.base_pose`` (default the world origin). The mounting tilt
-        (:mod:`sim.base_tilt`) is unknown to the user, so the poses a program commands do not
+        (:mod:`sim.robot`) is unknown to the user, so the poses a program commands do not
         depend on it.
         """
         pose = self.config.base_pose
@@ -167,7 +177,7 @@ class Cell:
         q_cmd: ArrayLike,
         *,
         repeats: int = 20,
-        tracker: trk_mod.LaserTracker | None = None,
+        tracker: LaserTracker | None = None,
         rng: np.random.Generator | None = None,
         target: str = "smr",
         return_raw: bool = False,
@@ -239,7 +249,7 @@ def _sensor_pose(sensor: Any) -> Array:
         if hasattr(sensor, name):
             return np.asarray(getattr(sensor, name), dtype=np.float64)
     raise ValueError(
-        f"sensor must be a sim.tracker.LaserTracker or sim.camera_rig.CameraRig, got "
+        f"sensor must be a sim.tracker.LaserTracker or sim.camera.CameraRig, got "
         f"{type(sensor).__name__}"
     )
 
@@ -266,18 +276,18 @@ def build_cell(config: CellConfig | None = None, seed: int = 0) -> Cell:
         raise ValueError(f"config must be a CellConfig, got {type(config).__name__}")
     rngs = {name: stream_generator(seed, name) for name in STREAMS}
     perturbation = Perturbation.draw(config.effective_perturbation(), rngs["perturbation"])
-    tracker = trk_mod.LaserTracker(
+    tracker = LaserTracker(
         tracker_config(config),
-        _pose(config.tracker_pose, trk_mod.default_tracker_pose()),
+        _pose(config.tracker_pose, default_tracker_pose()),
         rng=rngs["tracker_systematic"],
     )
-    rig = cam_mod.CameraRig(
+    rig = CameraRig(
         rig_config(config),
-        _pose(config.rig_pose, cam_mod.default_rig_pose()),
+        _pose(config.rig_pose, default_rig_pose()),
         rng=rngs["camera_calibration"],
         errors_rng=rngs["camera_systematic"],
     )
-    errors = RobotErrors.draw(config.robot_error_config(), rngs["robot_errors"])
+    errors = RobotErrorModel.draw(config.robot_error_config(), rngs["robot_errors"])
     tilt = draw_base_tilt(rngs["base_tilt"])  # drawn always: the stream is the tilt's alone
     if not config.base_tilt:
         tilt = np.zeros(3)
@@ -303,14 +313,14 @@ def build_cell(config: CellConfig | None = None, seed: int = 0) -> Cell:
     )
 
 
-def tracker_config(config: CellConfig) -> trk_mod.TrackerConfig:
+def tracker_config(config: CellConfig) -> TrackerConfig:
     """The tracker's configuration for a cell: every MPE figure scaled by the noise preset.
 
     ``off`` keeps the default figures (the covariance stays the model's); the noise itself is
     switched off when measuring (:meth:`Cell.measure_tracker`), and so is the systematic
     model, which would otherwise still err without noise.
     """
-    base = trk_mod.TrackerConfig()
+    base = TrackerConfig()
     scale = TRACKER_NOISE_SCALE[config.tracker_noise] or 1.0
     systematic = config.tracker_systematics and config.tracker_noise != "off"
     return dataclasses.replace(
@@ -323,17 +333,17 @@ def tracker_config(config: CellConfig) -> trk_mod.TrackerConfig:
     )
 
 
-def rig_config(config: CellConfig) -> cam_mod.CameraRigConfig:
+def rig_config(config: CellConfig) -> CameraRigConfig:
     """The rig's configuration for a cell: layout, noise preset, systematic errors.
 
     ``off`` gives a perfectly calibrated rig without systematic errors; its centroid noise is
     switched off when measuring (:meth:`Cell.measure_camera`).
     """
     if config.camera_noise == "off":
-        rig = cam_mod.CameraRigConfig(calibration_error=cam_mod.RigCalibrationError.zero())
+        rig = CameraRigConfig(calibration_error=RigCalibrationErrorModel.zero())
     else:
-        rig = cam_mod.CameraRigConfig(
-            centroid_sigma_px=cam_mod.NOISE_PRESETS[config.camera_noise],
-            systematic_errors=RigSystematicErrors() if config.camera_systematics else None,
+        rig = CameraRigConfig(
+            centroid_sigma_px=CENTROID_NOISE_PX[config.camera_noise],
+            systematic_errors=CameraErrorModel() if config.camera_systematics else None,
         )
     return rig if config.rig_layout == "paper" else rig.with_layout(config.rig_layout)

@@ -12,9 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from sim import camera_rig as cam_mod
-from sim.perturbation import PerturbationConfig
-from sim.robot_errors import RobotErrorConfig
+from sim.camera import LEGACY_LAYOUT, RIG_LAYOUTS
+from sim.robot import PerturbationConfig, RobotErrorConfig
 
 __all__ = [
     "NOISE_PRESETS",
@@ -92,18 +91,18 @@ class CellConfig:
         camera_noise: camera-rig noise preset (:data:`NOISE_PRESETS`); ``off`` also removes
             the rig's systematic calibration error.
         repeatability: per-visit joint jitter sized to the data sheet's pose repeatability
-            (:mod:`sim.robot_errors`).
+            (:mod:`sim.robot`).
         lost_motion: direction-dependent lost motion at every joint.
         transmission_error: cyclic joint transmission error (harmonics of the joint angle).
         thermal_drift: thermal growth of the links over the session (warm-up curve).
         tracker_systematics: the tracker's per-station systematic errors, random part and
-            drift (:class:`sim.tracker_errors.TrackerErrorModel`); off: the MPE-based error is
+            drift (:class:`sim.tracker.TrackerErrorModel`); off: the MPE-based error is
             all random.
         camera_systematics: the rig's non-rigid systematic errors (residual distortion, scale
-            bar, incidence bias: :class:`sim.camera_errors.RigSystematicErrors`).
-        rig_layout: the camera layout (:data:`sim.camera_rig.RIG_LAYOUTS`).
+            bar, incidence bias: :class:`sim.camera.CameraErrorModel`).
+        rig_layout: the camera layout (:data:`sim.camera.RIG_LAYOUTS`).
         base_tilt: the robot base tilted against gravity by a per-seed draw
-            (:mod:`sim.base_tilt`); the levelled sensors see it, registrations absorb it.
+            (:mod:`sim.robot`); the levelled sensors see it, registrations absorb it.
         ml_covariances: the ``ml`` registrations model the robot's error at the nominal
             points and the sensors' common-mode errors (:mod:`scenarios.pipeline.ml_covariances`);
             off: ``ml`` weights by the sensor's per-point covariance only, as before.
@@ -135,16 +134,16 @@ class CellConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.perturbation, PerturbationConfig):
             raise ValueError(
-                f"perturbation must be a sim.perturbation.PerturbationConfig, got "
+                f"perturbation must be a sim.robot.PerturbationConfig, got "
                 f"{type(self.perturbation).__name__}"
             )
         for name in ("tracker_noise", "camera_noise"):
             value = getattr(self, name)
             if value not in NOISE_PRESETS:
                 raise ValueError(f"{name} must be one of {NOISE_PRESETS}, got {value!r}")
-        if self.rig_layout not in cam_mod.RIG_LAYOUTS:
+        if self.rig_layout not in RIG_LAYOUTS:
             raise ValueError(
-                f"rig_layout must be one of {sorted(cam_mod.RIG_LAYOUTS)}, got {self.rig_layout!r}"
+                f"rig_layout must be one of {sorted(RIG_LAYOUTS)}, got {self.rig_layout!r}"
             )
         for name in (
             "link_errors",
@@ -191,7 +190,7 @@ class CellConfig:
         in its first layout, whose tool orientation faces both sensors.
         """
         return cls(
-            rig_layout=cam_mod.LEGACY_LAYOUT,
+            rig_layout=LEGACY_LAYOUT,
             repeatability=False,
             lost_motion=False,
             transmission_error=False,

@@ -1,11 +1,11 @@
 """Non-rigid systematic errors of the virtual camera rig (option, off by default).
 
-The calibration error of :class:`sim.camera_rig.RigCalibrationError` (focal length, principal
+The calibration error of :class:`sim.camera.RigCalibrationErrorModel` (focal length, principal
 point, camera pose drawn independently per camera) moves the whole reconstruction almost
 rigidly, and any registration absorbs that. What survives a registration, and makes a
 motion-capture class system such as the paper's TENYOUN 3DMoCap-GC130 land at 0.39 mm residual
 RMS against the tracker's 0.074 mm (Liu et al. 2016, Table 2), is the part that is not rigid.
-:class:`RigSystematicErrors` adds three such sources, each drawn once per rig:
+:class:`CameraErrorModel` adds three such sources, each drawn once per rig:
 
 * **Residual lens distortion** per camera: after calibration a smooth displacement field is
   left across each image (the misfit of the low-order radial/tangential model). It is a 2-D
@@ -29,17 +29,22 @@ nearby points are strongly correlated (one field, one scale, one bias per camera
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["RigErrorState", "RigSystematicErrors", "incidence_geometry"]
+if TYPE_CHECKING:
+    from calib.triangulation import PinholeCamera
+
+
+__all__ = ["CameraErrorModel", "RigErrorState", "incidence_geometry"]
 
 Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class RigSystematicErrors:
+class CameraErrorModel:
     """Sizes (1 sigma) of the rig's non-rigid systematic errors (module docstring).
 
     Attributes:
@@ -74,11 +79,11 @@ class RigSystematicErrors:
         for name in ("distortion_residual_px", "scale_std", "incidence_bias_m"):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0.0:
-                raise ValueError(f"RigSystematicErrors.{name} must be finite and >= 0, got {v!r}")
+                raise ValueError(f"CameraErrorModel.{name} must be finite and >= 0, got {v!r}")
         k = self.distortion_residual_order
         if not isinstance(k, int | np.integer) or not 1 <= k <= 20:
             raise ValueError(
-                f"RigSystematicErrors.distortion_residual_order must be an integer 1..20, got {k!r}"
+                f"CameraErrorModel.distortion_residual_order must be an integer 1..20, got {k!r}"
             )
 
     def coefficient_std(self) -> float:
@@ -126,7 +131,7 @@ class RigErrorState:
         bias_m: ``(C,)`` incidence-bias coefficient per camera, m.
     """
 
-    def __init__(self, spec: RigSystematicErrors, n_cameras: int, rng: np.random.Generator):
+    def __init__(self, spec: CameraErrorModel, n_cameras: int, rng: np.random.Generator):
         self.spec = spec
         k = spec.distortion_residual_order
         c = rng.standard_normal((n_cameras, 2, k + 1, k + 1)) * spec.coefficient_std()
@@ -152,7 +157,7 @@ class RigErrorState:
         return points_rig + (self.bias_m[k] * sin_t)[:, None] * e
 
 
-def projection_jacobian(camera: object, points_rig: Array) -> Array:
+def projection_jacobian(camera: PinholeCamera, points_rig: Array) -> Array:
     """``(N, 2, 3)`` pixel change per rig-frame displacement of the points (pinhole), px/m."""
     pc = camera.to_camera(points_rig)
     z = pc[:, 2]

@@ -1,8 +1,8 @@
 """The camera rig's measuring driver: image a target, add noise, triangulate, attach covariance.
 
-For one fixture target at ``N`` poses: which cameras see it (:mod:`sim.camera_visibility`),
+For one fixture target at ``N`` poses: which cameras see it (:mod:`sim.camera`),
 where each camera images its centroid (true projection, plus the non-rigid errors of
-:mod:`sim.camera_errors` when the rig has them), ``repeats`` noisy images per point undistorted
+:mod:`sim.camera` when the rig has them), ``repeats`` noisy images per point undistorted
 with the rig's calibrated lenses and triangulated with its calibrated cameras
 (:func:`calib.triangulation.triangulate`), the mean, and its covariance: the random part from
 the Gauss-Newton Jacobian over ``repeats`` plus the systematic part (calibration error and
@@ -11,20 +11,28 @@ non-rigid errors, which do not average). Everything is in the rig frame.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.triangulation import triangulate, undistort_pixels
-from sim import camera_errors as cerr
+from calib.triangulation import Triangulation, triangulate, undistort_pixels
+from sim.camera._error_model import nonrigid_covariance
+from sim.camera._visibility import camera_visibility
 from sim.measurement import Measurement
+
+if TYPE_CHECKING:
+    from sim.camera._rig import CameraRig
+    from sim.robot import SimRobot
+
 
 __all__ = ["exact_points", "measure_target", "true_pixels"]
 
 Array = NDArray[np.float64]
 
 
-def true_pixels(rig: object, pr: Array, normals_w: Array, mask: NDArray[np.bool_]) -> Array:
+def true_pixels(rig: CameraRig, pr: Array, normals_w: Array, mask: NDArray[np.bool_]) -> Array:
     """``(N, C, 2)`` the centroids each camera images (before noise), px.
 
     The true projection of the targets at ``pr`` (rig frame); with the rig's non-rigid errors
@@ -45,7 +53,7 @@ def true_pixels(rig: object, pr: Array, normals_w: Array, mask: NDArray[np.bool_
     return pix
 
 
-def _undistorted(rig: object, pixels: Array) -> Array:
+def _undistorted(rig: CameraRig, pixels: Array) -> Array:
     """``(..., C, 2)`` pixels undistorted with each camera's calibrated lens (``pixels`` alike)."""
     out = np.empty_like(pixels)
     for c, cam in enumerate(rig.calibrated_cameras):
@@ -54,7 +62,7 @@ def _undistorted(rig: object, pixels: Array) -> Array:
 
 
 def _missing_reasons(
-    rig: object, valid: NDArray[np.bool_], n_cam: NDArray[np.int64], why: NDArray[np.str_]
+    rig: CameraRig, valid: NDArray[np.bool_], n_cam: NDArray[np.int64], why: NDArray[np.str_]
 ) -> NDArray[np.str_]:
     """Why each invalid point is missing: too few cameras (with each camera's reason)."""
     need = rig.config.min_cameras
@@ -74,7 +82,13 @@ def _missing_reasons(
 
 
 def _covariances(
-    rig: object, tri: object, mean: Array, nrm_rig: Array, mask: NDArray, valid: NDArray, reps: int
+    rig: CameraRig,
+    tri: Triangulation,
+    mean: Array,
+    nrm_rig: Array,
+    mask: NDArray,
+    valid: NDArray,
+    reps: int,
 ) -> tuple[Array, Array]:
     """``(cov_random, cov_systematic)`` ``(N, 3, 3)`` of the mean points (NaN where invalid)."""
     n, c_n = mean.shape[0], len(rig.cameras)
@@ -86,15 +100,15 @@ def _covariances(
         sens = tri.sensitivity.reshape(n, reps, c_n, 3, 2)[valid, 0]
         cov_s[valid] = rig.systematic_covariance(mean[valid], sens, mask[valid])
         if rig.nonrigid is not None:
-            cov_s[valid] += cerr.nonrigid_covariance(
+            cov_s[valid] += nonrigid_covariance(
                 rig.nonrigid, rig.calibrated_cameras, mean[valid], nrm_rig[valid], sens, mask[valid]
             )
     return cov_r, cov_s
 
 
 def measure_target(
-    rig: object,
-    robot: object,
+    rig: CameraRig,
+    robot: SimRobot,
     q: Array,
     target: str,
     positions_w: Array,
@@ -105,10 +119,10 @@ def measure_target(
     return_raw: bool,
     noise: bool,
 ) -> Measurement:
-    """Image and triangulate one target at every pose (:meth:`sim.camera_rig.CameraRig.measure`).
+    """Image and triangulate one target at every pose (:meth:`sim.camera.CameraRig.measure`).
 
     Args:
-        rig: the :class:`sim.camera_rig.CameraRig`.
+        rig: the :class:`sim.camera.CameraRig`.
         robot: the :class:`sim.robot.SimRobot` (ray casts).
         q: ``(N, 6)`` commanded joint angles, rad (checked by the caller).
         target: the fixture target.
@@ -125,7 +139,7 @@ def measure_target(
     """
     cfg = rig.config
     n, c_n = q.shape[0], len(rig.cameras)
-    mask, why, pos_w = rig._visibility(robot, q, target, positions_w, normals_w)
+    mask, why, pos_w = camera_visibility(rig, robot, q, target, positions_w, normals_w)
     pr = tf.apply(rig.T_rig_world, pos_w)
     pix = true_pixels(rig, pr, normals_w, mask)
     if noise:
@@ -167,17 +181,17 @@ def measure_target(
 
 
 def exact_points(
-    rig: object, positions_w: Array, normals_w: Array, mask: NDArray[np.bool_]
+    rig: CameraRig, positions_w: Array, normals_w: Array, mask: NDArray[np.bool_]
 ) -> tuple[Array, NDArray[np.bool_]]:
     """Noise-free triangulated points of targets seen by the cameras in ``mask``.
 
     What :func:`measure_target` returns without noise and with one repeat (the rig's
     calibration and non-rigid errors still apply), for a visibility ``mask`` already known:
     no ray casts and no covariances, so a rig of the same layout with other error draws can
-    re-image the same poses in about a millisecond (:mod:`sim.camera_common_mode`).
+    re-image the same poses in about a millisecond (:mod:`sim.camera`).
 
     Args:
-        rig: the :class:`sim.camera_rig.CameraRig`.
+        rig: the :class:`sim.camera.CameraRig`.
         positions_w: ``(N, 3)`` the targets' true world positions, m.
         normals_w: ``(N, 3)`` their true world normals.
         mask: ``(N, C)`` which cameras see each target.

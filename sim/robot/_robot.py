@@ -2,7 +2,7 @@
 
 The robot is built with :func:`models.kr5_arc.mjcf.build_spec` from the same data as the
 controller's nominal model, with the true link transforms of a
-:class:`sim.perturbation.Perturbation`::
+:class:`sim.robot.Perturbation`::
 
     A_i_true(q_i) = A_i_nominal(q_i + joint_offset_i) @ E_i
 
@@ -11,19 +11,19 @@ variables of the nominal table); the zero offsets live in the link geometry.
 
 Gravity deflection (issue 2, item 7): each joint is a position servo of stiffness ``k_i`` and
 the arm rests where ``K (q_cmd - q) = g(q)``, solved as a fixed point on the geometry of the
-pose's visit (cold links, or the visit's thermal growth) by :mod:`sim.robot_sag`.
+pose's visit (cold links, or the visit's thermal growth) by :mod:`sim.robot`.
 :meth:`SimRobot.settle` steps the MuJoCo model to rest instead, an independent check of the
 same equilibrium. The robot base may be tilted against gravity (``T_world_base`` with a
-rotation; :mod:`sim.base_tilt`): MuJoCo's gravity is along world ``-z``, so in the base frame
+rotation; :mod:`sim.robot`): MuJoCo's gravity is along world ``-z``, so in the base frame
 it is tilted and the sag direction follows.
 
-Non-geometric errors (issue 13, :mod:`sim.robot_errors`): repeatability jitter, lost motion,
+Non-geometric errors (issue 13, :mod:`sim.robot`): repeatability jitter, lost motion,
 transmission error, thermal growth. The joint errors are added to the command before the sag
 (the servo holds ``q_cmd + dq``); thermal growth scales the link translations of the MuJoCo
 model while a visit's poses are evaluated (sag included). Lost motion follows the sign of the
-joint's gravity torque where that torque preloads the gear (:mod:`sim.robot_errors`, item 2).
+joint's gravity torque where that torque preloads the gear (:mod:`sim.robot`, item 2).
 The per-visit ones need a session
-(:meth:`SimRobot.start_session`, :meth:`SimRobot.move_through`, :mod:`sim.robot_session`);
+(:meth:`SimRobot.start_session`, :meth:`SimRobot.move_through`, :mod:`sim.robot`);
 with the errors off (the default) and no session the robot is exactly the one without them.
 
 Frames: ``world`` (MuJoCo's), ``base`` (the robot base frame, ``T_world_base``), ``flange``
@@ -49,12 +49,12 @@ from models.kr5_arc.mjcf import (
     TARGET_GEOM_GROUP,
     build_spec,
 )
-from sim.perturbation import Perturbation
-from sim.robot_checks import check_base_pose, check_kinds, check_stiffness
-from sim.robot_errors import RobotErrors
-from sim.robot_sag import GravitySag
-from sim.robot_session import RobotSession, Visit
-from sim.robot_truth import Frame, RobotTruth
+from sim.robot._checks import check_base_pose, check_kinds, check_stiffness
+from sim.robot._error_model import RobotErrorModel
+from sim.robot._perturbation import Perturbation
+from sim.robot._sag import GravitySag
+from sim.robot._session import RobotSession, Visit
+from sim.robot._truth import Frame, RobotTruth
 
 __all__ = [
     "FIXTURE_GEOM_GROUP",
@@ -87,7 +87,7 @@ class SimRobot(RobotTruth):
             :data:`models.kr5_arc.mjcf.DEFAULT_STIFFNESS`.
         scene_decorators: callables ``f(spec) -> None`` applied to the spec before it is
             compiled (the sensors add their bodies and cameras this way).
-        errors: the non-geometric errors (:class:`sim.robot_errors.RobotErrors`); default none.
+        errors: the non-geometric errors (:class:`sim.robot.RobotErrorModel`); default none.
 
     Attributes:
         spec: the :class:`mujoco.MjSpec` the model was compiled from.
@@ -96,11 +96,11 @@ class SimRobot(RobotTruth):
             :meth:`set_configuration` (the ``home`` pose after construction).
         nominal: the controller's nominal :class:`calib.kinematics.KinematicModel` (base frame).
         T_world_base: ``(4, 4)`` pose of the robot base frame in the world.
-        perturbation: the :class:`sim.perturbation.Perturbation` of this robot.
+        perturbation: the :class:`sim.robot.Perturbation` of this robot.
         stiffness: ``(6,)`` joint stiffness, N m/rad.
         gravity: whether gravity (and joint deflection) is on.
-        errors: the :class:`sim.robot_errors.RobotErrors` of this robot.
-        session: the current :class:`sim.robot_session.RobotSession`, or ``None``.
+        errors: the :class:`sim.robot.RobotErrorModel` of this robot.
+        session: the current :class:`sim.robot.RobotSession`, or ``None``.
         target_names: names of the fixture targets (``"smr"``, ``"photo_0"`` ...).
         robot_body_ids: MuJoCo body ids of the robot (base, links, flange, fixture).
         robot_geom_group: geom group of the arm and fixture geoms; targets use
@@ -115,7 +115,7 @@ class SimRobot(RobotTruth):
         base_pose: ArrayLike | None = None,
         stiffness: ArrayLike | None = None,
         scene_decorators: Iterable[Callable[[mujoco.MjSpec], None]] = (),
-        errors: RobotErrors | None = None,
+        errors: RobotErrorModel | None = None,
     ) -> None:
         self.perturbation, self.errors = check_kinds(perturbation, gravity, errors)
         self.session: RobotSession | None = None
@@ -278,7 +278,7 @@ class SimRobot(RobotTruth):
     def start_session(self, *, q_start: ArrayLike | None = None, t0_s: float = 0.0) -> RobotSession:
         """Begin a session: from now on commands map to the state of their latest visit.
 
-        Replaces any current session. See :mod:`sim.robot_session`.
+        Replaces any current session. See :mod:`sim.robot`.
 
         Args:
             q_start: ``(6,)`` the command the arm rests at before the first move (approach

@@ -1,6 +1,6 @@
 """Non-geometric errors of the physical robot: repeatability, lost motion, transmission, heat.
 
-The geometric errors (:mod:`sim.perturbation`) and gravity sag (:mod:`sim.robot`) repeat
+The geometric errors (:mod:`sim.robot`) and gravity sag (:mod:`sim.robot`) repeat
 perfectly. A real arm also has (issue 13), each switched on separately in
 :class:`RobotErrorConfig` (all off by default):
 
@@ -36,12 +36,12 @@ perfectly. A real arm also has (issue 13), each switched on separately in
    when the joint did not move; ``+1`` at the start of a session).
 3. **Transmission error** (function of the angle, on whether a session is declared or not):
    ``dq_j = sum_k A_k sin(n_k q_cmd_j + phi_jk)``, phases ``phi_jk`` uniform in
-   ``[0, 2 pi)`` drawn once per robot (:meth:`RobotErrors.draw`).
+   ``[0, 2 pi)`` drawn once per robot (:meth:`RobotErrorModel.draw`).
 4. **Thermal growth** (per visit, from the visit's session time ``t``). Link ``i``'s
    translation (its D-H ``a_i``, ``d_i`` and link error translation) grows by
    ``alpha_i dT(t)``, ``dT(t) = dT_inf (1 - exp(-t / tau))`` (first-order warm-up from the
    start of the session, the arm cold at ``t = 0``). Gravity sag is solved on this warm
-   geometry (:mod:`sim.robot_sag`): longer links put the masses further out and the sag grows
+   geometry (:mod:`sim.robot`): longer links put the masses further out and the sag grows
    by about the same relative 1e-4.
 
 Joint errors 1-3 are link-side angle errors: the servo holds ``q_cmd + dq`` and gravity sags
@@ -57,6 +57,8 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from numpy.typing import NDArray
 
+from calib.units import ARCSEC
+
 __all__ = [
     "DEFAULT_JOINT_JITTER_STD_RAD",
     "DEFAULT_LOST_MOTION_RAD",
@@ -69,14 +71,13 @@ __all__ = [
     "FIRST_ORDER_JITTER_STD_RAD",
     "ISO_TEST_CORRECTION",
     "RobotErrorConfig",
-    "RobotErrors",
+    "RobotErrorModel",
     "error_budget_entries",
 ]
 
 Array = NDArray[np.float64]
 
 N_JOINTS = 6
-_ARCSEC = math.pi / (180.0 * 3600.0)
 
 #: The first-order sizing of item 1: the jitter whose expected RP at the ISO cube's worst
 #: point (P4) is the data sheet's 0.04 mm, rad (2.45 arcsec; tests/sim/test_robot_errors.py).
@@ -99,7 +100,7 @@ DEFAULT_JOINT_JITTER_STD_RAD = FIRST_ORDER_JITTER_STD_RAD * ISO_TEST_CORRECTION
 #: (``J b``, about 1.5 m/rad x b at the ISO cube) near 0.04 mm, the same size as the data
 #: sheet's unidirectional repeatability, which it must not dominate. An assumed fraction,
 #: not a KR 5 arc measurement.
-DEFAULT_LOST_MOTION_RAD = 6.0 * _ARCSEC
+DEFAULT_LOST_MOTION_RAD = 6.0 * ARCSEC
 
 #: Gravity torque per joint above which the gear is preloaded against one flank, N m (item 2):
 #: 3 % of the reducer's rated output torque. Basis: reducer catalogues (Nabtesco RV, Harmonic
@@ -117,7 +118,7 @@ DEFAULT_TRANSMISSION_ORDERS: tuple[int, ...] = (1, 2, 3)
 #: transmission errors below about 1 arcmin peak to peak (RV and harmonic drive classes), most
 #: of it at tooth and input-shaft frequencies; the low orders of the output angle (bearing
 #: run-out, eccentricity) are a few arc-seconds. Assumed split, not a KR 5 arc measurement.
-DEFAULT_TRANSMISSION_AMPLITUDES_RAD: tuple[float, ...] = (3.0 * _ARCSEC, 2.0 * _ARCSEC, _ARCSEC)
+DEFAULT_TRANSMISSION_AMPLITUDES_RAD: tuple[float, ...] = (3.0 * ARCSEC, 2.0 * ARCSEC, ARCSEC)
 
 #: Linear expansion coefficient per link, 1/K. Basis: links 1-4 (column, arm, link arm) cast
 #: aluminium alloy, 23e-6 /K; wrist links 5-6 steel, 11.5e-6 /K (handbook values; the material
@@ -220,7 +221,7 @@ class RobotErrorConfig:
 
 
 @dataclass(frozen=True, eq=False)
-class RobotErrors:
+class RobotErrorModel:
     """The non-geometric errors of one physical robot: the config and its per-robot draws.
 
     Attributes:
@@ -243,12 +244,12 @@ class RobotErrors:
         object.__setattr__(self, "transmission_phases", ph)
 
     @classmethod
-    def none(cls) -> RobotErrors:
+    def none(cls) -> RobotErrorModel:
         """No non-geometric error (today's robot)."""
         return cls()
 
     @classmethod
-    def draw(cls, config: RobotErrorConfig, rng: np.random.Generator) -> RobotErrors:
+    def draw(cls, config: RobotErrorConfig, rng: np.random.Generator) -> RobotErrorModel:
         """Draw the per-robot part (transmission phases, uniform in ``[0, 2 pi)``).
 
         Always draws the phases, whether the transmission error is on or not, so switching a
@@ -336,14 +337,14 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
     if not isinstance(config, RobotErrorConfig):
         raise ValueError(f"config must be a RobotErrorConfig, got {type(config).__name__}")
     amps = ", ".join(
-        f"{a / _ARCSEC:g} arcsec x{n}"
+        f"{a / ARCSEC:g} arcsec x{n}"
         for n, a in zip(config.transmission_orders, config.transmission_amplitudes_rad, strict=True)
     )
     alphas = "/".join(f"{a * 1e6:g}" for a in config.thermal_expansion_per_k)
     rows = [
         {
             "source": "joint jitter per visit (repeatability)",
-            "size": max(config.joint_jitter_std_rad) / _ARCSEC,
+            "size": max(config.joint_jitter_std_rad) / ARCSEC,
             "unit": "arcsec (1 sigma, each joint)",
             "basis": "KR 5 arc data sheet: ISO 9283 RP +-0.04 mm, through the joint Jacobian at "
             "the ISO cube's worst point (2.45 arcsec), scaled by 0.922 so that the median RP of "
@@ -352,7 +353,7 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
         },
         {
             "source": "lost motion (backlash, hysteresis) by approach direction",
-            "size": max(config.lost_motion_rad) / _ARCSEC,
+            "size": max(config.lost_motion_rad) / ARCSEC,
             "unit": "arcsec (full band b, each joint)",
             "basis": "RV / harmonic reducers ~1 arcmin lost motion at +-3 % rated torque; 0.1 "
             "arcmin shows on a gravity-loaded servoed arm (assumed; J b ~ 0.04 mm)",
@@ -360,7 +361,7 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
         },
         {
             "source": "cyclic joint transmission error",
-            "size": sum(config.transmission_amplitudes_rad) / _ARCSEC,
+            "size": sum(config.transmission_amplitudes_rad) / ARCSEC,
             "unit": "arcsec (sum of amplitudes, each joint)",
             "basis": f"harmonics {amps} of the joint angle; reducer catalogues <~1 arcmin p-p, "
             "low orders a few arcsec (assumed split)",

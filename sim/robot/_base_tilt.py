@@ -29,11 +29,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.units import ARCSEC
 
 __all__ = [
     "DEFAULT_BASE_TILT_STD_RAD",
+    "base_tilt_budget_entry",
     "draw_base_tilt",
-    "error_budget_entry",
     "tilted_base_pose",
 ]
 
@@ -43,8 +44,6 @@ Array = NDArray[np.float64]
 #: Basis: assumption, the middle of spirit-level levelling of floor-mounted machinery
 #: (0.1-1 mm/m); KUKA's instructions require a level foundation without a figure (module doc).
 DEFAULT_BASE_TILT_STD_RAD = 0.25e-3
-
-_ARCSEC = math.pi / (180.0 * 3600.0)
 
 
 def draw_base_tilt(rng: np.random.Generator, std_rad: float = DEFAULT_BASE_TILT_STD_RAD) -> Array:
@@ -82,11 +81,11 @@ def tilted_base_pose(base_pose: ArrayLike, tilt_rotvec: ArrayLike) -> Array:
     return out
 
 
-def error_budget_entry(std_rad: float = DEFAULT_BASE_TILT_STD_RAD) -> dict[str, object]:
+def base_tilt_budget_entry(std_rad: float = DEFAULT_BASE_TILT_STD_RAD) -> dict[str, object]:
     """The tilt's row of the error budget (size in arc-seconds per axis, 1 sigma)."""
     return {
         "source": "robot base mounting tilt against gravity, per horizontal axis",
-        "size": std_rad / _ARCSEC,
+        "size": std_rad / ARCSEC,
         "unit": "arcsec (1 sigma; 0.25 mm/m)",
         "basis": "assumption: spirit-level levelling of floor-mounted machinery, 0.1 to 1 mm/m; "
         "KUKA's assembly instructions ask for a level foundation without a figure; the "

@@ -16,7 +16,7 @@ standard deviation is ``sigma = mpe_to_sigma * (a + b r)`` with ``mpe_to_sigma =
 
 The SMR's acceptance cone is about +-30 deg for a standard 1.5" SMR; the ADM's usable range
 reaches 35 m (FARO Xi). How a reading uses these figures (the noise model, drift and the
-optional :class:`sim.tracker_errors.TrackerErrorModel`) is described in :mod:`sim.tracker`.
+optional :class:`sim.tracker.TrackerErrorModel`) is described in :mod:`sim.tracker`.
 
 Units: SI inside; the config fields say their unit in their name.
 """
@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from sim import tracker_errors as terr
+from sim.tracker._error_model import TrackerErrorModel
 
 __all__ = [
     "TrackerConfig",
@@ -59,7 +59,7 @@ class TrackerConfig:
         drift_range_ppm_per_hour: systematic range scale drift, ppm per hour (0: off).
         drift_azimuth_urad_per_hour: systematic azimuth drift, urad per hour (0: off).
         seconds_per_point: time stamp step between points for the drift, s.
-        errors: systematic/random/drift split (:mod:`sim.tracker_errors`); ``None`` (default):
+        errors: systematic/random/drift split (:mod:`sim.tracker`); ``None`` (default):
             the whole budget is random per reading, as before.
     """
 
@@ -75,7 +75,7 @@ class TrackerConfig:
     drift_range_ppm_per_hour: float = 0.0
     drift_azimuth_urad_per_hour: float = 0.0
     seconds_per_point: float = 10.0
-    errors: terr.TrackerErrorModel | None = None
+    errors: TrackerErrorModel | None = None
 
     def __post_init__(self) -> None:
         positive = (
@@ -107,7 +107,7 @@ class TrackerConfig:
                 f"TrackerConfig.acceptance_angle_deg must be <= 90 deg, got "
                 f"{self.acceptance_angle_deg}"
             )
-        if self.errors is not None and not isinstance(self.errors, terr.TrackerErrorModel):
+        if self.errors is not None and not isinstance(self.errors, TrackerErrorModel):
             raise ValueError("TrackerConfig.errors must be a TrackerErrorModel or None")
         if self.max_range_m <= self.min_range_m:
             raise ValueError("TrackerConfig.max_range_m must exceed min_range_m")

@@ -1,10 +1,10 @@
 """The camera rig's specification: sensor, lens, layout, noise, calibration error sizes.
 
 :class:`CameraRigConfig` says what the rig is (defaults: four 2448 x 2048 cameras of 3.45 um
-pixels behind 6 mm lenses, 2.5 m from the aim point, laid out as :data:`sim.camera_layouts.
-RIG_LAYOUTS` ``["paper"]``); :class:`RigCalibrationError` the 1-sigma sizes of the rig's own
-calibration error, drawn once per rig by :mod:`sim.camera_calibration`; :data:`NOISE_PRESETS`
-the random centroid noise. See :mod:`sim.camera_rig` for the model as a whole.
+pixels behind 6 mm lenses, 2.5 m from the aim point, laid out as :data:`sim.camera.
+RIG_LAYOUTS` ``["paper"]``); :class:`RigCalibrationErrorModel` the 1-sigma sizes of the rig's own
+calibration error, drawn once per rig by :mod:`sim.camera`; :data:`NOISE_PRESETS`
+the random centroid noise. See :mod:`sim.camera` for the model as a whole.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sim import camera_errors as cerr
-from sim.camera_layouts import DEFAULT_LAYOUT, RIG_LAYOUTS
+from sim.camera._error_model import CameraErrorModel
+from sim.camera._layouts import DEFAULT_LAYOUT, RIG_LAYOUTS
 
-__all__ = ["NOISE_PRESETS", "CameraRigConfig", "RigCalibrationError"]
+__all__ = ["NOISE_PRESETS", "CameraRigConfig", "RigCalibrationErrorModel"]
 
 Array = NDArray[np.float64]
 
@@ -40,7 +40,7 @@ class _ClassOrInstanceMethod:
 
 
 @dataclass(frozen=True)
-class RigCalibrationError:
+class RigCalibrationErrorModel:
     """1-sigma systematic errors of the rig's own calibration, drawn once per rig.
 
     Defaults model a motion-capture class system (see the module docstring): together they give
@@ -73,10 +73,12 @@ class RigCalibrationError:
         ):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0.0:
-                raise ValueError(f"RigCalibrationError.{name} must be finite and >= 0, got {v!r}")
+                raise ValueError(
+                    f"RigCalibrationErrorModel.{name} must be finite and >= 0, got {v!r}"
+                )
 
     @classmethod
-    def zero(cls) -> RigCalibrationError:
+    def zero(cls) -> RigCalibrationErrorModel:
         """A perfectly calibrated rig."""
         return cls(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -114,9 +116,9 @@ class CameraRigConfig:
         min_cameras: cameras needed to triangulate (>= 2).
         calibration_error: systematic error of the rig's calibration (drawn once per rig).
         calibration_seed: seed of that draw when no generator is given to
-            :class:`sim.camera_rig.CameraRig`.
+            :class:`sim.camera.CameraRig`.
         systematic_errors: non-rigid systematic errors (residual distortion, scale, incidence
-            bias; :mod:`sim.camera_errors`), drawn once per rig; ``None`` (default): none.
+            bias; :mod:`sim.camera`), drawn once per rig; ``None`` (default): none.
     """
 
     width_px: int = 2448
@@ -131,9 +133,9 @@ class CameraRigConfig:
     incidence_limit_deg: float = 70.0
     image_margin_px: float = 10.0
     min_cameras: int = 2
-    calibration_error: RigCalibrationError = field(default_factory=RigCalibrationError)
+    calibration_error: RigCalibrationErrorModel = field(default_factory=RigCalibrationErrorModel)
     calibration_seed: int = 0
-    systematic_errors: cerr.RigSystematicErrors | None = None
+    systematic_errors: CameraErrorModel | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -173,18 +175,16 @@ class CameraRigConfig:
             )
         if self.image_margin_px < 0:
             raise ValueError("CameraRigConfig.image_margin_px must be >= 0")
-        if not isinstance(self.calibration_error, RigCalibrationError):
-            raise ValueError("CameraRigConfig.calibration_error must be a RigCalibrationError")
+        if not isinstance(self.calibration_error, RigCalibrationErrorModel):
+            raise ValueError("CameraRigConfig.calibration_error must be a RigCalibrationErrorModel")
         if self.systematic_errors is not None and not isinstance(
-            self.systematic_errors, cerr.RigSystematicErrors
+            self.systematic_errors, CameraErrorModel
         ):
-            raise ValueError(
-                "CameraRigConfig.systematic_errors must be a RigSystematicErrors or None"
-            )
+            raise ValueError("CameraRigConfig.systematic_errors must be a CameraErrorModel or None")
 
     @_ClassOrInstanceMethod
     def with_layout(self_or_cls: Any, layout: str, **fields: object) -> CameraRigConfig:
-        """The cameras of :data:`sim.camera_layouts.RIG_LAYOUTS` ``[layout]``, other ``fields``.
+        """The cameras of :data:`sim.camera.RIG_LAYOUTS` ``[layout]``, other ``fields``.
 
         Called on the class, every other field takes its default; called on a config, it keeps
         that config's fields (noise, calibration error, systematic errors) and changes only the

@@ -1,7 +1,7 @@
 """The camera rig's systematic error at measured points, split into common mode and the rest.
 
-The rig's calibration error (:class:`sim.camera_rig.RigCalibrationError`) and its non-rigid
-systematic errors (:mod:`sim.camera_errors`) are drawn once per rig; their effect on the
+The rig's calibration error (:class:`sim.camera.RigCalibrationErrorModel`) and its non-rigid
+systematic errors (:mod:`sim.camera`) are drawn once per rig; their effect on the
 triangulated points is strongly correlated across the working volume (about 92 % of the
 calibration part is a rigid motion of the whole reconstruction). An estimator needs the rigid
 part as one common-mode covariance of the rig frame and the remainder per point
@@ -9,7 +9,7 @@ part as one common-mode covariance of the rig frame and the remainder per point
 uncertainty over rigs of the same specification: it rebuilds ``draws`` rigs with the cell rig's
 configuration and pose but their own calibration draws, lets each image the same poses without
 noise (the cell rig's visibility, found once by its ray casts, then
-:func:`sim.camera_measure.exact_points` per drawn rig: projection, undistortion and
+:func:`sim.camera.exact_points` per drawn rig: projection, undistortion and
 triangulation only), and splits the errors of the triangulated points against the true ones.
 
 The draws use their own seed (:data:`RIG_PRIOR_SEED`), not the cell's: this is what a rig of
@@ -21,13 +21,20 @@ visibility, about 7 ms, is found once; measuring each drawn rig with its own ray
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from sim.camera_measure import exact_points
-from sim.camera_rig import CameraRig
+from sim.camera._measure import exact_points
+from sim.camera._rig import CameraRig
+from sim.camera._visibility import camera_visibility
 from sim.common_mode import split_second_moments
+
+if TYPE_CHECKING:
+    from sim.robot import SimRobot
+
 
 __all__ = ["RIG_PRIOR_DRAWS", "RIG_PRIOR_SEED", "rig_common_mode"]
 
@@ -41,7 +48,7 @@ RIG_PRIOR_SEED = 20161012
 
 def rig_common_mode(
     rig: CameraRig,
-    robot: object,
+    robot: SimRobot,
     q_cmd: ArrayLike,
     target: str,
     *,
@@ -71,7 +78,7 @@ def rig_common_mode(
         a[target] for a in robot.target_positions_and_normals(q, frame="world")
     )
     truth = tf.apply(rig.T_rig_world, positions_w)
-    mask, _, positions_w = rig._visibility(robot, q, target, positions_w, normals_w)
+    mask, _, positions_w = camera_visibility(rig, robot, q, target, positions_w, normals_w)
     errors = np.empty((int(draws), q.shape[0], 3))
     for k, child in enumerate(np.random.SeedSequence(seed).spawn(int(draws))):
         g_cal, g_sys = (np.random.default_rng(s) for s in child.spawn(2))

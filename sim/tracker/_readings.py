@@ -3,13 +3,13 @@
 Noise model (per reading). The tracker measures range ``r`` with its interferometer/ADM and two
 angles with its encoders; each standard deviation is the config's ``mpe_to_sigma * (a + b r)``
 (:meth:`TrackerConfig.sigma_range` along the beam, :meth:`TrackerConfig.sigma_transverse` in
-both transverse directions; data-sheet figures in :mod:`sim.tracker_config`). A reading is
+both transverse directions; data-sheet figures in :mod:`sim.tracker`). A reading is
 ``(r + e_r, az + e_t1 / (r cos el), el + e_t2 / r)`` in spherical coordinates, converted exactly
 to Cartesian; its first-order covariance is :func:`calib.uncertainty.spherical_to_cartesian_cov`
 (several times wider across the beam than along it: at 2 m, 6.1 um along and 13.5 um across).
 With ``TrackerConfig.errors`` set, only the fraction ``errors.random_fraction`` of each sigma is
 random per reading (:func:`random_covariance`); the readings then come from
-:func:`sim.tracker_errors.readings` instead of :func:`readings`.
+:func:`sim.tracker.readings` instead of :func:`readings`.
 
 Optional drift (off by default): a systematic range scale change (air temperature: about
 1 ppm/K in the refractive index; ``drift_range_ppm_per_hour``) and an azimuth creep
@@ -17,7 +17,7 @@ Optional drift (off by default): a systematic range scale change (air temperatur
 (``start_time_s + i * seconds_per_point``). Drift is not in the returned covariance: like a real
 instrument's, it is unknown to the user.
 
-Frame: ``tracker`` (:mod:`sim.tracker_config`); SI units.
+Frame: ``tracker`` (:mod:`sim.tracker`); SI units.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.uncertainty import spherical_to_cartesian_cov
-from sim.tracker_config import TrackerConfig
+from sim.tracker._config import TrackerConfig
 
 __all__ = ["random_covariance", "readings", "sigmas"]
 

@@ -6,8 +6,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.kr5_arc.mjcf import DEFAULT_STIFFNESS
-from sim.perturbation import Perturbation
-from sim.robot_errors import RobotErrors
+from sim.robot._error_model import RobotErrorModel
+from sim.robot._perturbation import Perturbation
 from sim.sensors_common import check_pose
 
 __all__ = ["check_base_pose", "check_kinds", "check_stiffness"]
@@ -25,23 +25,23 @@ def check_base_pose(base_pose: ArrayLike | None) -> Array:
 
 
 def check_kinds(
-    perturbation: Perturbation | None, gravity: object, errors: RobotErrors | None
-) -> tuple[Perturbation, RobotErrors]:
+    perturbation: Perturbation | None, gravity: object, errors: RobotErrorModel | None
+) -> tuple[Perturbation, RobotErrorModel]:
     """The perturbation and errors (``None``: zero, none), their types and gravity's checked."""
     if perturbation is None:
         perturbation = Perturbation.zero()
     if not isinstance(perturbation, Perturbation):
         raise ValueError(
-            f"perturbation must be a sim.perturbation.Perturbation or None, got "
+            f"perturbation must be a sim.robot.Perturbation or None, got "
             f"{type(perturbation).__name__}"
         )
     if not isinstance(gravity, bool | np.bool_):
         raise ValueError(f"gravity must be True or False, got {gravity!r}")
     if errors is None:
-        errors = RobotErrors.none()
-    if not isinstance(errors, RobotErrors):
+        errors = RobotErrorModel.none()
+    if not isinstance(errors, RobotErrorModel):
         raise ValueError(
-            f"errors must be a sim.robot_errors.RobotErrors or None, got {type(errors).__name__}"
+            f"errors must be a sim.robot.RobotErrorModel or None, got {type(errors).__name__}"
         )
     return perturbation, errors
 

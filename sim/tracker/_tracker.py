@@ -1,11 +1,11 @@
 """A virtual laser tracker (FARO/Leica class) standing in the MuJoCo cell: :class:`LaserTracker`.
 
-Its specification, the frame ``tracker`` and the stations are in :mod:`sim.tracker_config`
+Its specification, the frame ``tracker`` and the stations are in :mod:`sim.tracker`
 (:class:`TrackerConfig`, :func:`default_tracker_pose`, :func:`second_station_pose`, re-exported
 here); this module is the instrument: its scene bodies, the station checks, visibility and
 ``measure``.
 
-Noise model: :mod:`sim.tracker_noise` (per-reading noise in spherical coordinates, its
+Noise model: :mod:`sim.tracker` (per-reading noise in spherical coordinates, its
 covariance, the optional drift). Each point is read ``repeats`` times while the robot dwells (20
 in the paper) and the mean is returned with covariance ``C / repeats``.
 
@@ -14,7 +14,7 @@ Failure modes, reported as missing points with a reason: the SMR's acceptance co
 head), a beam blocked by the arm (``mj_ray`` through the scene), a target beyond the range.
 
 Realistic errors (off by default: ``TrackerConfig.errors = None``). With a
-:class:`sim.tracker_errors.TrackerErrorModel` the same 1-sigma budget is split into a per-station
+:class:`sim.tracker.TrackerErrorModel` the same 1-sigma budget is split into a per-station
 systematic part (encoder harmonics, axis and beam tilt, beam offset, ADM zero and scale; drawn
 once per station, it does *not* average with repeats), a smaller random part per reading (it
 averages as ``1 / repeats`` in covariance) and drift at each reading's time stamp. The result's
@@ -26,13 +26,13 @@ Units: SI inside; the config fields say their unit in their name.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from sim import tracker_errors as terr
-from sim import tracker_noise as tnoise
 from sim.measurement import Measurement
 from sim.sensors_common import (
     add_sensor_body,
@@ -41,14 +41,14 @@ from sim.sensors_common import (
     line_of_sight,
     make_display_only,
 )
-from sim.tracker_config import TrackerConfig, default_tracker_pose, second_station_pose
+from sim.tracker import _error_model as terr
+from sim.tracker import _readings as tnoise
+from sim.tracker._config import TrackerConfig, default_tracker_pose
 
-__all__ = [
-    "LaserTracker",
-    "TrackerConfig",
-    "default_tracker_pose",
-    "second_station_pose",
-]
+if TYPE_CHECKING:
+    from sim.robot import SimRobot
+
+__all__ = ["LaserTracker"]
 
 Array = NDArray[np.float64]
 
@@ -68,7 +68,7 @@ class LaserTracker:
     Attributes:
         config, T_world_tracker, T_tracker_world, name.
         systematic_parameters: ``(14,)`` the station's drawn errors
-            (:data:`sim.tracker_errors.PARAMETER_NAMES`, simulator truth), or ``None``.
+            (:data:`sim.tracker.PARAMETER_NAMES`, simulator truth), or ``None``.
     """
 
     frame = "tracker"
@@ -126,7 +126,7 @@ class LaserTracker:
             make_display_only(g)
 
     # ------------------------------------------------------------------ checks
-    def check_station(self, robot: object) -> None:
+    def check_station(self, robot: SimRobot) -> None:
         """Raise ValueError if the station stands inside the robot's envelope or in the floor."""
         if self.head_position[2] < 0.2:
             raise ValueError(
@@ -167,7 +167,7 @@ class LaserTracker:
         """Expected covariance of the station's systematic error at points, m^2 (zero if off).
 
         Cross-covariances of two points follow from
-        :func:`sim.tracker_errors.systematic_jacobian` (``J_i diag(sigma^2) J_j^T``).
+        :func:`sim.tracker.systematic_jacobian` (``J_i diag(sigma^2) J_j^T``).
         """
         p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
         if self.config.errors is None:
@@ -176,7 +176,7 @@ class LaserTracker:
 
     # ------------------------------------------------------------------ visibility
     def visibility(
-        self, robot: object, q_cmd: ArrayLike, target: str = "smr"
+        self, robot: SimRobot, q_cmd: ArrayLike, target: str = "smr"
     ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
         """Whether the beam can lock on ``target`` at each commanded pose; draws no numbers.
 
@@ -200,7 +200,7 @@ class LaserTracker:
         return self._visibility(robot, q, target)
 
     def _visibility(
-        self, robot: object, q: Array, target: str
+        self, robot: SimRobot, q: Array, target: str
     ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
         """:meth:`visibility` for checked ``(N, 6)`` commands."""
         if target not in robot.target_names:
@@ -239,7 +239,7 @@ class LaserTracker:
     # ------------------------------------------------------------------ measure
     def measure(
         self,
-        robot: object,
+        robot: SimRobot,
         q_cmd: ArrayLike,
         rng: np.random.Generator | None,
         *,

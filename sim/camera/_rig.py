@@ -3,7 +3,7 @@
 Geometry. Four cameras (2448 x 2048 pixels of 3.45 um behind 6 mm lenses: f = 6 mm / 3.45 um
 = 1739 px, a 70 x 61 deg field of view) stand ``distance_m`` = 2.5 m from the rig's aim point,
 at azimuths/elevations given in the rig frame, each looking at the aim point. Where they stand is
-a layout of :data:`sim.camera_layouts.RIG_LAYOUTS` (default ``paper``: all four on the robot's
+a layout of :data:`sim.camera.RIG_LAYOUTS` (default ``paper``: all four on the robot's
 right, symmetric about the line at right angles to the tracker's beam; the paper gives only
 "four cameras symmetrically formed", so the positions are assumed), selected with
 :meth:`CameraRigConfig.with_layout`; a layout also names the rule the cube plan orients the tool
@@ -26,17 +26,17 @@ Error model. Each image of a target gets Gaussian centroid noise ``centroid_sigm
 (:data:`NOISE_PRESETS`: 0.02 px industrial V-STARS class, 0.05 px default, 0.1 px). Optional
 Brown-Conrady lens distortion (``distortion``) is applied to the true image and removed with the
 rig's calibrated coefficients. On top of the random noise, the rig carries a *systematic*
-calibration error drawn once per rig (:class:`RigCalibrationError`, :mod:`sim.camera_calibration`):
+calibration error drawn once per rig (:class:`RigCalibrationErrorModel`, ``_calibration.py``):
 the focal length, principal point, pose and distortion the rig believes differ from the truth,
 and the rig's scale (wand length) is off. These errors do not average out over repeats; they are
 what makes a motion-capture class system, like the paper's TENYOUN 3DMoCap-GC130, land at 0.1 to
 0.5 mm while its random noise is tens of micrometres (its Table 2: 0.02 to 0.56 mm deltas; an
 OptiTrack study: +-0.74 mm along the line of sight, +-0.12 mm across). Set it to
-:meth:`RigCalibrationError.zero` for a perfectly calibrated rig.
+:meth:`RigCalibrationErrorModel.zero` for a perfectly calibrated rig.
 
 Non-rigid systematic errors (option, off by default: ``CameraRigConfig.systematic_errors``).
 Drawn per camera, the calibration errors above move the reconstruction almost rigidly, and a
-registration absorbs that. :mod:`sim.camera_errors` adds what survives a registration: a
+registration absorbs that. :mod:`sim.camera` adds what survives a registration: a
 residual distortion field across each image, a scale-bar error and a centroid bias that grows
 with the incidence angle; their expected covariance is added to ``cov_systematic``
 (common-mode: it does not average with repeats, and is strongly correlated between nearby
@@ -47,19 +47,20 @@ cameras; each repeat is triangulated and the mean returned. Its covariance is
 ``cov_random / repeats`` (from the Gauss-Newton Jacobian) plus ``cov_systematic``, the first-order
 propagation of the calibration uncertainty (:meth:`CameraRig.systematic_covariance`).
 
-Visibility per camera (:mod:`sim.camera_visibility`): in front of it, inside the image
+Visibility per camera (:mod:`sim.camera`): in front of it, inside the image
 (``image_margin_px`` from the border), the target's normal within ``incidence_limit_deg`` of the
 line to the camera, the line of sight not blocked by the robot (``mj_ray``). A point needs
 ``min_cameras`` (2) cameras, else it is missing with the per-camera reasons.
 
-The modules: :mod:`sim.camera_layouts` (layouts, station), :mod:`sim.camera_config`
-(specification), :mod:`sim.camera_calibration` (calibration error), :mod:`sim.camera_errors`
-(non-rigid errors), :mod:`sim.camera_visibility`, and this one (the rig: cameras, scene, measure).
+The modules: :mod:`sim.camera` (layouts, station), :mod:`sim.camera`
+(specification), :mod:`sim.camera` (calibration error), :mod:`sim.camera`
+(non-rigid errors), :mod:`sim.camera`, and this one (the rig: cameras, scene, measure).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -67,19 +68,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.triangulation import PinholeCamera
-from sim import camera_errors as cerr
-from sim.camera_calibration import calibration_covariance, draw_calibration, scaled_cameras
-from sim.camera_config import NOISE_PRESETS, CameraRigConfig, RigCalibrationError
-from sim.camera_layouts import (
-    DEFAULT_LAYOUT,
-    DEFAULT_WORKING_VOLUME,
-    LEGACY_LAYOUT,
-    RIG_LAYOUTS,
-    RigLayout,
-    default_rig_pose,
-)
-from sim.camera_measure import measure_target, true_pixels
-from sim.camera_visibility import camera_visibility
+from sim.camera._calibration import calibration_covariance, draw_calibration, scaled_cameras
+from sim.camera._config import CameraRigConfig
+from sim.camera._error_model import RigErrorState
+from sim.camera._layouts import DEFAULT_WORKING_VOLUME, default_rig_pose
+from sim.camera._measure import measure_target
+from sim.camera._visibility import camera_visibility
 from sim.measurement import Measurement
 from sim.sensors_common import (
     add_sensor_body,
@@ -89,18 +83,11 @@ from sim.sensors_common import (
     make_display_only,
 )
 
-__all__ = [
-    "DEFAULT_LAYOUT",
-    "DEFAULT_WORKING_VOLUME",
-    "LEGACY_LAYOUT",
-    "NOISE_PRESETS",
-    "RIG_LAYOUTS",
-    "CameraRig",
-    "CameraRigConfig",
-    "RigCalibrationError",
-    "RigLayout",
-    "default_rig_pose",
-]
+if TYPE_CHECKING:
+    from sim.robot import SimRobot
+
+
+__all__ = ["CameraRig"]
 
 Array = NDArray[np.float64]
 
@@ -127,7 +114,7 @@ class CameraRig:
         camera_names: MuJoCo camera names.
         calibration_deltas: ``(C, 10)`` drawn errors per camera ``(df, dcx, dcy, rot(3),
             pos(3), dk1)`` and ``scale_error``.
-        nonrigid: the drawn :class:`sim.camera_errors.RigErrorState`, or ``None``.
+        nonrigid: the drawn :class:`sim.camera.RigErrorState`, or ``None``.
     """
 
     frame = "camera_rig"
@@ -177,10 +164,10 @@ class CameraRig:
         self.calibration_deltas, self.scale_error, self.calibrated_cameras = draw_calibration(
             self.cameras, config.calibration_error, rng
         )
-        self.nonrigid: cerr.RigErrorState | None = None
+        self.nonrigid: RigErrorState | None = None
         if config.systematic_errors is not None:
             gen = rng if errors_rng is None else errors_rng
-            self.nonrigid = cerr.RigErrorState(config.systematic_errors, config.n_cameras, gen)
+            self.nonrigid = RigErrorState(config.systematic_errors, config.n_cameras, gen)
             s = self.nonrigid.scale  # a wrong scale bar: the reconstruction scales by 1 + s
             self.calibrated_cameras = scaled_cameras(self.calibrated_cameras, s)
         if working_volume_world is not None:
@@ -261,7 +248,7 @@ class CameraRig:
 
     def render(
         self,
-        robot: object,
+        robot: SimRobot,
         q_cmd: ArrayLike,
         k: int,
         *,
@@ -312,7 +299,7 @@ class CameraRig:
     ) -> Array:
         """First-order covariance of the calibration error at triangulated points, m^2.
 
-        :func:`sim.camera_calibration.calibration_covariance` with the rig's calibrated cameras
+        :func:`sim.camera.calibration_covariance` with the rig's calibrated cameras
         and :attr:`CameraRigConfig.calibration_error`.
         """
         return calibration_covariance(
@@ -321,7 +308,7 @@ class CameraRig:
 
     # ------------------------------------------------------------------ measure
     def visibility(
-        self, robot: object, q_cmd: Array, target: str
+        self, robot: SimRobot, q_cmd: Array, target: str
     ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
         """Per-camera visibility of ``target`` at each pose.
 
@@ -330,21 +317,11 @@ class CameraRig:
             visible, else e.g. ``"occluded by link4"``, ``"outside image"``.
         """
         positions, normals = robot.target_positions_and_normals(q_cmd, frame="world")
-        return self._visibility(robot, q_cmd, target, positions[target], normals[target])
-
-    def _visibility(
-        self, robot: object, q_cmd: Array, target: str, pos_w: Array, nrm_w: Array
-    ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
-        """:meth:`visibility` given the target's true world positions and normals ``(N, 3)``."""
-        return camera_visibility(self, robot, q_cmd, target, pos_w, nrm_w)
-
-    def _true_pixels(self, pr: Array, normals_w: Array, mask: NDArray[np.bool_]) -> Array:
-        """``(N, C, 2)`` imaged centroids before noise (:func:`sim.camera_measure.true_pixels`)."""
-        return true_pixels(self, pr, normals_w, mask)
+        return camera_visibility(self, robot, q_cmd, target, positions[target], normals[target])
 
     def measure(
         self,
-        robot: object,
+        robot: SimRobot,
         q_cmd: ArrayLike,
         rng: np.random.Generator | None,
         *,

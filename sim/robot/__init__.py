@@ -1,0 +1,78 @@
+"""The physical robot: the MuJoCo arm, its geometric errors, its error floor, its base.
+
+:class:`SimRobot` (``_robot.py``: the MuJoCo model, commands, the visit's joint offsets) with
+its true target positions, normals and flange poses (``_truth.py``, :class:`RobotTruth`), the
+gravity deflection (``_sag.py``, :class:`GravitySag`) and its argument checks (``_checks.py``);
+the geometric errors (``_perturbation.py``: :class:`Perturbation`, :class:`PerturbationConfig`);
+the non-geometric error model (``_error_model.py``: :class:`RobotErrorModel` and
+:class:`RobotErrorConfig`: repeatability floor, lost motion, transmission error, thermal drift,
+and their error budget rows); the visits of a session (``_session.py``: :class:`RobotSession`,
+:class:`Visit`); the base's mounting tilt (``_base_tilt.py``).
+
+This module is the one public path of these names.
+"""
+
+from sim.robot._base_tilt import (
+    DEFAULT_BASE_TILT_STD_RAD,
+    base_tilt_budget_entry,
+    draw_base_tilt,
+    tilted_base_pose,
+)
+from sim.robot._error_model import (
+    DEFAULT_JOINT_JITTER_STD_RAD,
+    DEFAULT_LOST_MOTION_RAD,
+    DEFAULT_PRELOAD_TORQUE_NM,
+    DEFAULT_THERMAL_EXPANSION_PER_K,
+    DEFAULT_THERMAL_RISE_K,
+    DEFAULT_THERMAL_TIME_CONSTANT_S,
+    DEFAULT_TRANSMISSION_AMPLITUDES_RAD,
+    DEFAULT_TRANSMISSION_ORDERS,
+    FIRST_ORDER_JITTER_STD_RAD,
+    ISO_TEST_CORRECTION,
+    RobotErrorConfig,
+    RobotErrorModel,
+    error_budget_entries,
+)
+from sim.robot._perturbation import Perturbation, PerturbationConfig
+from sim.robot._robot import (
+    FIXTURE_GEOM_GROUP,
+    HARD_STOP_MARGIN_RAD,
+    ROBOT_GEOM_GROUP,
+    TARGET_GEOM_GROUP,
+    SimRobot,
+)
+from sim.robot._sag import GravitySag
+from sim.robot._session import RobotSession, Visit
+from sim.robot._truth import Frame, RobotTruth
+
+__all__ = [
+    "DEFAULT_BASE_TILT_STD_RAD",
+    "DEFAULT_JOINT_JITTER_STD_RAD",
+    "DEFAULT_LOST_MOTION_RAD",
+    "DEFAULT_PRELOAD_TORQUE_NM",
+    "DEFAULT_THERMAL_EXPANSION_PER_K",
+    "DEFAULT_THERMAL_RISE_K",
+    "DEFAULT_THERMAL_TIME_CONSTANT_S",
+    "DEFAULT_TRANSMISSION_AMPLITUDES_RAD",
+    "DEFAULT_TRANSMISSION_ORDERS",
+    "FIRST_ORDER_JITTER_STD_RAD",
+    "FIXTURE_GEOM_GROUP",
+    "HARD_STOP_MARGIN_RAD",
+    "ISO_TEST_CORRECTION",
+    "ROBOT_GEOM_GROUP",
+    "TARGET_GEOM_GROUP",
+    "Frame",
+    "GravitySag",
+    "Perturbation",
+    "PerturbationConfig",
+    "RobotErrorConfig",
+    "RobotErrorModel",
+    "RobotSession",
+    "RobotTruth",
+    "SimRobot",
+    "Visit",
+    "base_tilt_budget_entry",
+    "draw_base_tilt",
+    "error_budget_entries",
+    "tilted_base_pose",
+]
