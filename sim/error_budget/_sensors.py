@@ -63,12 +63,7 @@ def _tracker_entries(config: TrackerConfig) -> list[dict[str, Any]]:
             out.append(
                 _entry(f"systematic per station: {label}", std * factor, unit, _TRACKER_BASIS[name])
             )
-    ppm = config.drift_range_ppm_per_hour + (
-        0.0 if model is None else model.drift_range_ppm_per_hour
-    )
-    urad = config.drift_azimuth_urad_per_hour + (
-        0.0 if model is None else model.drift_azimuth_urad_per_hour
-    )
+    ppm, urad = config.drift_rates()
     if ppm:
         out.append(
             _entry(

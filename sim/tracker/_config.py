@@ -32,12 +32,22 @@ from calib import transforms as tf
 from sim.tracker._error_model import TrackerErrorModel
 
 __all__ = [
+    "DEFAULT_DRIFT_AZIMUTH_URAD_PER_HOUR",
+    "DEFAULT_DRIFT_RANGE_PPM_PER_HOUR",
     "TrackerConfig",
     "default_tracker_pose",
     "second_station_pose",
 ]
 
 Array = NDArray[np.float64]
+
+#: Range scale drift with the error model on, ppm per hour of reading time. Basis: the
+#: refractive index of air changes about 1 ppm per K; the tracker's weather station compensates
+#: it to about its air-temperature accuracy (0.5 K, assumed), here reached over one hour.
+DEFAULT_DRIFT_RANGE_PPM_PER_HOUR = 0.5
+#: Azimuth creep with the error model on, urad per hour (head warming after power-up; assumed:
+#: 2 urad/h = 4 um at 2 m per hour).
+DEFAULT_DRIFT_AZIMUTH_URAD_PER_HOUR = 2.0
 
 
 @dataclass(frozen=True)
@@ -56,8 +66,12 @@ class TrackerConfig:
         max_range_m: farthest usable range with the ADM, m (FARO Xi: 35 m).
         min_standoff_m: the station must be at least this far from the robot base origin
             (outside the arm's 1.41 m reach plus clearance), m.
-        drift_range_ppm_per_hour: systematic range scale drift, ppm per hour (0: off).
-        drift_azimuth_urad_per_hour: systematic azimuth drift, urad per hour (0: off).
+        drift_range_ppm_per_hour: systematic range scale drift, ppm per hour of reading time
+            (0: off); ``None`` (default): :data:`DEFAULT_DRIFT_RANGE_PPM_PER_HOUR` with
+            ``errors`` set, else 0.
+        drift_azimuth_urad_per_hour: systematic azimuth drift, urad per hour (0: off);
+            ``None`` (default): :data:`DEFAULT_DRIFT_AZIMUTH_URAD_PER_HOUR` with ``errors``
+            set, else 0.
         seconds_per_point: time stamp step between points for the drift, s.
         errors: systematic/random/drift split (:mod:`sim.tracker`); ``None`` (default):
             the whole budget is random per reading, as before.
@@ -72,8 +86,8 @@ class TrackerConfig:
     min_range_m: float = 0.5
     max_range_m: float = 35.0
     min_standoff_m: float = 1.6
-    drift_range_ppm_per_hour: float = 0.0
-    drift_azimuth_urad_per_hour: float = 0.0
+    drift_range_ppm_per_hour: float | None = None
+    drift_azimuth_urad_per_hour: float | None = None
     seconds_per_point: float = 10.0
     errors: TrackerErrorModel | None = None
 
@@ -100,8 +114,9 @@ class TrackerConfig:
             if not np.isfinite(v) or v < 0.0:
                 raise ValueError(f"TrackerConfig.{name} must be finite and >= 0, got {v!r}")
         for name in ("drift_range_ppm_per_hour", "drift_azimuth_urad_per_hour"):
-            if not np.isfinite(float(getattr(self, name))):
-                raise ValueError(f"TrackerConfig.{name} must be finite")
+            value = getattr(self, name)
+            if value is not None and not np.isfinite(float(value)):
+                raise ValueError(f"TrackerConfig.{name} must be finite or None")
         if self.acceptance_angle_deg > 90.0:
             raise ValueError(
                 f"TrackerConfig.acceptance_angle_deg must be <= 90 deg, got "
@@ -111,6 +126,16 @@ class TrackerConfig:
             raise ValueError("TrackerConfig.errors must be a TrackerErrorModel or None")
         if self.max_range_m <= self.min_range_m:
             raise ValueError("TrackerConfig.max_range_m must exceed min_range_m")
+
+    def drift_rates(self) -> tuple[float, float]:
+        """``(range ppm per hour, azimuth urad per hour)`` of the drift, defaults resolved."""
+        on = self.errors is not None
+        ppm, urad = self.drift_range_ppm_per_hour, self.drift_azimuth_urad_per_hour
+        if ppm is None:
+            ppm = DEFAULT_DRIFT_RANGE_PPM_PER_HOUR if on else 0.0
+        if urad is None:
+            urad = DEFAULT_DRIFT_AZIMUTH_URAD_PER_HOUR if on else 0.0
+        return float(ppm), float(urad)
 
     def sigma_range(self, r: ArrayLike) -> Array:
         """1-sigma range error at range ``r`` (m): ``mpe_to_sigma (a + b r)``, m."""

@@ -1,4 +1,4 @@
-"""Systematic, random and drift errors of the virtual laser tracker (option, off by default).
+"""The laser tracker's per-station systematic error model (option, off by default).
 
 A laser tracker's data-sheet maximum permissible error (MPE, ISO 10360-10 / ASME B89.4.19) is
 ``a + b r``; a typical instrument performs at about half of it (``TrackerConfig.mpe_to_sigma``),
@@ -40,11 +40,15 @@ reading's time stamp and is not in any covariance.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sim.common_mode import split_second_moments
+
+if TYPE_CHECKING:
+    from sim.tracker._config import TrackerConfig
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -53,6 +57,8 @@ __all__ = [
     "draw_parameters",
     "parameter_std",
     "spherical",
+    "spherical_offsets",
+    "systematic_covariance",
     "systematic_jacobian",
 ]
 
@@ -79,7 +85,10 @@ PARAMETER_NAMES: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class TrackerErrorModel:
-    """How the tracker's error budget splits into systematic, random and drift parts.
+    """How the tracker's error budget splits into a per-station systematic and a random part.
+
+    The drift it comes with lives in :class:`sim.tracker.TrackerConfig` (its sizes default to
+    the budget's when this model is set).
 
     Attributes:
         random_fraction: random 1-sigma per reading as a fraction of the total 1-sigma
@@ -87,12 +96,6 @@ class TrackerErrorModel:
             Basis: trackers' repeatability (a point re-measured at once) is several times
             better than their MPE, which is dominated by the instrument's geometric errors
             (API-NOTES "Instruments and robots"); 0.4 is an assumed split.
-        drift_range_ppm_per_hour: range scale drift, ppm per hour of reading time. Basis: the
-            refractive index of air changes about 1 ppm per K; the tracker's weather station
-            compensates it to about its air-temperature accuracy (0.5 K, assumed), here
-            reached over one hour.
-        drift_azimuth_urad_per_hour: azimuth creep, urad per hour (head warming after
-            power-up; assumed: 2 urad/h = 4 um at 2 m per hour).
         seconds_per_reading: time between two readings of one point, s (the paper's 20
             readings at a 10 Hz output rate: 0.1 s).
         reference_range_m: range at which the systematic and random parts add up exactly to
@@ -103,8 +106,6 @@ class TrackerErrorModel:
     """
 
     random_fraction: float = 0.4
-    drift_range_ppm_per_hour: float = 0.5
-    drift_azimuth_urad_per_hour: float = 2.0
     seconds_per_reading: float = 0.1
     reference_range_m: float = 2.0
     seed: int = 0
@@ -116,9 +117,6 @@ class TrackerErrorModel:
                 f"{self.random_fraction!r}; a zero random part makes the covariance of single "
                 "readings singular"
             )
-        for name in ("drift_range_ppm_per_hour", "drift_azimuth_urad_per_hour"):
-            if not np.isfinite(float(getattr(self, name))):
-                raise ValueError(f"TrackerErrorModel.{name} must be finite")
         if not (np.isfinite(self.reference_range_m) and self.reference_range_m > 0.0):
             raise ValueError("TrackerErrorModel.reference_range_m must be finite and > 0")
         if not (np.isfinite(self.seconds_per_reading) and self.seconds_per_reading >= 0.0):
@@ -130,13 +128,13 @@ class TrackerErrorModel:
         return float(np.sqrt(1.0 - self.random_fraction**2))
 
 
-def parameter_std(config: object) -> Array:
+def parameter_std(config: TrackerConfig) -> Array:
     """``(14,)`` 1-sigma of the systematic parameters (:data:`PARAMETER_NAMES`), SI units.
 
     Args:
         config: a :class:`sim.tracker.TrackerConfig` whose ``errors`` is set.
     """
-    model: TrackerErrorModel = config.errors
+    model = config.errors
     big_r = model.reference_range_m
 
     def linear_to_quadrature(a: float, b: float) -> float:
@@ -168,7 +166,7 @@ def parameter_std(config: object) -> Array:
     )
 
 
-def draw_parameters(config: object, rng: np.random.Generator) -> Array:
+def draw_parameters(config: TrackerConfig, rng: np.random.Generator) -> Array:
     """One station's systematic parameters ``(14,)``: ``N(0, parameter_std(config)^2)``."""
     return rng.standard_normal(len(PARAMETER_NAMES)) * parameter_std(config)
 
@@ -230,14 +228,14 @@ def systematic_jacobian(points_tracker: ArrayLike) -> Array:
     )
 
 
-def systematic_covariance(points_tracker: ArrayLike, config: object) -> Array:
+def systematic_covariance(points_tracker: ArrayLike, config: TrackerConfig) -> Array:
     """``(N, 3, 3)`` expected covariance of the systematic part at points, m^2."""
     j = systematic_jacobian(points_tracker)
     var = parameter_std(config) ** 2
     return np.einsum("nik,k,njk->nij", j, var, j)
 
 
-def common_mode_split(points_tracker: ArrayLike, config: object) -> tuple[Array, Array]:
+def common_mode_split(points_tracker: ArrayLike, config: TrackerConfig) -> tuple[Array, Array]:
     """The station's systematic covariance split into its rigid part and the rest.
 
     Most of a station's systematic error moves the points of a small working volume together:
@@ -259,48 +257,3 @@ def common_mode_split(points_tracker: ArrayLike, config: object) -> tuple[Array,
     p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
     columns = np.moveaxis(systematic_jacobian(p), 2, 0)  # (14, N, 3): one field per parameter
     return split_second_moments(p, columns, weights=parameter_std(config) ** 2)
-
-
-def readings(
-    config: object,
-    theta: Array,
-    p_true: Array,
-    rng: np.random.Generator | None,
-    repeats: int,
-    *,
-    noise: bool,
-    start_time_s: float,
-) -> Array:
-    """``(N, repeats, 3)`` readings of true points ``p_true`` (tracker frame) with the model.
-
-    Each reading is the true point plus the station's systematic error (``theta``, the same
-    for every repeat: it does not average out), the drift at the reading's time stamp
-    ``start_time_s + i seconds_per_point + j seconds_per_reading`` (point ``i``, repeat
-    ``j``; it does not average out either) and a random error of 1-sigma
-    ``random_fraction * sigma(r)`` along and across the beam (independent per reading: it
-    averages out as ``1 / sqrt(repeats)``). ``noise=False`` drops the random part only.
-    """
-    model: TrackerErrorModel = config.errors
-    n = p_true.shape[0]
-    r, az, el = spherical(p_true)
-    dr, daz, de = spherical_offsets(p_true, theta)
-    t_h = (
-        start_time_s
-        + config.seconds_per_point * np.arange(n)[:, None]
-        + model.seconds_per_reading * np.arange(repeats)[None, :]
-    ) / 3600.0
-    ppm = (config.drift_range_ppm_per_hour + model.drift_range_ppm_per_hour) * 1e-6
-    urad = (config.drift_azimuth_urad_per_hour + model.drift_azimuth_urad_per_hour) * 1e-6
-    r_sys = (r + dr)[:, None] * (1.0 + ppm * t_h)
-    az_sys = (az + daz)[:, None] + urad * t_h
-    el_sys = np.broadcast_to((el + de)[:, None], (n, repeats))
-    rho = model.random_fraction
-    s_r, s_t = rho * config.sigma_range(r), rho * config.sigma_transverse(r)
-    e = rng.standard_normal((n, repeats, 3)) if noise else np.zeros((n, repeats, 3))
-    cos_el = np.maximum(np.cos(el), 1e-9)
-    rr = r_sys + s_r[:, None] * e[..., 0]
-    aa = az_sys + (s_t / (r * cos_el))[:, None] * e[..., 1]
-    ee = el_sys + (s_t / r)[:, None] * e[..., 2]
-    return np.stack(
-        [rr * np.cos(ee) * np.cos(aa), rr * np.cos(ee) * np.sin(aa), rr * np.sin(ee)], axis=-1
-    )

@@ -1,4 +1,4 @@
-"""The laser tracker's per-reading noise model and drift, as functions of a :class:`TrackerConfig`.
+"""The laser tracker's readings, the one pipeline, and their random covariance.
 
 Noise model (per reading). The tracker measures range ``r`` with its interferometer/ADM and two
 angles with its encoders; each standard deviation is the config's ``mpe_to_sigma * (a + b r)``
@@ -8,14 +8,15 @@ both transverse directions; data-sheet figures in :mod:`sim.tracker`). A reading
 to Cartesian; its first-order covariance is :func:`calib.uncertainty.spherical_to_cartesian_cov`
 (several times wider across the beam than along it: at 2 m, 6.1 um along and 13.5 um across).
 With ``TrackerConfig.errors`` set, only the fraction ``errors.random_fraction`` of each sigma is
-random per reading (:func:`random_covariance`); the readings then come from
-:func:`sim.tracker.readings` instead of :func:`readings`.
+random per reading (:func:`random_covariance`), and :func:`readings` adds the station's
+systematic error (``_error_model.py``) on top.
 
-Optional drift (off by default): a systematic range scale change (air temperature: about
-1 ppm/K in the refractive index; ``drift_range_ppm_per_hour``) and an azimuth creep
-(``drift_azimuth_urad_per_hour``), both growing linearly with the time stamp of each point
-(``start_time_s + i * seconds_per_point``). Drift is not in the returned covariance: like a real
-instrument's, it is unknown to the user.
+Drift (:meth:`TrackerConfig.drift_rates`; off without the error model unless set): a systematic
+range scale change (air temperature: about 1 ppm/K in the refractive index;
+``drift_range_ppm_per_hour``) and an azimuth creep (``drift_azimuth_urad_per_hour``), both
+growing linearly with the time stamp of each reading (``start_time_s + i * seconds_per_point``,
+plus ``j * errors.seconds_per_reading`` for repeat ``j`` with the error model). Drift is not in
+the returned covariance: like a real instrument's, it is unknown to the user.
 
 Frame: ``tracker`` (:mod:`sim.tracker`); SI units.
 """
@@ -27,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib.uncertainty import spherical_to_cartesian_cov
 from sim.tracker._config import TrackerConfig
+from sim.tracker._error_model import spherical, spherical_offsets
 
 __all__ = ["random_covariance", "readings", "sigmas"]
 
@@ -66,6 +68,7 @@ def random_covariance(points_tracker: ArrayLike, cfg: TrackerConfig, repeats: in
 
 def readings(
     cfg: TrackerConfig,
+    theta: Array | None,
     p_true: Array,
     rng: np.random.Generator | None,
     repeats: int,
@@ -73,37 +76,53 @@ def readings(
     noise: bool,
     start_time_s: float,
 ) -> Array:
-    """``(N, repeats, 3)`` readings (tracker frame, m) without an error model (module docstring).
+    """``(N, repeats, 3)`` readings of true points (tracker frame, m): the one pipeline.
+
+    Each reading is the true point in spherical coordinates plus the station's systematic error
+    (``theta``, the same for every repeat: it does not average out), the drift at the reading's
+    time stamp (it does not average out either) and a random error along and across the beam
+    (independent per reading: it averages out as ``1 / sqrt(repeats)``), converted exactly to
+    Cartesian. Without ``cfg.errors`` the whole 1-sigma budget is random, there is no
+    systematic part and a point's readings share its time stamp
+    ``start_time_s + i seconds_per_point``; with it the random 1-sigma is
+    ``random_fraction * sigma(r)`` and repeat ``j`` is stamped ``j seconds_per_reading``
+    later.
 
     Args:
-        cfg: the instrument specification (``cfg.errors`` is not used here).
+        cfg: the instrument specification (its drift: :meth:`TrackerConfig.drift_rates`).
+        theta: ``(14,)`` the station's systematic parameters (:data:`PARAMETER_NAMES`), or
+            ``None`` without ``cfg.errors``.
         p_true: ``(N, 3)`` true target centres in the tracker frame, m.
         rng: generator of the reading noise (may be ``None`` when ``noise`` is False).
         repeats: readings per point.
-        noise: False leaves the drift only (no random draw).
+        noise: False drops the random part only (no random draw).
         start_time_s: time stamp of the first point, s (drift only).
-
-    Returns:
-        The whole 1-sigma budget random per reading, in spherical coordinates around
-        ``p_true``, plus the config's drift at each point's time stamp.
     """
+    model = cfg.errors
     n = p_true.shape[0]
-    # systematic drift (unknown to the user): range scale and azimuth creep
-    t_h = (start_time_s + cfg.seconds_per_point * np.arange(n)) / 3600.0
-    r = np.linalg.norm(p_true, axis=1)
-    az = np.arctan2(p_true[:, 1], p_true[:, 0])
-    el = np.arcsin(np.clip(p_true[:, 2] / r, -1.0, 1.0))
-    r = r * (1.0 + cfg.drift_range_ppm_per_hour * 1e-6 * t_h)
-    az = az + cfg.drift_azimuth_urad_per_hour * 1e-6 * t_h
-    s_r, s_t = cfg.sigma_range(r), cfg.sigma_transverse(r)
-    if noise:
-        e = rng.standard_normal((n, repeats, 3))
+    r, az, el = spherical(p_true)
+    step = 0.0 if model is None else model.seconds_per_reading
+    t_h = (
+        start_time_s
+        + cfg.seconds_per_point * np.arange(n)[:, None]
+        + step * np.arange(repeats)[None, :]
+    ) / 3600.0
+    ppm, urad = cfg.drift_rates()
+    if theta is None:
+        r_sys, az_sys, el_sys = r, az, el
     else:
-        e = np.zeros((n, repeats, 3))
-    rr = r[:, None] + s_r[:, None] * e[..., 0]
+        dr, daz, de = spherical_offsets(p_true, theta)
+        r_sys, az_sys, el_sys = r + dr, az + daz, el + de
+    r_sys = r_sys[:, None] * (1.0 + ppm * 1e-6 * t_h)
+    az_sys = az_sys[:, None] + urad * 1e-6 * t_h
+    el_sys = np.broadcast_to(el_sys[:, None], (n, repeats))
+    rho = 1.0 if model is None else model.random_fraction
+    s_r, s_t = rho * cfg.sigma_range(r), rho * cfg.sigma_transverse(r)
+    e = rng.standard_normal((n, repeats, 3)) if noise else np.zeros((n, repeats, 3))
     cos_el = np.maximum(np.cos(el), 1e-9)
-    aa = az[:, None] + s_t[:, None] * e[..., 1] / (r * cos_el)[:, None]
-    ee = el[:, None] + s_t[:, None] * e[..., 2] / r[:, None]
+    rr = r_sys + s_r[:, None] * e[..., 0]
+    aa = az_sys + (s_t / (r * cos_el))[:, None] * e[..., 1]
+    ee = el_sys + (s_t / r)[:, None] * e[..., 2]
     return np.stack(
         [rr * np.cos(ee) * np.cos(aa), rr * np.cos(ee) * np.sin(aa), rr * np.sin(ee)], axis=-1
     )

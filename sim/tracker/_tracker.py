@@ -1,13 +1,13 @@
 """A virtual laser tracker (FARO/Leica class) standing in the MuJoCo cell: :class:`LaserTracker`.
 
-Its specification, the frame ``tracker`` and the stations are in :mod:`sim.tracker`
-(:class:`TrackerConfig`, :func:`default_tracker_pose`, :func:`second_station_pose`, re-exported
-here); this module is the instrument: its scene bodies, the station checks, visibility and
-``measure``.
+Its specification, the frame ``tracker`` and the stations are in ``_config.py``
+(:class:`TrackerConfig`, :func:`default_tracker_pose`, :func:`second_station_pose`); this module
+is the instrument: its scene bodies, the station checks, visibility and ``measure``.
 
-Noise model: :mod:`sim.tracker` (per-reading noise in spherical coordinates, its
-covariance, the optional drift). Each point is read ``repeats`` times while the robot dwells (20
-in the paper) and the mean is returned with covariance ``C / repeats``.
+Noise model: ``_readings.py`` (the one readings pipeline: per-reading noise in spherical
+coordinates, its covariance, the drift, and the station's systematic error when the error model
+is on). Each point is read ``repeats`` times while the robot dwells (20 in the paper) and the
+mean is returned with covariance ``C / repeats``.
 
 Failure modes, reported as missing points with a reason: the SMR's acceptance cone (about
 +-30 deg for a standard 1.5" SMR: the angle between the SMR's normal and the beam back to the
@@ -41,9 +41,9 @@ from sim.sensors_common import (
     line_of_sight,
     make_display_only,
 )
-from sim.tracker import _error_model as terr
-from sim.tracker import _readings as tnoise
 from sim.tracker._config import TrackerConfig, default_tracker_pose
+from sim.tracker._error_model import draw_parameters, systematic_covariance
+from sim.tracker._readings import random_covariance, readings, sigmas
 
 if TYPE_CHECKING:
     from sim.robot import SimRobot
@@ -95,7 +95,7 @@ class LaserTracker:
         self.systematic_parameters: Array | None = None
         if config.errors is not None:
             gen = np.random.default_rng(config.errors.seed) if rng is None else rng
-            self.systematic_parameters = terr.draw_parameters(config, gen)
+            self.systematic_parameters = draw_parameters(config, gen)
 
     @property
     def head_position(self) -> Array:
@@ -146,7 +146,7 @@ class LaserTracker:
 
     def sigmas_at(self, points_tracker: ArrayLike) -> tuple[Array, Array]:
         """``(sigma_along, sigma_across)`` per reading at points in the tracker frame, m."""
-        return tnoise.sigmas(points_tracker, self.config)
+        return sigmas(points_tracker, self.config)
 
     def covariance_at(self, points_tracker: ArrayLike, repeats: int = 1) -> Array:
         """Covariance of the mean of ``repeats`` readings at points (tracker frame), m^2.
@@ -161,7 +161,7 @@ class LaserTracker:
 
     def random_covariance_at(self, points_tracker: ArrayLike, repeats: int = 1) -> Array:
         """Covariance of the random part of the mean of ``repeats`` readings, m^2."""
-        return tnoise.random_covariance(points_tracker, self.config, repeats)
+        return random_covariance(points_tracker, self.config, repeats)
 
     def systematic_covariance_at(self, points_tracker: ArrayLike) -> Array:
         """Expected covariance of the station's systematic error at points, m^2 (zero if off).
@@ -172,7 +172,7 @@ class LaserTracker:
         p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
         if self.config.errors is None:
             return np.zeros((p.shape[0], 3, 3))
-        return terr.systematic_covariance(p, self.config)
+        return systematic_covariance(p, self.config)
 
     # ------------------------------------------------------------------ visibility
     def visibility(
@@ -271,39 +271,17 @@ class LaserTracker:
         """
         q = check_measure_args(q_cmd, repeats, rng, noise=noise)
         valid, reasons, pos_w = self._visibility(robot, q, target)
-        cfg = self.config
-        n = q.shape[0]
         p_true = tf.apply(self.T_tracker_world, pos_w)
-        if cfg.errors is not None:
-            raw = terr.readings(
-                cfg,
-                self.systematic_parameters,
-                p_true,
-                rng,
-                repeats,
-                noise=noise,
-                start_time_s=start_time_s,
-            )
-            return self._result(raw, valid, reasons, target, repeats, return_raw)
-        raw = tnoise.readings(cfg, p_true, rng, repeats, noise=noise, start_time_s=start_time_s)
-        mean = raw.mean(axis=1)
-        cov = np.full((n, 3, 3), np.nan)
-        if np.any(valid):
-            cov[valid] = self.covariance_at(mean[valid], repeats)
-        mean[~valid] = np.nan
-        raw[~valid] = np.nan
-        return Measurement(
-            points=mean,
-            cov=cov,
-            valid=valid,
-            reasons=reasons,
-            frame=self.frame,
-            sensor=self.name,
-            n_repeats=int(repeats),
-            raw=raw if return_raw else None,
-            n_sources=valid.astype(np.int64),
-            target=target,
+        raw = readings(
+            self.config,
+            self.systematic_parameters,
+            p_true,
+            rng,
+            repeats,
+            noise=noise,
+            start_time_s=start_time_s,
         )
+        return self._result(raw, valid, reasons, target, repeats, return_raw)
 
     def _result(
         self,
@@ -314,26 +292,31 @@ class LaserTracker:
         repeats: int,
         return_raw: bool,
     ) -> Measurement:
-        """The measurement with the error model: ``cov = cov_random + cov_systematic``."""
+        """The measurement of the readings: their mean and its covariance.
+
+        With the error model, ``cov = cov_random + cov_systematic`` and both parts are kept;
+        without it ``cov`` is all random.
+        """
         n = raw.shape[0]
         mean = raw.mean(axis=1)
         cov_r = np.full((n, 3, 3), np.nan)
-        cov_s = np.full((n, 3, 3), np.nan)
+        cov_s = None if self.config.errors is None else np.full((n, 3, 3), np.nan)
         if np.any(valid):
             cov_r[valid] = self.random_covariance_at(mean[valid], repeats)
-            cov_s[valid] = self.systematic_covariance_at(mean[valid])
+            if cov_s is not None:
+                cov_s[valid] = self.systematic_covariance_at(mean[valid])
         mean[~valid] = np.nan
         raw[~valid] = np.nan
         return Measurement(
             points=mean,
-            cov=cov_r + cov_s,
+            cov=cov_r if cov_s is None else cov_r + cov_s,
             valid=valid,
             reasons=reasons,
             frame=self.frame,
             sensor=self.name,
             n_repeats=int(repeats),
             raw=raw if return_raw else None,
-            cov_random=cov_r,
+            cov_random=None if cov_s is None else cov_r,
             cov_systematic=cov_s,
             n_sources=valid.astype(np.int64),
             target=target,

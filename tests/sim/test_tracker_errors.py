@@ -17,8 +17,8 @@ from sim.tracker import LaserTracker, TrackerConfig
 PTS = np.array([[0.9, 0.0, 0.8], [1.1, 0.2, 1.0], [1.0, 0.1, 0.9], [0.75, 0.0, 1.0]])
 STATIONS = 400
 # drift off: it is unknown to the user and in no covariance
-MODEL = terr.TrackerErrorModel(drift_range_ppm_per_hour=0.0, drift_azimuth_urad_per_hour=0.0)
-CONFIG = TrackerConfig(errors=MODEL)
+MODEL = terr.TrackerErrorModel()
+CONFIG = TrackerConfig(errors=MODEL, drift_range_ppm_per_hour=0.0, drift_azimuth_urad_per_hour=0.0)
 
 
 def _facing(p, target):
@@ -118,7 +118,7 @@ def test_jacobian_matches_the_nonlinear_errors(setup):
 
 def test_drift_grows_with_reading_time(setup):
     robot, trk, q, truth = setup
-    cfg = dataclasses.replace(CONFIG, errors=terr.TrackerErrorModel(drift_range_ppm_per_hour=5.0))
+    cfg = dataclasses.replace(CONFIG, drift_range_ppm_per_hour=5.0)
     station = LaserTracker(cfg, trk.T_world_tracker)
     early = station.measure(robot, q, None, repeats=1, noise=False)
     late = station.measure(robot, q, None, repeats=1, noise=False, start_time_s=3600.0)
