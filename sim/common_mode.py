@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from sim.errors import SimInputError
 
 __all__ = ["map_common_to_target", "motion_carrier", "rigid_fit", "split_second_moments"]
 
@@ -50,18 +51,18 @@ def rigid_fit(points: ArrayLike, errors: ArrayLike) -> tuple[Array, Array]:
     single = d.ndim == 2
     d = d[None] if single else d
     if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] < 3 or d.shape[1:] != x.shape:
-        raise ValueError(
+        raise SimInputError(
             f"points must be (N >= 3, 3) and errors (M, N, 3) in m, got {x.shape} and {d.shape}"
         )
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(d))):
-        raise ValueError("points and errors must be finite")
+        raise SimInputError("points and errors must be finite")
     m = x.mean(axis=0)
     xc = x - m
     # d_i = -[x_i]x phi + c_m on centred points: A (3N, 6) with blocks [-[x_i]x, I]
     a = np.concatenate([-tf.skew(xc), np.broadcast_to(np.eye(3), (len(x), 3, 3))], axis=2)
     a = a.reshape(-1, 6)
     if np.linalg.matrix_rank(a, tol=1e-9 * np.max(np.abs(a))) < 6:
-        raise ValueError("points are collinear or coincident: they do not fix a rigid motion")
+        raise SimInputError("points are collinear or coincident: they do not fix a rigid motion")
     sol, *_ = np.linalg.lstsq(a, d.reshape(d.shape[0], -1).T, rcond=None)
     phi, c_m = sol[:3].T, sol[3:].T
     c = c_m - np.cross(phi, m)  # about the origin: phi x (x - m) + c_m = phi x x + c
@@ -86,7 +87,7 @@ def split_second_moments(
     m = theta.shape[0]
     w = np.full(m, 1.0 / m) if weights is None else np.asarray(weights, dtype=np.float64)
     if w.shape != (m,) or not np.all(np.isfinite(w)) or np.any(w < 0):
-        raise ValueError(f"weights must be {m} finite values >= 0, got {np.shape(weights)}")
+        raise SimInputError(f"weights must be {m} finite values >= 0, got {np.shape(weights)}")
     common = np.einsum("m,mi,mj->ij", w, theta, theta)
     per_point = np.einsum("m,mni,mnj->nij", w, res, res)
     return per_point, 0.5 * (common + common.T)
@@ -99,7 +100,7 @@ def motion_carrier(T_target_source: ArrayLike) -> Array:
     """
     T = np.asarray(T_target_source, dtype=np.float64)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise ValueError(f"T_target_source must be a finite (4, 4) transform, got {T.shape}")
+        raise SimInputError(f"T_target_source must be a finite (4, 4) transform, got {T.shape}")
     r, t = T[:3, :3], T[:3, 3]
     g = np.zeros((6, 6))
     g[:3, :3] = r
@@ -117,7 +118,7 @@ def map_common_to_target(common_source: ArrayLike, T_target_source: ArrayLike) -
     """
     s = np.asarray(common_source, dtype=np.float64)
     if s.shape != (6, 6):
-        raise ValueError(f"common_source must be a (6, 6) covariance, got {s.shape}")
+        raise SimInputError(f"common_source must be a (6, 6) covariance, got {s.shape}")
     g = motion_carrier(T_target_source)
     out = g @ s @ g.T
     return 0.5 * (out + out.T)

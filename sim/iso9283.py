@@ -26,6 +26,7 @@ from calib import ik
 from calib.iso9283 import ISO_CYCLES, cube_test_points
 from calib.kinematics import KinematicModel
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q
+from sim.errors import SimInputError
 from sim.robot import SimRobot
 
 __all__ = [
@@ -58,7 +59,7 @@ def _target_offset(target: str) -> Array:
         if t.name == target:
             return np.asarray(t.offset, dtype=np.float64)
     names = tuple(t.name for t in FIXTURE_TARGETS)
-    raise ValueError(f"target must be one of {names}, got {target!r}")
+    raise SimInputError(f"target must be one of {names}, got {target!r}")
 
 
 def iso_test_commands(
@@ -122,9 +123,9 @@ def run_iso9283_cycles(
     """
     q = np.array(q_points, dtype=np.float64, ndmin=2)
     if int(n_cycles) < 1:
-        raise ValueError(f"n_cycles must be >= 1, got {n_cycles!r}")
+        raise SimInputError(f"n_cycles must be >= 1, got {n_cycles!r}")
     if not (np.isfinite(dwell_s) and dwell_s >= 0):
-        raise ValueError(f"dwell_s must be >= 0 s, got {dwell_s!r}")
+        raise SimInputError(f"dwell_s must be >= 0 s, got {dwell_s!r}")
     _target_offset(target)
     k = q.shape[0]
     out = np.empty((int(n_cycles), k, 3))
@@ -158,10 +159,10 @@ def rp_per_joint_sigma(jacobians: ArrayLike, n_cycles: int = ISO_CYCLES) -> Arra
     if single:
         jac = jac[None]
     if jac.ndim != 3 or jac.shape[1] != 3 or not np.all(np.isfinite(jac)):
-        raise ValueError(f"jacobians must be finite, shape (k, 3, n), got {jac.shape}")
+        raise SimInputError(f"jacobians must be finite, shape (k, 3, n), got {jac.shape}")
     n = int(n_cycles)
     if n < 2:
-        raise ValueError(f"n_cycles must be >= 2, got {n_cycles!r}")
+        raise SimInputError(f"n_cycles must be >= 2, got {n_cycles!r}")
     x, w = np.polynomial.hermite_e.hermegauss(_GAUSS_HERMITE_NODES)
     w = w / w.sum()
     z2 = np.stack(np.meshgrid(x, x, x, indexing="ij"), axis=-1).reshape(-1, 3) ** 2
@@ -191,7 +192,7 @@ def joint_jitter_std_for_rp(
         ``(sigma_q rad, (5,) RP per unit sigma at P1 .. P5 in m/rad)``.
     """
     if not (np.isfinite(rp_m) and rp_m > 0):
-        raise ValueError(f"rp_m must be a positive length in m, got {rp_m!r}")
+        raise SimInputError(f"rp_m must be a positive length in m, got {rp_m!r}")
     q, _ = iso_test_commands(model, target=target)
     factor = rp_per_joint_sigma(model.joint_jacobian(q, _target_offset(target)), n_cycles)
     return float(rp_m / factor.max()), factor

@@ -17,15 +17,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.errors import CalibError
+from sim.errors import MissingMeasurementError, SimInputError
 
-__all__ = ["Measurement", "MissingMeasurementError"]
+__all__ = ["Measurement"]
 
 Array = NDArray[np.float64]
-
-
-class MissingMeasurementError(CalibError, ValueError):
-    """Raised when points are required but some were not measured; lists them and why."""
 
 
 @dataclass(frozen=True)
@@ -77,19 +73,19 @@ class Measurement:
     def __post_init__(self) -> None:
         n = self.points.shape[0]
         if self.points.shape != (n, 3) or self.cov.shape != (n, 3, 3):
-            raise ValueError(
+            raise SimInputError(
                 f"Measurement: points (N, 3) and cov (N, 3, 3) expected, got "
                 f"{self.points.shape} and {self.cov.shape}"
             )
         if self.valid.shape != (n,) or self.reasons.shape != (n,):
-            raise ValueError("Measurement: valid and reasons must have shape (N,)")
+            raise SimInputError("Measurement: valid and reasons must have shape (N,)")
         ok = np.all(np.isfinite(self.points[self.valid])) and np.all(
             np.isfinite(self.cov[self.valid])
         )
         if not ok:
-            raise ValueError("Measurement: a valid point has a non-finite value or covariance")
+            raise SimInputError("Measurement: a valid point has a non-finite value or covariance")
         if np.any(self.valid & (self.reasons != "")) or np.any(~self.valid & (self.reasons == "")):
-            raise ValueError("Measurement: every missing point needs a reason, valid ones none")
+            raise SimInputError("Measurement: every missing point needs a reason, valid ones none")
 
     def __len__(self) -> int:
         return int(self.points.shape[0])

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from sim.errors import SimInputError
 
 __all__ = [
     "RAY_GEOM_GROUPS",
@@ -59,14 +60,14 @@ def check_pose(value: ArrayLike, name: str) -> Array:
     """Validate a ``(4, 4)`` rigid transform (proper rotation, finite, last row 0 0 0 1)."""
     t = np.asarray(value, dtype=np.float64)
     if t.shape != (4, 4) or not np.all(np.isfinite(t)):
-        raise ValueError(f"{name}: expected a finite (4, 4) transform, got shape {t.shape}")
+        raise SimInputError(f"{name}: expected a finite (4, 4) transform, got shape {t.shape}")
     r = t[:3, :3]
     if (
         not np.allclose(r @ r.T, np.eye(3), atol=1e-9)
         or np.linalg.det(r) <= 0
         or not np.allclose(t[3], [0, 0, 0, 1])
     ):
-        raise ValueError(
+        raise SimInputError(
             f"{name}: not a rigid transform (rotation must be orthonormal with det +1, last row "
             "0 0 0 1); build it with calib.transforms.homogeneous"
         )
@@ -94,14 +95,14 @@ def check_measure_args(
     if q.ndim == 1:
         q = q[None]
     if q.ndim != 2 or q.shape[1] != 6 or not np.all(np.isfinite(q)):
-        raise ValueError(
+        raise SimInputError(
             f"q_cmd: expected finite joint angles of shape (N, 6) or (6,) in rad, got "
             f"{np.shape(q_cmd)}"
         )
     if not isinstance(repeats, int | np.integer) or repeats < 1:
-        raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+        raise SimInputError(f"repeats must be an integer >= 1, got {repeats!r}")
     if noise and not isinstance(rng, np.random.Generator):
-        raise ValueError("rng: pass a numpy.random.Generator (or noise=False)")
+        raise SimInputError("rng: pass a numpy.random.Generator (or noise=False)")
     return q
 
 
@@ -157,7 +158,7 @@ def look_at(position: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1
     z /= np.linalg.norm(z)
     x = np.cross(z, np.asarray(up, dtype=np.float64))
     if np.linalg.norm(x) < 1e-9:
-        raise ValueError("look_at: viewing direction is parallel to 'up'; tilt the camera")
+        raise SimInputError("look_at: viewing direction is parallel to 'up'; tilt the camera")
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     return tf.homogeneous(np.stack([x, y, z], axis=1), c)

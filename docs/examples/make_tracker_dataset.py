@@ -1,7 +1,7 @@
 """Write a KR 5 arc calibration dataset measured in a laser tracker's frame, using calib only.
 
 The "true" robot is the shipped nominal KR 5 arc with small D-H deltas (lengths 0.2 mm,
-angles 0.02 deg, 1-sigma, the sizes of ``sim.perturbation``'s defaults; the SMR 0.2 mm off its
+angles 0.02 deg, 1-sigma, the sizes of ``sim.robot.PerturbationConfig``; the SMR 0.2 mm off its
 nominal place on the flange), seen by a tracker
 about 2 m away at a random pose ``T_tracker_base``. Joint configurations are uniform within the
 joint limits; each measured point gets 10 um (1 sigma per coordinate) of noise and that

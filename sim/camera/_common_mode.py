@@ -31,6 +31,7 @@ from sim.camera._measure import exact_points
 from sim.camera._rig import CameraRig
 from sim.camera._visibility import camera_visibility
 from sim.common_mode import split_second_moments
+from sim.errors import SimInputError
 
 if TYPE_CHECKING:
     from sim.robot import SimRobot
@@ -92,7 +93,7 @@ def rig_common_mode(
         )
         points, valid = exact_points(other, positions_w, normals_w, mask)
         if not np.all(valid):
-            raise ValueError(
+            raise SimInputError(
                 f"rig_common_mode: a rig of the same layout missed {int(np.sum(~valid))} of "
                 f"{valid.size} poses; pass only the poses the rig measured"
             )

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from sim.camera._error_model import CameraErrorModel
 from sim.camera._layouts import DEFAULT_LAYOUT, RIG_LAYOUTS
+from sim.errors import SimInputError
 
 __all__ = ["NOISE_PRESETS", "CameraRigConfig", "RigCalibrationErrorModel"]
 
@@ -73,7 +74,7 @@ class RigCalibrationErrorModel:
         ):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0.0:
-                raise ValueError(
+                raise SimInputError(
                     f"RigCalibrationErrorModel.{name} must be finite and >= 0, got {v!r}"
                 )
 
@@ -147,7 +148,7 @@ class CameraRigConfig:
         ):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v <= 0.0:
-                raise ValueError(
+                raise SimInputError(
                     f"CameraRigConfig.{name} must be finite and > 0, got {v!r}"
                     + (
                         "; use measure(..., noise=False) for noise-free images"
@@ -156,31 +157,35 @@ class CameraRigConfig:
                     )
                 )
         if int(self.width_px) < 16 or int(self.height_px) < 16:
-            raise ValueError("CameraRigConfig.width_px/height_px must be at least 16 pixels")
+            raise SimInputError("CameraRigConfig.width_px/height_px must be at least 16 pixels")
         if len(self.azimuths_deg) != len(self.elevations_deg) or len(self.azimuths_deg) < 2:
-            raise ValueError(
+            raise SimInputError(
                 "CameraRigConfig.azimuths_deg and elevations_deg need one entry per camera "
                 f"(>= 2), got {len(self.azimuths_deg)} and {len(self.elevations_deg)}"
             )
         if any(abs(e) >= 89.0 for e in self.elevations_deg):
-            raise ValueError("CameraRigConfig.elevations_deg must lie within +-89 deg")
+            raise SimInputError("CameraRigConfig.elevations_deg must lie within +-89 deg")
         if len(self.distortion) != 5 or not np.all(np.isfinite(self.distortion)):
-            raise ValueError("CameraRigConfig.distortion must be 5 finite k1, k2, p1, p2, k3")
+            raise SimInputError("CameraRigConfig.distortion must be 5 finite k1, k2, p1, p2, k3")
         if self.incidence_limit_deg > 90.0:
-            raise ValueError("CameraRigConfig.incidence_limit_deg must be <= 90 deg")
+            raise SimInputError("CameraRigConfig.incidence_limit_deg must be <= 90 deg")
         if not 2 <= int(self.min_cameras) <= len(self.azimuths_deg):
-            raise ValueError(
+            raise SimInputError(
                 f"CameraRigConfig.min_cameras must be 2..{len(self.azimuths_deg)}, got "
                 f"{self.min_cameras}"
             )
         if self.image_margin_px < 0:
-            raise ValueError("CameraRigConfig.image_margin_px must be >= 0")
+            raise SimInputError("CameraRigConfig.image_margin_px must be >= 0")
         if not isinstance(self.calibration_error, RigCalibrationErrorModel):
-            raise ValueError("CameraRigConfig.calibration_error must be a RigCalibrationErrorModel")
+            raise SimInputError(
+                "CameraRigConfig.calibration_error must be a RigCalibrationErrorModel"
+            )
         if self.systematic_errors is not None and not isinstance(
             self.systematic_errors, CameraErrorModel
         ):
-            raise ValueError("CameraRigConfig.systematic_errors must be a CameraErrorModel or None")
+            raise SimInputError(
+                "CameraRigConfig.systematic_errors must be a CameraErrorModel or None"
+            )
 
     @_ClassOrInstanceMethod
     def with_layout(self_or_cls: Any, layout: str, **fields: object) -> CameraRigConfig:
@@ -191,7 +196,7 @@ class CameraRigConfig:
         cameras and ``fields``.
         """
         if layout not in RIG_LAYOUTS:
-            raise ValueError(f"layout must be one of {sorted(RIG_LAYOUTS)}, got {layout!r}")
+            raise SimInputError(f"layout must be one of {sorted(RIG_LAYOUTS)}, got {layout!r}")
         cams = {
             "azimuths_deg": RIG_LAYOUTS[layout].azimuths_deg,
             "elevations_deg": RIG_LAYOUTS[layout].elevations_deg,

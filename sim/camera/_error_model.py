@@ -34,6 +34,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from sim.errors import SimInputError
+
 if TYPE_CHECKING:
     from calib.triangulation import PinholeCamera
 
@@ -79,10 +81,10 @@ class CameraErrorModel:
         for name in ("distortion_residual_px", "scale_std", "incidence_bias_m"):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0.0:
-                raise ValueError(f"CameraErrorModel.{name} must be finite and >= 0, got {v!r}")
+                raise SimInputError(f"CameraErrorModel.{name} must be finite and >= 0, got {v!r}")
         k = self.distortion_residual_order
         if not isinstance(k, int | np.integer) or not 1 <= k <= 20:
-            raise ValueError(
+            raise SimInputError(
                 f"CameraErrorModel.distortion_residual_order must be an integer 1..20, got {k!r}"
             )
 

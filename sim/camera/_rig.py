@@ -74,6 +74,7 @@ from sim.camera._error_model import RigErrorState
 from sim.camera._layouts import DEFAULT_WORKING_VOLUME, default_rig_pose
 from sim.camera._measure import measure_target
 from sim.camera._visibility import camera_visibility
+from sim.errors import SimInputError
 from sim.measurement import Measurement
 from sim.sensors_common import (
     add_sensor_body,
@@ -132,7 +133,7 @@ class CameraRig:
         if config is None:
             config = CameraRigConfig()
         if not isinstance(config, CameraRigConfig):
-            raise ValueError(f"config must be a CameraRigConfig, got {type(config).__name__}")
+            raise SimInputError(f"config must be a CameraRigConfig, got {type(config).__name__}")
         self.config = config
         self.name = str(name)
         self.T_world_rig = check_pose(
@@ -176,7 +177,9 @@ class CameraRig:
     # ------------------------------------------------------------------ calibration
     def _check_working_volume(self, box: Array) -> None:
         if box.shape != (2, 3) or np.any(box[1] < box[0]):
-            raise ValueError("working_volume_world: expected [[xmin,ymin,zmin],[xmax,ymax,zmax]] m")
+            raise SimInputError(
+                "working_volume_world: expected [[xmin,ymin,zmin],[xmax,ymax,zmax]] m"
+            )
         centre = tf.apply(self.T_rig_world, box.mean(axis=0))
         seeing = []
         for cam in self.cameras:
@@ -185,7 +188,7 @@ class CameraRig:
                 seeing.append(cam.name)
         if len(seeing) < self.config.min_cameras:
             c = box.mean(axis=0) * 1e3
-            raise ValueError(
+            raise SimInputError(
                 f"T_world_rig/config: the camera rig sees nothing of the working volume: only "
                 f"{len(seeing)} camera(s) {seeing} see its centre ({c[0]:.0f}, {c[1]:.0f}, "
                 f"{c[2]:.0f}) mm (need {self.config.min_cameras}); aim the rig at the working "
@@ -271,10 +274,10 @@ class CameraRig:
             column ``u`` in the OpenCV pixel convention of :meth:`project_world`).
         """
         if not 0 <= int(k) < len(self.cameras):
-            raise ValueError(f"k must be a camera index 0..{len(self.cameras) - 1}, got {k}")
+            raise SimInputError(f"k must be a camera index 0..{len(self.cameras) - 1}, got {k}")
         name = self.camera_names[int(k)]
         if mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
-            raise ValueError(
+            raise SimInputError(
                 f"robot: camera {name!r} is not in the scene; build the SimRobot with "
                 "scene_decorators=[rig.add_to_spec]"
             )
@@ -352,7 +355,7 @@ class CameraRig:
             targets = (targets,)
         for t in targets:
             if t not in robot.target_names:
-                raise ValueError(f"targets: {t!r} is not one of {robot.target_names}")
+                raise SimInputError(f"targets: {t!r} is not one of {robot.target_names}")
         positions, normals = robot.target_positions_and_normals(q, frame="world")
         return {
             t: measure_target(

@@ -70,6 +70,7 @@ from sim.cell._config import (
     CellConfig,
     stream_generator,
 )
+from sim.errors import SimInputError
 from sim.measurement import Measurement
 from sim.robot import (
     Perturbation,
@@ -248,7 +249,7 @@ def _sensor_pose(sensor: Any) -> Array:
     for name in ("T_world_tracker", "T_world_rig"):
         if hasattr(sensor, name):
             return np.asarray(getattr(sensor, name), dtype=np.float64)
-    raise ValueError(
+    raise SimInputError(
         f"sensor must be a sim.tracker.LaserTracker or sim.camera.CameraRig, got "
         f"{type(sensor).__name__}"
     )
@@ -273,7 +274,7 @@ def build_cell(config: CellConfig | None = None, seed: int = 0) -> Cell:
     """
     config = CellConfig() if config is None else config
     if not isinstance(config, CellConfig):
-        raise ValueError(f"config must be a CellConfig, got {type(config).__name__}")
+        raise SimInputError(f"config must be a CellConfig, got {type(config).__name__}")
     rngs = {name: stream_generator(seed, name) for name in STREAMS}
     perturbation = Perturbation.draw(config.effective_perturbation(), rngs["perturbation"])
     tracker = LaserTracker(

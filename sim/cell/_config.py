@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from sim.camera import LEGACY_LAYOUT, RIG_LAYOUTS
+from sim.errors import SimInputError
 from sim.robot import PerturbationConfig, RobotErrorConfig
 
 __all__ = [
@@ -69,9 +70,9 @@ def stream_generator(seed: int, name: str) -> np.random.Generator:
         ValueError: unknown stream name or negative seed.
     """
     if name not in STREAMS:
-        raise ValueError(f"name must be one of the streams {STREAMS}, got {name!r}")
+        raise SimInputError(f"name must be one of the streams {STREAMS}, got {name!r}")
     if int(seed) != seed or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        raise SimInputError(f"seed must be a non-negative integer, got {seed!r}")
     ss = np.random.SeedSequence(int(seed), spawn_key=(STREAMS.index(name),))
     return np.random.Generator(np.random.PCG64(ss))
 
@@ -133,16 +134,16 @@ class CellConfig:
 
     def __post_init__(self) -> None:
         if not isinstance(self.perturbation, PerturbationConfig):
-            raise ValueError(
+            raise SimInputError(
                 f"perturbation must be a sim.robot.PerturbationConfig, got "
                 f"{type(self.perturbation).__name__}"
             )
         for name in ("tracker_noise", "camera_noise"):
             value = getattr(self, name)
             if value not in NOISE_PRESETS:
-                raise ValueError(f"{name} must be one of {NOISE_PRESETS}, got {value!r}")
+                raise SimInputError(f"{name} must be one of {NOISE_PRESETS}, got {value!r}")
         if self.rig_layout not in RIG_LAYOUTS:
-            raise ValueError(
+            raise SimInputError(
                 f"rig_layout must be one of {sorted(RIG_LAYOUTS)}, got {self.rig_layout!r}"
             )
         for name in (
@@ -160,7 +161,7 @@ class CellConfig:
             "ml_covariances",
         ):
             if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+                raise SimInputError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name in ("base_pose", "tracker_pose", "rig_pose"):
             value = getattr(self, name)
             if value is None:
@@ -174,7 +175,7 @@ class CellConfig:
                 or np.linalg.det(r) < 0
                 or not np.allclose(m[3], [0, 0, 0, 1])
             ):
-                raise ValueError(
+                raise SimInputError(
                     f"{name} must be a 4x4 rigid transform (proper rotation, last row 0 0 0 1) "
                     f"in metres, or None for the default; got {value!r}"
                 )

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sim.cell._config import SECONDS_PER_POSE, WARM_UP_S, CellConfig
+from sim.errors import SimInputError
 from sim.robot import Perturbation, RobotErrorModel, SimRobot, draw_base_tilt, tilted_base_pose
 
 __all__ = ["PRIOR_DRAWS", "PRIOR_SEED", "nominal_point_errors"]
@@ -56,12 +57,12 @@ def nominal_point_errors(
         arrays).
     """
     if not isinstance(config, CellConfig):
-        raise ValueError(f"config must be a sim.cell.CellConfig, got {type(config).__name__}")
+        raise SimInputError(f"config must be a sim.cell.CellConfig, got {type(config).__name__}")
     q = np.array(q_cmd, dtype=np.float64, ndmin=2)
     if q.ndim != 2 or q.shape[1] != 6 or not np.all(np.isfinite(q)):
-        raise ValueError(f"q_cmd must be (N, 6) finite joint angles in rad, got {q.shape}")
+        raise SimInputError(f"q_cmd must be (N, 6) finite joint angles in rad, got {q.shape}")
     if int(draws) < 2:
-        raise ValueError(f"draws must be >= 2, got {draws!r}")
+        raise SimInputError(f"draws must be >= 2, got {draws!r}")
     # Keyed by the robot's part of the configuration only: the sensors' stations and noise do
     # not change the robot's prior (a Monte Carlo over stations reuses one sample).
     robot_key = (

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from sim.camera import CameraRigConfig
+from sim.errors import SimInputError
 from sim.tracker import PARAMETER_NAMES, TrackerConfig, parameter_std
 
 __all__ = ["sensor_budget_entries"]
@@ -136,6 +137,6 @@ def sensor_budget_entries(config: TrackerConfig | CameraRigConfig) -> list[dict[
         return _tracker_entries(config)
     if isinstance(config, CameraRigConfig):
         return _camera_entries(config)
-    raise ValueError(
+    raise SimInputError(
         f"config must be a TrackerConfig or a CameraRigConfig, got {type(config).__name__}"
     )

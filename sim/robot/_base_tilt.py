@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.units import ARCSEC
+from sim.errors import SimInputError
 
 __all__ = [
     "DEFAULT_BASE_TILT_STD_RAD",
@@ -52,9 +53,9 @@ def draw_base_tilt(rng: np.random.Generator, std_rad: float = DEFAULT_BASE_TILT_
     Always draws two normals from ``rng``, so the stream's use does not depend on the size.
     """
     if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        raise SimInputError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     if not (math.isfinite(std_rad) and std_rad >= 0):
-        raise ValueError(f"std_rad must be a finite tilt >= 0 in rad, got {std_rad!r}")
+        raise SimInputError(f"std_rad must be a finite tilt >= 0 in rad, got {std_rad!r}")
     w = rng.standard_normal(2) * float(std_rad)
     return np.array([w[0], w[1], 0.0])
 
@@ -72,7 +73,7 @@ def tilted_base_pose(base_pose: ArrayLike, tilt_rotvec: ArrayLike) -> Array:
         or w.shape != (3,)
         or not (np.all(np.isfinite(m)) and np.all(np.isfinite(w)))
     ):
-        raise ValueError(
+        raise SimInputError(
             f"base_pose must be a finite (4, 4) transform and tilt_rotvec a finite (3,) rotation "
             f"vector in rad, got {m.shape} and {w.shape}"
         )

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.kr5_arc.mjcf import DEFAULT_STIFFNESS
+from sim.errors import SimInputError
 from sim.robot._error_model import RobotErrorModel
 from sim.robot._perturbation import Perturbation
 from sim.sensors_common import check_pose
@@ -31,16 +32,16 @@ def check_kinds(
     if perturbation is None:
         perturbation = Perturbation.zero()
     if not isinstance(perturbation, Perturbation):
-        raise ValueError(
+        raise SimInputError(
             f"perturbation must be a sim.robot.Perturbation or None, got "
             f"{type(perturbation).__name__}"
         )
     if not isinstance(gravity, bool | np.bool_):
-        raise ValueError(f"gravity must be True or False, got {gravity!r}")
+        raise SimInputError(f"gravity must be True or False, got {gravity!r}")
     if errors is None:
         errors = RobotErrorModel.none()
     if not isinstance(errors, RobotErrorModel):
-        raise ValueError(
+        raise SimInputError(
             f"errors must be a sim.robot.RobotErrorModel or None, got {type(errors).__name__}"
         )
     return perturbation, errors
@@ -50,7 +51,7 @@ def check_stiffness(stiffness: ArrayLike | None) -> Array:
     """A read-only ``(6,)`` joint stiffness (N m/rad, finite, > 0); ``None``: the default."""
     k = DEFAULT_STIFFNESS if stiffness is None else np.asarray(stiffness, dtype=np.float64)
     if k.shape != (_N,) or not np.all(np.isfinite(k)) or np.any(k <= 0):
-        raise ValueError(
+        raise SimInputError(
             f"stiffness must be 6 finite values > 0 in N m/rad, got {np.asarray(stiffness)!r}"
         )
     k = k.copy()

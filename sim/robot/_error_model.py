@@ -58,6 +58,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.units import ARCSEC
+from sim.errors import SimInputError
 
 __all__ = [
     "DEFAULT_JOINT_JITTER_STD_RAD",
@@ -137,7 +138,7 @@ DEFAULT_THERMAL_TIME_CONSTANT_S = 3600.0
 def _per_joint(value: object, name: str) -> tuple[float, ...]:
     a = np.broadcast_to(np.asarray(value, dtype=np.float64), (N_JOINTS,))
     if not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise ValueError(f"{name} must be 1 or 6 finite values >= 0, got {value!r}")
+        raise SimInputError(f"{name} must be 1 or 6 finite values >= 0, got {value!r}")
     return tuple(float(v) for v in a)
 
 
@@ -181,12 +182,14 @@ class RobotErrorConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             if isinstance(f.default, bool) and not isinstance(getattr(self, f.name), bool):
-                raise ValueError(f"{f.name} must be True or False, got {getattr(self, f.name)!r}")
+                raise SimInputError(
+                    f"{f.name} must be True or False, got {getattr(self, f.name)!r}"
+                )
         for name in ("joint_jitter_std_rad", "lost_motion_rad", "thermal_expansion_per_k"):
             object.__setattr__(self, name, _per_joint(getattr(self, name), name))
         tau = np.broadcast_to(np.asarray(self.preload_torque_nm, dtype=np.float64), (N_JOINTS,))
         if np.any(np.isnan(tau)) or np.any(tau < 0):
-            raise ValueError(
+            raise SimInputError(
                 f"preload_torque_nm must be 1 or 6 values >= 0 in N m (inf: never preloaded), "
                 f"got {self.preload_torque_nm!r}"
             )
@@ -194,18 +197,18 @@ class RobotErrorConfig:
         orders = tuple(int(n) for n in self.transmission_orders)
         amps = tuple(float(a) for a in self.transmission_amplitudes_rad)
         if any(n < 1 for n in orders) or len(amps) != len(orders):
-            raise ValueError(
+            raise SimInputError(
                 "transmission_orders must be integers >= 1 with one amplitude (rad) each, got "
                 f"{self.transmission_orders!r} and {self.transmission_amplitudes_rad!r}"
             )
         if not all(math.isfinite(a) and a >= 0 for a in amps):
-            raise ValueError(f"transmission_amplitudes_rad must be >= 0 rad, got {amps!r}")
+            raise SimInputError(f"transmission_amplitudes_rad must be >= 0 rad, got {amps!r}")
         object.__setattr__(self, "transmission_orders", orders)
         object.__setattr__(self, "transmission_amplitudes_rad", amps)
         if not (math.isfinite(self.thermal_rise_k) and self.thermal_rise_k >= 0):
-            raise ValueError(f"thermal_rise_k must be >= 0 K, got {self.thermal_rise_k!r}")
+            raise SimInputError(f"thermal_rise_k must be >= 0 K, got {self.thermal_rise_k!r}")
         if not (math.isfinite(self.thermal_time_constant_s) and self.thermal_time_constant_s > 0):
-            raise ValueError(
+            raise SimInputError(
                 f"thermal_time_constant_s must be > 0 s, got {self.thermal_time_constant_s!r}"
             )
 
@@ -234,12 +237,14 @@ class RobotErrorModel:
 
     def __post_init__(self) -> None:
         if not isinstance(self.config, RobotErrorConfig):
-            raise ValueError(f"config must be a RobotErrorConfig, got {type(self.config).__name__}")
+            raise SimInputError(
+                f"config must be a RobotErrorConfig, got {type(self.config).__name__}"
+            )
         k = len(self.config.transmission_orders)
         ph = self.transmission_phases
         ph = np.zeros((N_JOINTS, k)) if ph is None else np.array(ph, dtype=np.float64)
         if ph.shape != (N_JOINTS, k) or not np.all(np.isfinite(ph)):
-            raise ValueError(f"transmission_phases must be finite, shape {(N_JOINTS, k)} (rad)")
+            raise SimInputError(f"transmission_phases must be finite, shape {(N_JOINTS, k)} (rad)")
         ph.setflags(write=False)
         object.__setattr__(self, "transmission_phases", ph)
 
@@ -256,7 +261,7 @@ class RobotErrorModel:
         source does not shift the random stream of the others.
         """
         if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+            raise SimInputError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         phases = rng.uniform(0.0, 2.0 * np.pi, (N_JOINTS, len(config.transmission_orders)))
         return cls(config=config, transmission_phases=phases)
 
@@ -315,7 +320,7 @@ class RobotErrorModel:
         jitter = np.zeros(N_JOINTS)
         if c.repeatability:
             if rng is None:
-                raise ValueError("repeatability is on: move_through needs an rng")
+                raise SimInputError("repeatability is on: move_through needs an rng")
             jitter = rng.standard_normal(N_JOINTS) * np.asarray(c.joint_jitter_std_rad)
         lost = np.zeros(N_JOINTS)
         if c.lost_motion:
@@ -335,7 +340,7 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
         units users read (arc-seconds, N m, K); the preload threshold only with lost motion on.
     """
     if not isinstance(config, RobotErrorConfig):
-        raise ValueError(f"config must be a RobotErrorConfig, got {type(config).__name__}")
+        raise SimInputError(f"config must be a RobotErrorConfig, got {type(config).__name__}")
     amps = ", ".join(
         f"{a / ARCSEC:g} arcsec x{n}"
         for n, a in zip(config.transmission_orders, config.transmission_amplitudes_rad, strict=True)

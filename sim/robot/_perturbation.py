@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.kinematics import KinematicModel
+from sim.errors import SimInputError
 
 __all__ = ["Perturbation", "PerturbationConfig"]
 
@@ -64,7 +65,7 @@ class PerturbationConfig:
         for f in fields(self):
             if f.name == "dh_expressible_only":
                 if not isinstance(self.dh_expressible_only, bool | np.bool_):
-                    raise ValueError(
+                    raise SimInputError(
                         f"dh_expressible_only must be a bool, got {self.dh_expressible_only!r}"
                     )
                 continue
@@ -72,9 +73,9 @@ class PerturbationConfig:
             try:
                 v = float(value)
             except (TypeError, ValueError) as exc:
-                raise ValueError(f"{f.name} must be a number, got {value!r}") from exc
+                raise SimInputError(f"{f.name} must be a number, got {value!r}") from exc
             if not math.isfinite(v) or v < 0.0:
-                raise ValueError(
+                raise SimInputError(
                     f"{f.name} must be a finite standard deviation >= 0, got {value!r}; "
                     "use 0 to switch this error off"
                 )
@@ -89,9 +90,9 @@ class PerturbationConfig:
 def _array(value: ArrayLike | None, shape: tuple[int, ...], name: str, unit: str) -> Array:
     a = np.zeros(shape) if value is None else np.array(value, dtype=np.float64)
     if a.shape != shape:
-        raise ValueError(f"{name} must have shape {shape} ({unit}), got {a.shape}")
+        raise SimInputError(f"{name} must have shape {shape} ({unit}), got {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or inf")
+        raise SimInputError(f"{name} contains NaN or inf")
     a.setflags(write=False)
     return a
 
@@ -131,7 +132,7 @@ class Perturbation:
         )
         object.__setattr__(self, "dh_expressible", bool(self.dh_expressible))
         if self.dh_expressible and np.any(self.link_errors != 0.0):
-            raise ValueError(
+            raise SimInputError(
                 "link_errors must be zero when dh_expressible is set: give the errors as dh_delta"
             )
 
@@ -156,9 +157,9 @@ class Perturbation:
             ValueError: ``config`` or ``rng`` of the wrong type.
         """
         if not isinstance(config, PerturbationConfig):
-            raise ValueError(f"config must be a PerturbationConfig, got {type(config).__name__}")
+            raise SimInputError(f"config must be a PerturbationConfig, got {type(config).__name__}")
         if not isinstance(rng, np.random.Generator):
-            raise ValueError(
+            raise SimInputError(
                 f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got "
                 f"{type(rng).__name__}"
             )
@@ -220,7 +221,7 @@ class Perturbation:
                 express; draw with ``PerturbationConfig(dh_expressible_only=True)``.
         """
         if not self.dh_expressible and np.any(self.link_errors != 0.0):
-            raise ValueError(
+            raise SimInputError(
                 "this perturbation has full 6-DOF link errors that no D-H table expresses; "
                 "draw it with PerturbationConfig(dh_expressible_only=True) to get a true D-H model"
             )
@@ -230,7 +231,7 @@ class Perturbation:
         """Where a fixture point nominally at ``offset`` (flange frame, m) truly is."""
         p = np.asarray(offset, dtype=np.float64)
         if p.shape[-1:] != (3,):
-            raise ValueError(f"offset must be (3,) or (N, 3) in metres, got {p.shape}")
+            raise SimInputError(f"offset must be (3,) or (N, 3) in metres, got {p.shape}")
         return p + self.fixture_offset
 
     def summary_mm_deg(self) -> str:
@@ -266,6 +267,6 @@ class Perturbation:
 
 def _check_model(nominal: KinematicModel) -> None:
     if not isinstance(nominal, KinematicModel):
-        raise ValueError(f"nominal must be a KinematicModel, got {type(nominal).__name__}")
+        raise SimInputError(f"nominal must be a KinematicModel, got {type(nominal).__name__}")
     if nominal.n_joints != N_JOINTS:
-        raise ValueError(f"nominal must have {N_JOINTS} joints, got {nominal.n_joints}")
+        raise SimInputError(f"nominal must have {N_JOINTS} joints, got {nominal.n_joints}")

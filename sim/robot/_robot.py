@@ -49,6 +49,7 @@ from models.kr5_arc.mjcf import (
     TARGET_GEOM_GROUP,
     build_spec,
 )
+from sim.errors import SimInputError
 from sim.robot._checks import check_base_pose, check_kinds, check_stiffness
 from sim.robot._error_model import RobotErrorModel
 from sim.robot._perturbation import Perturbation
@@ -153,7 +154,7 @@ class SimRobot(RobotTruth):
         )
         for decorate in scene_decorators:
             if not callable(decorate):
-                raise ValueError(
+                raise SimInputError(
                     f"scene_decorators must be callables f(spec) -> None, got {decorate!r}"
                 )
             decorate(spec)
@@ -199,13 +200,13 @@ class SimRobot(RobotTruth):
     def target_geom_id(self, name: str) -> int:
         """MuJoCo geom id of a fixture target (``"smr"``, ``"photo_0"`` ...)."""
         if name not in self._geom_ids:
-            raise ValueError(f"name must be one of {self.target_names}, got {name!r}")
+            raise SimInputError(f"name must be one of {self.target_names}, got {name!r}")
         return int(self._geom_ids[name])
 
     def target_site_id(self, name: str) -> int:
         """MuJoCo site id at the centre of a fixture target (its z axis is the normal)."""
         if name not in self._geom_ids:
-            raise ValueError(f"name must be one of {self.target_names}, got {name!r}")
+            raise SimInputError(f"name must be one of {self.target_names}, got {name!r}")
         return int(self._site_ids[self.target_names.index(name)])
 
     # ------------------------------------------------------------------ compliance
@@ -246,9 +247,9 @@ class SimRobot(RobotTruth):
             ValueError: bad shape, NaN, outside the limits, or no convergence.
         """
         if not (np.isfinite(tol) and tol > 0):
-            raise ValueError(f"tol must be a positive angle in rad, got {tol!r}")
+            raise SimInputError(f"tol must be a positive angle in rad, got {tol!r}")
         if int(max_iter) < 1:
-            raise ValueError(f"max_iter must be >= 1, got {max_iter!r}")
+            raise SimInputError(f"max_iter must be >= 1, got {max_iter!r}")
         q_cmd_checked, single = self.nominal.check_q(q_cmd, enforce_limits=enforce_limits)
         qq = self._servo_targets(q_cmd_checked)
         if not self.gravity:
@@ -324,7 +325,7 @@ class SimRobot(RobotTruth):
             ValueError: no session (call :meth:`start_session`), or bad commands or times.
         """
         if self.session is None:
-            raise ValueError("move_through needs a session: call robot.start_session() first")
+            raise SimInputError("move_through needs a session: call robot.start_session() first")
         qq, _ = self.nominal.check_q(q_program, enforce_limits=True)
         torque = None
         if self.errors.config.lost_motion and self.gravity:
@@ -355,7 +356,7 @@ class SimRobot(RobotTruth):
         """
         q_arr = np.asarray(q_cmd, dtype=np.float64)
         if q_arr.shape != (_N,):
-            raise ValueError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
+            raise SimInputError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
         self.nominal.check_q(q_arr, enforce_limits=True)
         return self._sag.settle(q_arr, vel_tol=vel_tol, max_steps=max_steps)
 
@@ -375,13 +376,13 @@ class SimRobot(RobotTruth):
         """
         q_arr = np.asarray(q_cmd, dtype=np.float64)
         if q_arr.shape != (_N,):
-            raise ValueError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
+            raise SimInputError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
         if q_true is None:
             q_true = self.deflected(q_arr)
         else:
             q_true = np.asarray(q_true, dtype=np.float64)
             if q_true.shape != (_N,) or not np.all(np.isfinite(q_true)):
-                raise ValueError(
+                raise SimInputError(
                     f"q_true must be finite joint angles of shape (6,) in radians, got "
                     f"{q_true.shape}"
                 )

@@ -25,6 +25,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from sim.errors import SimInputError
+
 __all__ = ["GravitySag"]
 
 Array = NDArray[np.float64]
@@ -124,14 +126,14 @@ class GravitySag:
             q_new = q_servo - self.torque(q, scales) / self.stiffness
             step = np.max(np.abs(q_new - q))
             if not np.isfinite(step):
-                raise ValueError(
+                raise SimInputError(
                     "gravity deflection diverged (NaN or inf joint angles): raise the stiffness"
                 )
             q = q_new
             if step <= tol:
                 break
         else:
-            raise ValueError(
+            raise SimInputError(
                 f"gravity deflection did not converge in max_iter={max_iter} iterations "
                 f"(last step {step:.3g} rad): raise max_iter or the stiffness"
             )
@@ -161,7 +163,7 @@ class GravitySag:
             quiet = quiet + 1 if np.max(np.abs(d.qvel[self.dofadr])) < vel_tol else 0
             if quiet >= 50:
                 return d.qpos[self.qadr].copy()
-        raise ValueError(
+        raise SimInputError(
             f"the arm did not come to rest (joint speed < vel_tol={vel_tol} rad/s) in "
             f"max_steps={max_steps} steps: raise max_steps or vel_tol"
         )

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sim.errors import SimInputError
 from sim.robot._error_model import N_JOINTS, RobotErrorModel
 
 __all__ = ["RobotSession", "Visit"]
@@ -76,12 +77,12 @@ class RobotSession:
 
     def __init__(self, errors: RobotErrorModel, q_start: ArrayLike, *, t0_s: float = 0.0) -> None:
         if not isinstance(errors, RobotErrorModel):
-            raise ValueError(f"errors must be a RobotErrorModel, got {type(errors).__name__}")
+            raise SimInputError(f"errors must be a RobotErrorModel, got {type(errors).__name__}")
         q0 = np.array(q_start, dtype=np.float64)
         if q0.shape != (N_JOINTS,) or not np.all(np.isfinite(q0)):
-            raise ValueError(f"q_start must be 6 finite joint angles in rad, got {q0.shape}")
+            raise SimInputError(f"q_start must be 6 finite joint angles in rad, got {q0.shape}")
         if not (np.isfinite(t0_s) and t0_s >= 0):
-            raise ValueError(f"t0_s must be a session time >= 0 in s, got {t0_s!r}")
+            raise SimInputError(f"t0_s must be a session time >= 0 in s, got {t0_s!r}")
         self.errors = errors
         self.visits: list[Visit] = []
         self.t_s = float(t0_s)
@@ -117,14 +118,16 @@ class RobotSession:
         """
         q = np.array(q_program, dtype=np.float64, ndmin=2)
         if q.ndim != 2 or q.shape[1] != N_JOINTS or not np.all(np.isfinite(q)):
-            raise ValueError(f"q_program must be (N, 6) finite joint angles in rad, got {q.shape}")
+            raise SimInputError(
+                f"q_program must be (N, 6) finite joint angles in rad, got {q.shape}"
+            )
         if rng is not None and not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+            raise SimInputError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         times = np.broadcast_to(
             np.asarray(self.t_s if t_s is None else t_s, dtype=np.float64), (q.shape[0],)
         )
         if not np.all(np.isfinite(times)) or np.any(np.diff(np.r_[self.t_s, times]) < 0):
-            raise ValueError(
+            raise SimInputError(
                 f"t_s must be finite session times that do not run backwards from {self.t_s} s, "
                 f"got {np.asarray(t_s)!r}"
             )
@@ -132,7 +135,7 @@ class RobotSession:
         if gravity_torque is not None:
             g = np.array(gravity_torque, dtype=np.float64, ndmin=2)
             if g.shape != q.shape or not np.all(np.isfinite(g)):
-                raise ValueError(
+                raise SimInputError(
                     f"gravity_torque must be finite, one (6,) row in N m per pose {q.shape}, "
                     f"got {g.shape}"
                 )

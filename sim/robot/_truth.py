@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.kr5_arc import FIXTURE_TARGETS
+from sim.errors import SimInputError
 
 __all__ = ["Frame", "RobotTruth"]
 
@@ -71,7 +72,7 @@ class RobotTruth:
 
     def _check_frame(self, frame: str) -> None:
         if frame not in ("world", "base"):
-            raise ValueError(f"frame must be 'world' or 'base', got {frame!r}")
+            raise SimInputError(f"frame must be 'world' or 'base', got {frame!r}")
 
     def target_positions(self, q_cmd: ArrayLike, frame: Frame = "world") -> dict[str, Array]:
         """True positions of every fixture target for commanded joint angles.

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from sim.errors import SimInputError
 from sim.tracker._error_model import TrackerErrorModel
 
 __all__ = [
@@ -104,7 +105,7 @@ class TrackerConfig:
         for name in positive:
             v = float(getattr(self, name))
             if not np.isfinite(v) or v <= 0.0:
-                raise ValueError(
+                raise SimInputError(
                     f"TrackerConfig.{name} must be a finite value > 0, got {v!r}; a zero noise "
                     "figure makes the covariance singular (use measure(..., noise=False) for "
                     "noise-free readings)"
@@ -112,20 +113,20 @@ class TrackerConfig:
         for name in ("distance_mpe_per_m", "transverse_mpe_per_m", "min_standoff_m"):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0.0:
-                raise ValueError(f"TrackerConfig.{name} must be finite and >= 0, got {v!r}")
+                raise SimInputError(f"TrackerConfig.{name} must be finite and >= 0, got {v!r}")
         for name in ("drift_range_ppm_per_hour", "drift_azimuth_urad_per_hour"):
             value = getattr(self, name)
             if value is not None and not np.isfinite(float(value)):
-                raise ValueError(f"TrackerConfig.{name} must be finite or None")
+                raise SimInputError(f"TrackerConfig.{name} must be finite or None")
         if self.acceptance_angle_deg > 90.0:
-            raise ValueError(
+            raise SimInputError(
                 f"TrackerConfig.acceptance_angle_deg must be <= 90 deg, got "
                 f"{self.acceptance_angle_deg}"
             )
         if self.errors is not None and not isinstance(self.errors, TrackerErrorModel):
-            raise ValueError("TrackerConfig.errors must be a TrackerErrorModel or None")
+            raise SimInputError("TrackerConfig.errors must be a TrackerErrorModel or None")
         if self.max_range_m <= self.min_range_m:
-            raise ValueError("TrackerConfig.max_range_m must exceed min_range_m")
+            raise SimInputError("TrackerConfig.max_range_m must exceed min_range_m")
 
     def drift_rates(self) -> tuple[float, float]:
         """``(range ppm per hour, azimuth urad per hour)`` of the drift, defaults resolved."""

@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sim.common_mode import split_second_moments
+from sim.errors import SimInputError
 
 if TYPE_CHECKING:
     from sim.tracker._config import TrackerConfig
@@ -112,15 +113,15 @@ class TrackerErrorModel:
 
     def __post_init__(self) -> None:
         if not 0.0 < float(self.random_fraction) <= 1.0:
-            raise ValueError(
+            raise SimInputError(
                 f"TrackerErrorModel.random_fraction must lie in (0, 1], got "
                 f"{self.random_fraction!r}; a zero random part makes the covariance of single "
                 "readings singular"
             )
         if not (np.isfinite(self.reference_range_m) and self.reference_range_m > 0.0):
-            raise ValueError("TrackerErrorModel.reference_range_m must be finite and > 0")
+            raise SimInputError("TrackerErrorModel.reference_range_m must be finite and > 0")
         if not (np.isfinite(self.seconds_per_reading) and self.seconds_per_reading >= 0.0):
-            raise ValueError("TrackerErrorModel.seconds_per_reading must be finite and >= 0")
+            raise SimInputError("TrackerErrorModel.seconds_per_reading must be finite and >= 0")
 
     @property
     def systematic_fraction(self) -> float:

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from sim.errors import SimInputError
 from sim.measurement import Measurement
 from sim.sensors_common import (
     add_sensor_body,
@@ -84,7 +85,7 @@ class LaserTracker:
         if config is None:
             config = TrackerConfig()
         if not isinstance(config, TrackerConfig):
-            raise ValueError(f"config must be a TrackerConfig, got {type(config).__name__}")
+            raise SimInputError(f"config must be a TrackerConfig, got {type(config).__name__}")
         self.config = config
         self.T_world_tracker = check_pose(
             default_tracker_pose() if T_world_tracker is None else T_world_tracker,
@@ -129,7 +130,7 @@ class LaserTracker:
     def check_station(self, robot: SimRobot) -> None:
         """Raise ValueError if the station stands inside the robot's envelope or in the floor."""
         if self.head_position[2] < 0.2:
-            raise ValueError(
+            raise SimInputError(
                 f"T_world_tracker: head at z = {self.head_position[2] * 1e3:.0f} mm is at or "
                 "below the floor (world z = 0); stand the tracker on its stand (z about 1 m)"
             )
@@ -137,7 +138,7 @@ class LaserTracker:
         d = float(np.linalg.norm(self.head_position - t_world_base[:3, 3]))
         if d < self.config.min_standoff_m:
             p = self.head_position * 1e3
-            raise ValueError(
+            raise SimInputError(
                 f"T_world_tracker: station head at ({p[0]:.0f}, {p[1]:.0f}, {p[2]:.0f}) mm is "
                 f"{d * 1e3:.0f} mm from the robot base, inside the robot's envelope "
                 f"(min_standoff_m = {self.config.min_standoff_m} m): place the tracker 2 to 3 m "
@@ -204,7 +205,7 @@ class LaserTracker:
     ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
         """:meth:`visibility` for checked ``(N, 6)`` commands."""
         if target not in robot.target_names:
-            raise ValueError(f"target must be one of {robot.target_names}, got {target!r}")
+            raise SimInputError(f"target must be one of {robot.target_names}, got {target!r}")
         self.check_station(robot)
         cfg = self.config
         n = q.shape[0]
