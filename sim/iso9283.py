@@ -9,7 +9,7 @@ and returns the attained positions of one fixture target; :func:`calib.iso9283.e
 them into ``AP`` and ``RP``.
 
 :func:`rp_per_joint_sigma` is the expected ``RP`` per unit joint-angle jitter at given joint
-Jacobians (derivation in :mod:`sim.robot`, item 1); it sizes
+Jacobians (derivation in ``sim/robot/_error_model.py``, item 1); it sizes
 :data:`sim.robot.DEFAULT_JOINT_JITTER_STD_RAD`.
 
 Frames: positions in the robot base frame, metres.
@@ -144,7 +144,7 @@ def rp_per_joint_sigma(jacobians: ArrayLike, n_cycles: int = ISO_CYCLES) -> Arra
     """Expected ISO 9283 ``RP`` per unit joint jitter (m/rad) at each Jacobian.
 
     ``RP = sigma_q sqrt((n-1)/n) (m + 3 c4(n) s)``, ``m = E|z|``, ``s^2 = tr(J J^T) - m^2``,
-    ``z ~ N(0, J J^T)`` (:mod:`sim.robot`, item 1); ``m`` by a Gauss-Hermite product
+    ``z ~ N(0, J J^T)`` (``sim/robot/_error_model.py``, item 1); ``m`` by a Gauss-Hermite product
     rule on the eigenvalues of ``J J^T``.
 
     Args:

@@ -1,7 +1,7 @@
 """The camera rig's systematic error at measured points, split into common mode and the rest.
 
 The rig's calibration error (:class:`sim.camera.RigCalibrationErrorModel`) and its non-rigid
-systematic errors (:mod:`sim.camera`) are drawn once per rig; their effect on the
+systematic errors (``_error_model.py``) are drawn once per rig; their effect on the
 triangulated points is strongly correlated across the working volume (about 92 % of the
 calibration part is a rigid motion of the whole reconstruction). An estimator needs the rigid
 part as one common-mode covariance of the rig frame and the remainder per point

@@ -3,7 +3,7 @@
 :class:`CameraRigConfig` says what the rig is (defaults: four 2448 x 2048 cameras of 3.45 um
 pixels behind 6 mm lenses, 2.5 m from the aim point, laid out as :data:`sim.camera.
 RIG_LAYOUTS` ``["paper"]``); :class:`RigCalibrationErrorModel` the 1-sigma sizes of the rig's own
-calibration error, drawn once per rig by :mod:`sim.camera`; :data:`NOISE_PRESETS`
+calibration error, drawn once per rig by ``_calibration.py``; :data:`NOISE_PRESETS`
 the random centroid noise. See :mod:`sim.camera` for the model as a whole.
 """
 
@@ -119,7 +119,7 @@ class CameraRigConfig:
         calibration_seed: seed of that draw when no generator is given to
             :class:`sim.camera.CameraRig`.
         systematic_errors: non-rigid systematic errors (residual distortion, scale, incidence
-            bias; :mod:`sim.camera`), drawn once per rig; ``None`` (default): none.
+            bias; ``_error_model.py``), drawn once per rig; ``None`` (default): none.
     """
 
     width_px: int = 2448

@@ -1,8 +1,8 @@
 """The camera rig's measuring driver: image a target, add noise, triangulate, attach covariance.
 
-For one fixture target at ``N`` poses: which cameras see it (:mod:`sim.camera`),
+For one fixture target at ``N`` poses: which cameras see it (``_visibility.py``),
 where each camera images its centroid (true projection, plus the non-rigid errors of
-:mod:`sim.camera` when the rig has them), ``repeats`` noisy images per point undistorted
+``_error_model.py`` when the rig has them), ``repeats`` noisy images per point undistorted
 with the rig's calibrated lenses and triangulated with its calibrated cameras
 (:func:`calib.triangulation.triangulate`), the mean, and its covariance: the random part from
 the Gauss-Newton Jacobian over ``repeats`` plus the systematic part (calibration error and
@@ -188,7 +188,7 @@ def exact_points(
     What :func:`measure_target` returns without noise and with one repeat (the rig's
     calibration and non-rigid errors still apply), for a visibility ``mask`` already known:
     no ray casts and no covariances, so a rig of the same layout with other error draws can
-    re-image the same poses in about a millisecond (:mod:`sim.camera`).
+    re-image the same poses in about a millisecond (``_common_mode.py``).
 
     Args:
         rig: the :class:`sim.camera.CameraRig`.

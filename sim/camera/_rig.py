@@ -36,7 +36,7 @@ OptiTrack study: +-0.74 mm along the line of sight, +-0.12 mm across). Set it to
 
 Non-rigid systematic errors (option, off by default: ``CameraRigConfig.systematic_errors``).
 Drawn per camera, the calibration errors above move the reconstruction almost rigidly, and a
-registration absorbs that. :mod:`sim.camera` adds what survives a registration: a
+registration absorbs that. ``_error_model.py`` adds what survives a registration: a
 residual distortion field across each image, a scale-bar error and a centroid bias that grows
 with the incidence angle; their expected covariance is added to ``cov_systematic``
 (common-mode: it does not average with repeats, and is strongly correlated between nearby
@@ -47,14 +47,14 @@ cameras; each repeat is triangulated and the mean returned. Its covariance is
 ``cov_random / repeats`` (from the Gauss-Newton Jacobian) plus ``cov_systematic``, the first-order
 propagation of the calibration uncertainty (:meth:`CameraRig.systematic_covariance`).
 
-Visibility per camera (:mod:`sim.camera`): in front of it, inside the image
+Visibility per camera (``_visibility.py``): in front of it, inside the image
 (``image_margin_px`` from the border), the target's normal within ``incidence_limit_deg`` of the
 line to the camera, the line of sight not blocked by the robot (``mj_ray``). A point needs
 ``min_cameras`` (2) cameras, else it is missing with the per-camera reasons.
 
-The modules: :mod:`sim.camera` (layouts, station), :mod:`sim.camera`
-(specification), :mod:`sim.camera` (calibration error), :mod:`sim.camera`
-(non-rigid errors), :mod:`sim.camera`, and this one (the rig: cameras, scene, measure).
+The modules: ``_layouts.py`` (layouts, station), ``_config.py``
+(specification), ``_calibration.py`` (calibration error), ``_error_model.py``
+(non-rigid errors), ``_visibility.py``, and this one (the rig: cameras, scene, measure).
 """
 
 from __future__ import annotations

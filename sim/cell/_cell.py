@@ -27,11 +27,11 @@ stream                      draws
 ``camera_systematic``       the rig's non-rigid systematic errors
 ``robot_errors``            the robot's per-robot error draws (transmission phases)
 ``robot_visits``            the per-visit jitter
-``base_tilt``               the robot base's mounting tilt (:mod:`sim.robot`)
+``base_tilt``               the robot base's mounting tilt (``sim/robot/_base_tilt.py``)
 ==========================  ============================================================
 
 The configuration (:class:`CellConfig`, :data:`STREAMS`, the presets) lives in
-:mod:`sim.cell` and is re-exported here.
+``_config.py``; both modules' names are public as :mod:`sim.cell`.
 
 Error switches. :class:`CellConfig` has one switch per error source (link errors, joint
 offsets, fixture error, gravity, tracker noise, camera noise) and the noise presets of
@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -110,7 +109,7 @@ class Cell:
         rngs: one generator per stream of :data:`STREAMS`, consumed as the run measures.
         session_time_s: the robot's session time after the last visit, s (:meth:`visit`).
         base_tilt_rad: ``(3,)`` rotation vector of the base's mounting tilt in the world frame,
-            rad (zeros when ``config.base_tilt`` is off; :mod:`sim.robot`).
+            rad (zeros when ``config.base_tilt`` is off; ``sim/robot/_base_tilt.py``).
     """
 
     config: CellConfig
@@ -138,17 +137,17 @@ class Cell:
         """The base pose a user plans with: as installed, level.
 
         ``config.base_pose`` (default the world origin). The mounting tilt
-        (:mod:`sim.robot`) is unknown to the user, so the poses a program commands do not
+        (``sim/robot/_base_tilt.py``) is unknown to the user, so the poses a program commands do not
         depend on it.
         """
         pose = self.config.base_pose
         return np.eye(4) if pose is None else np.array(pose, dtype=np.float64)
 
-    def T_base(self, sensor: Any) -> Array:
+    def T_base(self, sensor: LaserTracker | CameraRig) -> Array:
         """True ``T_base_sensor`` (maps sensor-frame points into the base frame)."""
         return tf.inverse(self.robot.T_world_base) @ _sensor_pose(sensor)
 
-    def T_sensor_base(self, sensor: Any) -> Array:
+    def T_sensor_base(self, sensor: LaserTracker | CameraRig) -> Array:
         """True ``T_sensor_base`` (maps base-frame points into the sensor frame)."""
         return tf.inverse(self.T_base(sensor))
 
@@ -240,12 +239,12 @@ class Cell:
             noise=self.config.camera_noise != "off",
         )
 
-    def truth_in(self, sensor: Any, points_world: ArrayLike) -> Array:
+    def truth_in(self, sensor: LaserTracker | CameraRig, points_world: ArrayLike) -> Array:
         """World points ``(N, 3)`` expressed in a sensor's frame (simulator truth)."""
         return tf.apply(tf.inverse(_sensor_pose(sensor)), np.asarray(points_world, float))
 
 
-def _sensor_pose(sensor: Any) -> Array:
+def _sensor_pose(sensor: LaserTracker | CameraRig) -> Array:
     for name in ("T_world_tracker", "T_world_rig"):
         if hasattr(sensor, name):
             return np.asarray(getattr(sensor, name), dtype=np.float64)

@@ -92,7 +92,7 @@ class CellConfig:
         camera_noise: camera-rig noise preset (:data:`NOISE_PRESETS`); ``off`` also removes
             the rig's systematic calibration error.
         repeatability: per-visit joint jitter sized to the data sheet's pose repeatability
-            (:mod:`sim.robot`).
+            (``sim/robot/_error_model.py``).
         lost_motion: direction-dependent lost motion at every joint.
         transmission_error: cyclic joint transmission error (harmonics of the joint angle).
         thermal_drift: thermal growth of the links over the session (warm-up curve).
@@ -103,7 +103,7 @@ class CellConfig:
             bar, incidence bias: :class:`sim.camera.CameraErrorModel`).
         rig_layout: the camera layout (:data:`sim.camera.RIG_LAYOUTS`).
         base_tilt: the robot base tilted against gravity by a per-seed draw
-            (:mod:`sim.robot`); the levelled sensors see it, registrations absorb it.
+            (``sim/robot/_base_tilt.py``); the levelled sensors see it, registrations absorb it.
         ml_covariances: the ``ml`` registrations model the robot's error at the nominal
             points and the sensors' common-mode errors (:mod:`scenarios.pipeline.ml_covariances`);
             off: ``ml`` weights by the sensor's per-point covariance only, as before.

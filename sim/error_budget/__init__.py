@@ -102,10 +102,10 @@ def cell_error_budget(config: CellConfig) -> list[ErrorSource]:
     """Every error source of the cell described by ``config`` (a :class:`sim.cell.CellConfig`).
 
     The rows of the robot's geometry and gravity come first, then the base's mounting tilt
-    (:mod:`sim.robot`), the robot's error floor (:mod:`sim.robot`; a source
+    (``sim/robot/_base_tilt.py``), the robot's error floor (``sim/robot/_error_model.py``; a source
     switched off has size 0; the tilt and the lost motion's gravity preload, which the cell
     before its error floor did not have, are listed only when on), then the laser tracker's
-    and the camera rig's sources (:mod:`sim.error_budget`; an all-random or noise-free sensor
+    and the camera rig's sources (``_sensors.py``; an all-random or noise-free sensor
     lists only what it has).
     """
     rows = _robot_geometry(config)

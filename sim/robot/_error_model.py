@@ -1,6 +1,6 @@
 """Non-geometric errors of the physical robot: repeatability, lost motion, transmission, heat.
 
-The geometric errors (:mod:`sim.robot`) and gravity sag (:mod:`sim.robot`) repeat
+The geometric errors (``_perturbation.py``) and gravity sag (:mod:`sim.robot`) repeat
 perfectly. A real arm also has (issue 13), each switched on separately in
 :class:`RobotErrorConfig` (all off by default):
 
@@ -41,7 +41,7 @@ perfectly. A real arm also has (issue 13), each switched on separately in
    translation (its D-H ``a_i``, ``d_i`` and link error translation) grows by
    ``alpha_i dT(t)``, ``dT(t) = dT_inf (1 - exp(-t / tau))`` (first-order warm-up from the
    start of the session, the arm cold at ``t = 0``). Gravity sag is solved on this warm
-   geometry (:mod:`sim.robot`): longer links put the masses further out and the sag grows
+   geometry (``_sag.py``): longer links put the masses further out and the sag grows
    by about the same relative 1e-4.
 
 Joint errors 1-3 are link-side angle errors: the servo holds ``q_cmd + dq`` and gravity sags

@@ -11,19 +11,19 @@ variables of the nominal table); the zero offsets live in the link geometry.
 
 Gravity deflection (issue 2, item 7): each joint is a position servo of stiffness ``k_i`` and
 the arm rests where ``K (q_cmd - q) = g(q)``, solved as a fixed point on the geometry of the
-pose's visit (cold links, or the visit's thermal growth) by :mod:`sim.robot`.
+pose's visit (cold links, or the visit's thermal growth) by ``_sag.py``.
 :meth:`SimRobot.settle` steps the MuJoCo model to rest instead, an independent check of the
 same equilibrium. The robot base may be tilted against gravity (``T_world_base`` with a
-rotation; :mod:`sim.robot`): MuJoCo's gravity is along world ``-z``, so in the base frame
+rotation; ``_base_tilt.py``): MuJoCo's gravity is along world ``-z``, so in the base frame
 it is tilted and the sag direction follows.
 
-Non-geometric errors (issue 13, :mod:`sim.robot`): repeatability jitter, lost motion,
+Non-geometric errors (issue 13, ``_error_model.py``): repeatability jitter, lost motion,
 transmission error, thermal growth. The joint errors are added to the command before the sag
 (the servo holds ``q_cmd + dq``); thermal growth scales the link translations of the MuJoCo
 model while a visit's poses are evaluated (sag included). Lost motion follows the sign of the
-joint's gravity torque where that torque preloads the gear (:mod:`sim.robot`, item 2).
+joint's gravity torque where that torque preloads the gear (``_error_model.py``, item 2).
 The per-visit ones need a session
-(:meth:`SimRobot.start_session`, :meth:`SimRobot.move_through`, :mod:`sim.robot`);
+(:meth:`SimRobot.start_session`, :meth:`SimRobot.move_through`, ``_session.py``);
 with the errors off (the default) and no session the robot is exactly the one without them.
 
 Frames: ``world`` (MuJoCo's), ``base`` (the robot base frame, ``T_world_base``), ``flange``
@@ -279,7 +279,7 @@ class SimRobot(RobotTruth):
     def start_session(self, *, q_start: ArrayLike | None = None, t0_s: float = 0.0) -> RobotSession:
         """Begin a session: from now on commands map to the state of their latest visit.
 
-        Replaces any current session. See :mod:`sim.robot`.
+        Replaces any current session. See ``_session.py``.
 
         Args:
             q_start: ``(6,)`` the command the arm rests at before the first move (approach

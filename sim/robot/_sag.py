@@ -9,7 +9,7 @@ with ``g(q)`` MuJoCo's generalised gravity force (``qfrc_bias`` at zero velocity
 point is solved by iteration; the contraction factor is ``|K^-1 dg/dq|``, about 1e-3 here, so
 a few iterations reach 1e-13 rad.
 
-Thermal growth (issue 13): a warm arm's links are longer (:mod:`sim.robot`, item 4), so
+Thermal growth (issue 13): a warm arm's links are longer (``_error_model.py``, item 4), so
 its centres of mass sit further out and gravity's torques grow with them. The sag is solved on
 the geometry of the visit: the link translations of the MuJoCo model are scaled by the visit's
 factors while ``g(q)`` is evaluated (``scales``), and put back cold afterwards.

@@ -1,6 +1,6 @@
 """A session of the physical robot: the commanded poses in the order visited, and their state.
 
-Per-visit errors (:mod:`sim.robot`: jitter, lost motion, thermal growth) need to know
+Per-visit errors (``_error_model.py``: jitter, lost motion, thermal growth) need to know
 which visit of a pose a measurement sees, the move that led into it and the session time. A
 :class:`RobotSession` records them: :meth:`RobotSession.visit` takes a program of commanded
 poses in the order the arm moves through them, and stores for each a :class:`Visit` (approach

@@ -9,7 +9,7 @@ targets are (nominal model). Frames: ``world`` (MuJoCo's), ``base`` (``T_world_b
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import mujoco
 import numpy as np
@@ -17,6 +17,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from models.kr5_arc import FIXTURE_TARGETS
 from sim.errors import SimInputError
+
+if TYPE_CHECKING:
+    from calib.kinematics import KinematicModel
+    from sim.robot._sag import GravitySag
 
 __all__ = ["Frame", "RobotTruth"]
 
@@ -32,10 +36,10 @@ class RobotTruth:
     ``nominal``.
     """
 
-    _sag: Any
-    _scratch: Any
-    model: Any
-    nominal: Any
+    _sag: GravitySag
+    _scratch: mujoco.MjData
+    model: mujoco.MjModel
+    nominal: KinematicModel
     T_base_world: Array
     target_names: tuple[str, ...]
 

@@ -74,7 +74,7 @@ class TrackerConfig:
             ``None`` (default): :data:`DEFAULT_DRIFT_AZIMUTH_URAD_PER_HOUR` with ``errors``
             set, else 0.
         seconds_per_point: time stamp step between points for the drift, s.
-        errors: systematic/random/drift split (:mod:`sim.tracker`); ``None`` (default):
+        errors: systematic/random/drift split (``_error_model.py``); ``None`` (default):
             the whole budget is random per reading, as before.
     """
 
