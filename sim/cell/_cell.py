@@ -61,7 +61,6 @@ from sim.camera import (
     default_rig_pose,
 )
 from sim.cell._config import (
-    NOISE_PRESETS,
     SECONDS_PER_POSE,
     STREAMS,
     TRACKER_NOISE_SCALE,
@@ -80,17 +79,7 @@ from sim.robot import (
 )
 from sim.tracker import LaserTracker, TrackerConfig, TrackerErrorModel, default_tracker_pose
 
-__all__ = [
-    "NOISE_PRESETS",
-    "SECONDS_PER_POSE",
-    "STREAMS",
-    "TRACKER_NOISE_SCALE",
-    "WARM_UP_S",
-    "Cell",
-    "CellConfig",
-    "build_cell",
-    "stream_generator",
-]
+__all__ = ["Cell", "build_cell", "rig_config", "tracker_config"]
 
 Array = NDArray[np.float64]
 

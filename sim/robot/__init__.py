@@ -34,13 +34,7 @@ from sim.robot._error_model import (
     error_budget_entries,
 )
 from sim.robot._perturbation import Perturbation, PerturbationConfig
-from sim.robot._robot import (
-    FIXTURE_GEOM_GROUP,
-    HARD_STOP_MARGIN_RAD,
-    ROBOT_GEOM_GROUP,
-    TARGET_GEOM_GROUP,
-    SimRobot,
-)
+from sim.robot._robot import HARD_STOP_MARGIN_RAD, SimRobot
 from sim.robot._sag import GravitySag
 from sim.robot._session import RobotSession, Visit
 from sim.robot._truth import Frame, RobotTruth
@@ -56,11 +50,8 @@ __all__ = [
     "DEFAULT_TRANSMISSION_AMPLITUDES_RAD",
     "DEFAULT_TRANSMISSION_ORDERS",
     "FIRST_ORDER_JITTER_STD_RAD",
-    "FIXTURE_GEOM_GROUP",
     "HARD_STOP_MARGIN_RAD",
     "ISO_TEST_CORRECTION",
-    "ROBOT_GEOM_GROUP",
-    "TARGET_GEOM_GROUP",
     "Frame",
     "GravitySag",
     "Perturbation",

@@ -44,9 +44,7 @@ from models.kr5_arc import FIXTURE_TARGETS, HOME_Q, nominal_model
 from models.kr5_arc.mjcf import (
     DEFAULT_DAMPING,
     DEFAULT_STIFFNESS,
-    FIXTURE_GEOM_GROUP,
     ROBOT_GEOM_GROUP,
-    TARGET_GEOM_GROUP,
     build_spec,
 )
 from sim.errors import SimInputError
@@ -55,16 +53,9 @@ from sim.robot._error_model import RobotErrorModel
 from sim.robot._perturbation import Perturbation
 from sim.robot._sag import GravitySag
 from sim.robot._session import RobotSession, Visit
-from sim.robot._truth import Frame, RobotTruth
+from sim.robot._truth import RobotTruth
 
-__all__ = [
-    "FIXTURE_GEOM_GROUP",
-    "HARD_STOP_MARGIN_RAD",
-    "ROBOT_GEOM_GROUP",
-    "TARGET_GEOM_GROUP",
-    "Frame",
-    "SimRobot",
-]
+__all__ = ["HARD_STOP_MARGIN_RAD", "SimRobot"]
 
 Array = NDArray[np.float64]
 

@@ -1,4 +1,4 @@
-"""The camera rig's non-rigid systematic errors (sim.camera_errors) and the surround layout."""
+"""The camera rig's non-rigid systematic errors (sim.camera.CameraErrorModel), surround layout."""
 
 import numpy as np
 import pytest

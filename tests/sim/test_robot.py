@@ -7,7 +7,8 @@ import pytest
 from calib import transforms as tf
 from calib.kinematics import JointLimitError
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q, SMR_OFFSET, axes_to_q, nominal_model
-from sim.robot import TARGET_GEOM_GROUP, Perturbation, PerturbationConfig, SimRobot
+from models.kr5_arc.mjcf import TARGET_GEOM_GROUP
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 
 NOMINAL = nominal_model()
 LIMITS = NOMINAL.joint_limits

@@ -1,4 +1,4 @@
-"""Error budgets as data (sim.sensor_errors.sensor_budget_entries)."""
+"""Error budgets as data (sim.error_budget.sensor_budget_entries)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The tracker's systematic/random/drift error model (sim.tracker_errors)."""
+"""The tracker's systematic/random/drift error model (sim.tracker.TrackerErrorModel)."""
 
 import dataclasses
 
