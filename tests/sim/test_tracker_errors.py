@@ -1,4 +1,4 @@
-"""The tracker's systematic/random/drift error model (sim.tracker_errors)."""
+"""The tracker's systematic/random/drift error model (sim.tracker.TrackerErrorModel)."""
 
 import dataclasses
 
@@ -10,16 +10,15 @@ from calib import transforms as tf
 from calib.ik import solve
 from calib.uncertainty import mahalanobis_squared
 from models.kr5_arc import SMR_OFFSET
-from sim import tracker_errors as terr
-from sim.perturbation import Perturbation, PerturbationConfig
-from sim.robot import SimRobot
+from sim import tracker as terr
+from sim.robot import Perturbation, PerturbationConfig, SimRobot
 from sim.tracker import LaserTracker, TrackerConfig
 
 PTS = np.array([[0.9, 0.0, 0.8], [1.1, 0.2, 1.0], [1.0, 0.1, 0.9], [0.75, 0.0, 1.0]])
 STATIONS = 400
 # drift off: it is unknown to the user and in no covariance
-MODEL = terr.TrackerErrorModel(drift_range_ppm_per_hour=0.0, drift_azimuth_urad_per_hour=0.0)
-CONFIG = TrackerConfig(errors=MODEL)
+MODEL = terr.TrackerErrorModel()
+CONFIG = TrackerConfig(errors=MODEL, drift_range_ppm_per_hour=0.0, drift_azimuth_urad_per_hour=0.0)
 
 
 def _facing(p, target):
@@ -119,7 +118,7 @@ def test_jacobian_matches_the_nonlinear_errors(setup):
 
 def test_drift_grows_with_reading_time(setup):
     robot, trk, q, truth = setup
-    cfg = dataclasses.replace(CONFIG, errors=terr.TrackerErrorModel(drift_range_ppm_per_hour=5.0))
+    cfg = dataclasses.replace(CONFIG, drift_range_ppm_per_hour=5.0)
     station = LaserTracker(cfg, trk.T_world_tracker)
     early = station.measure(robot, q, None, repeats=1, noise=False)
     late = station.measure(robot, q, None, repeats=1, noise=False, start_time_s=3600.0)

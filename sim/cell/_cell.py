@@ -27,11 +27,11 @@ stream                      draws
 ``camera_systematic``       the rig's non-rigid systematic errors
 ``robot_errors``            the robot's per-robot error draws (transmission phases)
 ``robot_visits``            the per-visit jitter
-``base_tilt``               the robot base's mounting tilt (:mod:`sim.base_tilt`)
+``base_tilt``               the robot base's mounting tilt (``sim/robot/_base_tilt.py``)
 ==========================  ============================================================
 
 The configuration (:class:`CellConfig`, :data:`STREAMS`, the presets) lives in
-:mod:`sim.cell_config` and is re-exported here.
+``_config.py``; both modules' names are public as :mod:`sim.cell`.
 
 Error switches. :class:`CellConfig` has one switch per error source (link errors, joint
 offsets, fixture error, gravity, tracker noise, camera noise) and the noise presets of
@@ -44,19 +44,23 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.kinematics import KinematicModel
-from sim import camera_rig as cam_mod
-from sim import tracker as trk_mod
-from sim.base_tilt import draw_base_tilt, tilted_base_pose
-from sim.camera_errors import RigSystematicErrors
-from sim.cell_config import (
-    NOISE_PRESETS,
+from sim.camera import (
+    NOISE_PRESETS as CENTROID_NOISE_PX,
+)
+from sim.camera import (
+    CameraErrorModel,
+    CameraRig,
+    CameraRigConfig,
+    RigCalibrationErrorModel,
+    default_rig_pose,
+)
+from sim.cell._config import (
     SECONDS_PER_POSE,
     STREAMS,
     TRACKER_NOISE_SCALE,
@@ -64,23 +68,18 @@ from sim.cell_config import (
     CellConfig,
     stream_generator,
 )
+from sim.errors import SimInputError
 from sim.measurement import Measurement
-from sim.perturbation import Perturbation
-from sim.robot import SimRobot
-from sim.robot_errors import RobotErrors
-from sim.tracker_errors import TrackerErrorModel
+from sim.robot import (
+    Perturbation,
+    RobotErrorModel,
+    SimRobot,
+    draw_base_tilt,
+    tilted_base_pose,
+)
+from sim.tracker import LaserTracker, TrackerConfig, TrackerErrorModel, default_tracker_pose
 
-__all__ = [
-    "NOISE_PRESETS",
-    "SECONDS_PER_POSE",
-    "STREAMS",
-    "TRACKER_NOISE_SCALE",
-    "WARM_UP_S",
-    "Cell",
-    "CellConfig",
-    "build_cell",
-    "stream_generator",
-]
+__all__ = ["Cell", "build_cell", "rig_config", "tracker_config"]
 
 Array = NDArray[np.float64]
 
@@ -99,15 +98,15 @@ class Cell:
         rngs: one generator per stream of :data:`STREAMS`, consumed as the run measures.
         session_time_s: the robot's session time after the last visit, s (:meth:`visit`).
         base_tilt_rad: ``(3,)`` rotation vector of the base's mounting tilt in the world frame,
-            rad (zeros when ``config.base_tilt`` is off; :mod:`sim.base_tilt`).
+            rad (zeros when ``config.base_tilt`` is off; ``sim/robot/_base_tilt.py``).
     """
 
     config: CellConfig
     seed: int
     robot: SimRobot
     perturbation: Perturbation
-    tracker: trk_mod.LaserTracker
-    camera_rig: cam_mod.CameraRig
+    tracker: LaserTracker
+    camera_rig: CameraRig
     rngs: dict[str, np.random.Generator]
     session_time_s: float = WARM_UP_S
     base_tilt_rad: Array = field(default_factory=lambda: np.zeros(3))
@@ -127,17 +126,17 @@ class Cell:
         """The base pose a user plans with: as installed, level.
 
         ``config.base_pose`` (default the world origin). The mounting tilt
-        (:mod:`sim.base_tilt`) is unknown to the user, so the poses a program commands do not
+        (``sim/robot/_base_tilt.py``) is unknown to the user, so the poses a program commands do not
         depend on it.
         """
         pose = self.config.base_pose
         return np.eye(4) if pose is None else np.array(pose, dtype=np.float64)
 
-    def T_base(self, sensor: Any) -> Array:
+    def T_base(self, sensor: LaserTracker | CameraRig) -> Array:
         """True ``T_base_sensor`` (maps sensor-frame points into the base frame)."""
         return tf.inverse(self.robot.T_world_base) @ _sensor_pose(sensor)
 
-    def T_sensor_base(self, sensor: Any) -> Array:
+    def T_sensor_base(self, sensor: LaserTracker | CameraRig) -> Array:
         """True ``T_sensor_base`` (maps base-frame points into the sensor frame)."""
         return tf.inverse(self.T_base(sensor))
 
@@ -167,7 +166,7 @@ class Cell:
         q_cmd: ArrayLike,
         *,
         repeats: int = 20,
-        tracker: trk_mod.LaserTracker | None = None,
+        tracker: LaserTracker | None = None,
         rng: np.random.Generator | None = None,
         target: str = "smr",
         return_raw: bool = False,
@@ -229,17 +228,17 @@ class Cell:
             noise=self.config.camera_noise != "off",
         )
 
-    def truth_in(self, sensor: Any, points_world: ArrayLike) -> Array:
+    def truth_in(self, sensor: LaserTracker | CameraRig, points_world: ArrayLike) -> Array:
         """World points ``(N, 3)`` expressed in a sensor's frame (simulator truth)."""
         return tf.apply(tf.inverse(_sensor_pose(sensor)), np.asarray(points_world, float))
 
 
-def _sensor_pose(sensor: Any) -> Array:
+def _sensor_pose(sensor: LaserTracker | CameraRig) -> Array:
     for name in ("T_world_tracker", "T_world_rig"):
         if hasattr(sensor, name):
             return np.asarray(getattr(sensor, name), dtype=np.float64)
-    raise ValueError(
-        f"sensor must be a sim.tracker.LaserTracker or sim.camera_rig.CameraRig, got "
+    raise SimInputError(
+        f"sensor must be a sim.tracker.LaserTracker or sim.camera.CameraRig, got "
         f"{type(sensor).__name__}"
     )
 
@@ -263,21 +262,21 @@ def build_cell(config: CellConfig | None = None, seed: int = 0) -> Cell:
     """
     config = CellConfig() if config is None else config
     if not isinstance(config, CellConfig):
-        raise ValueError(f"config must be a CellConfig, got {type(config).__name__}")
+        raise SimInputError(f"config must be a CellConfig, got {type(config).__name__}")
     rngs = {name: stream_generator(seed, name) for name in STREAMS}
     perturbation = Perturbation.draw(config.effective_perturbation(), rngs["perturbation"])
-    tracker = trk_mod.LaserTracker(
+    tracker = LaserTracker(
         tracker_config(config),
-        _pose(config.tracker_pose, trk_mod.default_tracker_pose()),
+        _pose(config.tracker_pose, default_tracker_pose()),
         rng=rngs["tracker_systematic"],
     )
-    rig = cam_mod.CameraRig(
+    rig = CameraRig(
         rig_config(config),
-        _pose(config.rig_pose, cam_mod.default_rig_pose()),
+        _pose(config.rig_pose, default_rig_pose()),
         rng=rngs["camera_calibration"],
         errors_rng=rngs["camera_systematic"],
     )
-    errors = RobotErrors.draw(config.robot_error_config(), rngs["robot_errors"])
+    errors = RobotErrorModel.draw(config.robot_error_config(), rngs["robot_errors"])
     tilt = draw_base_tilt(rngs["base_tilt"])  # drawn always: the stream is the tilt's alone
     if not config.base_tilt:
         tilt = np.zeros(3)
@@ -303,14 +302,14 @@ def build_cell(config: CellConfig | None = None, seed: int = 0) -> Cell:
     )
 
 
-def tracker_config(config: CellConfig) -> trk_mod.TrackerConfig:
+def tracker_config(config: CellConfig) -> TrackerConfig:
     """The tracker's configuration for a cell: every MPE figure scaled by the noise preset.
 
     ``off`` keeps the default figures (the covariance stays the model's); the noise itself is
     switched off when measuring (:meth:`Cell.measure_tracker`), and so is the systematic
     model, which would otherwise still err without noise.
     """
-    base = trk_mod.TrackerConfig()
+    base = TrackerConfig()
     scale = TRACKER_NOISE_SCALE[config.tracker_noise] or 1.0
     systematic = config.tracker_systematics and config.tracker_noise != "off"
     return dataclasses.replace(
@@ -323,17 +322,17 @@ def tracker_config(config: CellConfig) -> trk_mod.TrackerConfig:
     )
 
 
-def rig_config(config: CellConfig) -> cam_mod.CameraRigConfig:
+def rig_config(config: CellConfig) -> CameraRigConfig:
     """The rig's configuration for a cell: layout, noise preset, systematic errors.
 
     ``off`` gives a perfectly calibrated rig without systematic errors; its centroid noise is
     switched off when measuring (:meth:`Cell.measure_camera`).
     """
     if config.camera_noise == "off":
-        rig = cam_mod.CameraRigConfig(calibration_error=cam_mod.RigCalibrationError.zero())
+        rig = CameraRigConfig(calibration_error=RigCalibrationErrorModel.zero())
     else:
-        rig = cam_mod.CameraRigConfig(
-            centroid_sigma_px=cam_mod.NOISE_PRESETS[config.camera_noise],
-            systematic_errors=RigSystematicErrors() if config.camera_systematics else None,
+        rig = CameraRigConfig(
+            centroid_sigma_px=CENTROID_NOISE_PX[config.camera_noise],
+            systematic_errors=CameraErrorModel() if config.camera_systematics else None,
         )
     return rig if config.rig_layout == "paper" else rig.with_layout(config.rig_layout)

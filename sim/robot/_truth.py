@@ -9,13 +9,18 @@ targets are (nominal model). Frames: ``world`` (MuJoCo's), ``base`` (``T_world_b
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.kr5_arc import FIXTURE_TARGETS
+from sim.errors import SimInputError
+
+if TYPE_CHECKING:
+    from calib.kinematics import KinematicModel
+    from sim.robot._sag import GravitySag
 
 __all__ = ["Frame", "RobotTruth"]
 
@@ -31,10 +36,10 @@ class RobotTruth:
     ``nominal``.
     """
 
-    _sag: Any
-    _scratch: Any
-    model: Any
-    nominal: Any
+    _sag: GravitySag
+    _scratch: mujoco.MjData
+    model: mujoco.MjModel
+    nominal: KinematicModel
     T_base_world: Array
     target_names: tuple[str, ...]
 
@@ -71,7 +76,7 @@ class RobotTruth:
 
     def _check_frame(self, frame: str) -> None:
         if frame not in ("world", "base"):
-            raise ValueError(f"frame must be 'world' or 'base', got {frame!r}")
+            raise SimInputError(f"frame must be 'world' or 'base', got {frame!r}")
 
     def target_positions(self, q_cmd: ArrayLike, frame: Frame = "world") -> dict[str, Array]:
         """True positions of every fixture target for commanded joint angles.

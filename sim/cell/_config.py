@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from sim import camera_rig as cam_mod
-from sim.perturbation import PerturbationConfig
-from sim.robot_errors import RobotErrorConfig
+from sim.camera import LEGACY_LAYOUT, RIG_LAYOUTS
+from sim.errors import SimInputError
+from sim.robot import PerturbationConfig, RobotErrorConfig
 
 __all__ = [
     "NOISE_PRESETS",
@@ -70,9 +70,9 @@ def stream_generator(seed: int, name: str) -> np.random.Generator:
         ValueError: unknown stream name or negative seed.
     """
     if name not in STREAMS:
-        raise ValueError(f"name must be one of the streams {STREAMS}, got {name!r}")
+        raise SimInputError(f"name must be one of the streams {STREAMS}, got {name!r}")
     if int(seed) != seed or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        raise SimInputError(f"seed must be a non-negative integer, got {seed!r}")
     ss = np.random.SeedSequence(int(seed), spawn_key=(STREAMS.index(name),))
     return np.random.Generator(np.random.PCG64(ss))
 
@@ -92,18 +92,18 @@ class CellConfig:
         camera_noise: camera-rig noise preset (:data:`NOISE_PRESETS`); ``off`` also removes
             the rig's systematic calibration error.
         repeatability: per-visit joint jitter sized to the data sheet's pose repeatability
-            (:mod:`sim.robot_errors`).
+            (``sim/robot/_error_model.py``).
         lost_motion: direction-dependent lost motion at every joint.
         transmission_error: cyclic joint transmission error (harmonics of the joint angle).
         thermal_drift: thermal growth of the links over the session (warm-up curve).
         tracker_systematics: the tracker's per-station systematic errors, random part and
-            drift (:class:`sim.tracker_errors.TrackerErrorModel`); off: the MPE-based error is
+            drift (:class:`sim.tracker.TrackerErrorModel`); off: the MPE-based error is
             all random.
         camera_systematics: the rig's non-rigid systematic errors (residual distortion, scale
-            bar, incidence bias: :class:`sim.camera_errors.RigSystematicErrors`).
-        rig_layout: the camera layout (:data:`sim.camera_rig.RIG_LAYOUTS`).
+            bar, incidence bias: :class:`sim.camera.CameraErrorModel`).
+        rig_layout: the camera layout (:data:`sim.camera.RIG_LAYOUTS`).
         base_tilt: the robot base tilted against gravity by a per-seed draw
-            (:mod:`sim.base_tilt`); the levelled sensors see it, registrations absorb it.
+            (``sim/robot/_base_tilt.py``); the levelled sensors see it, registrations absorb it.
         ml_covariances: the ``ml`` registrations model the robot's error at the nominal
             points and the sensors' common-mode errors (:mod:`scenarios.pipeline.ml_covariances`);
             off: ``ml`` weights by the sensor's per-point covariance only, as before.
@@ -134,17 +134,17 @@ class CellConfig:
 
     def __post_init__(self) -> None:
         if not isinstance(self.perturbation, PerturbationConfig):
-            raise ValueError(
-                f"perturbation must be a sim.perturbation.PerturbationConfig, got "
+            raise SimInputError(
+                f"perturbation must be a sim.robot.PerturbationConfig, got "
                 f"{type(self.perturbation).__name__}"
             )
         for name in ("tracker_noise", "camera_noise"):
             value = getattr(self, name)
             if value not in NOISE_PRESETS:
-                raise ValueError(f"{name} must be one of {NOISE_PRESETS}, got {value!r}")
-        if self.rig_layout not in cam_mod.RIG_LAYOUTS:
-            raise ValueError(
-                f"rig_layout must be one of {sorted(cam_mod.RIG_LAYOUTS)}, got {self.rig_layout!r}"
+                raise SimInputError(f"{name} must be one of {NOISE_PRESETS}, got {value!r}")
+        if self.rig_layout not in RIG_LAYOUTS:
+            raise SimInputError(
+                f"rig_layout must be one of {sorted(RIG_LAYOUTS)}, got {self.rig_layout!r}"
             )
         for name in (
             "link_errors",
@@ -161,7 +161,7 @@ class CellConfig:
             "ml_covariances",
         ):
             if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+                raise SimInputError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name in ("base_pose", "tracker_pose", "rig_pose"):
             value = getattr(self, name)
             if value is None:
@@ -175,7 +175,7 @@ class CellConfig:
                 or np.linalg.det(r) < 0
                 or not np.allclose(m[3], [0, 0, 0, 1])
             ):
-                raise ValueError(
+                raise SimInputError(
                     f"{name} must be a 4x4 rigid transform (proper rotation, last row 0 0 0 1) "
                     f"in metres, or None for the default; got {value!r}"
                 )
@@ -191,7 +191,7 @@ class CellConfig:
         in its first layout, whose tool orientation faces both sensors.
         """
         return cls(
-            rig_layout=cam_mod.LEGACY_LAYOUT,
+            rig_layout=LEGACY_LAYOUT,
             repeatability=False,
             lost_motion=False,
             transmission_error=False,

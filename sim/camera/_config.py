@@ -1,10 +1,10 @@
 """The camera rig's specification: sensor, lens, layout, noise, calibration error sizes.
 
 :class:`CameraRigConfig` says what the rig is (defaults: four 2448 x 2048 cameras of 3.45 um
-pixels behind 6 mm lenses, 2.5 m from the aim point, laid out as :data:`sim.camera_layouts.
-RIG_LAYOUTS` ``["paper"]``); :class:`RigCalibrationError` the 1-sigma sizes of the rig's own
-calibration error, drawn once per rig by :mod:`sim.camera_calibration`; :data:`NOISE_PRESETS`
-the random centroid noise. See :mod:`sim.camera_rig` for the model as a whole.
+pixels behind 6 mm lenses, 2.5 m from the aim point, laid out as :data:`sim.camera.
+RIG_LAYOUTS` ``["paper"]``); :class:`RigCalibrationErrorModel` the 1-sigma sizes of the rig's own
+calibration error, drawn once per rig by ``_calibration.py``; :data:`NOISE_PRESETS`
+the random centroid noise. See :mod:`sim.camera` for the model as a whole.
 """
 
 from __future__ import annotations
@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sim import camera_errors as cerr
-from sim.camera_layouts import DEFAULT_LAYOUT, RIG_LAYOUTS
+from sim.camera._error_model import CameraErrorModel
+from sim.camera._layouts import DEFAULT_LAYOUT, RIG_LAYOUTS
+from sim.errors import SimInputError
 
-__all__ = ["NOISE_PRESETS", "CameraRigConfig", "RigCalibrationError"]
+__all__ = ["NOISE_PRESETS", "CameraRigConfig", "RigCalibrationErrorModel"]
 
 Array = NDArray[np.float64]
 
@@ -40,7 +41,7 @@ class _ClassOrInstanceMethod:
 
 
 @dataclass(frozen=True)
-class RigCalibrationError:
+class RigCalibrationErrorModel:
     """1-sigma systematic errors of the rig's own calibration, drawn once per rig.
 
     Defaults model a motion-capture class system (see the module docstring): together they give
@@ -73,10 +74,12 @@ class RigCalibrationError:
         ):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v < 0.0:
-                raise ValueError(f"RigCalibrationError.{name} must be finite and >= 0, got {v!r}")
+                raise SimInputError(
+                    f"RigCalibrationErrorModel.{name} must be finite and >= 0, got {v!r}"
+                )
 
     @classmethod
-    def zero(cls) -> RigCalibrationError:
+    def zero(cls) -> RigCalibrationErrorModel:
         """A perfectly calibrated rig."""
         return cls(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -114,9 +117,9 @@ class CameraRigConfig:
         min_cameras: cameras needed to triangulate (>= 2).
         calibration_error: systematic error of the rig's calibration (drawn once per rig).
         calibration_seed: seed of that draw when no generator is given to
-            :class:`sim.camera_rig.CameraRig`.
+            :class:`sim.camera.CameraRig`.
         systematic_errors: non-rigid systematic errors (residual distortion, scale, incidence
-            bias; :mod:`sim.camera_errors`), drawn once per rig; ``None`` (default): none.
+            bias; ``_error_model.py``), drawn once per rig; ``None`` (default): none.
     """
 
     width_px: int = 2448
@@ -131,9 +134,9 @@ class CameraRigConfig:
     incidence_limit_deg: float = 70.0
     image_margin_px: float = 10.0
     min_cameras: int = 2
-    calibration_error: RigCalibrationError = field(default_factory=RigCalibrationError)
+    calibration_error: RigCalibrationErrorModel = field(default_factory=RigCalibrationErrorModel)
     calibration_seed: int = 0
-    systematic_errors: cerr.RigSystematicErrors | None = None
+    systematic_errors: CameraErrorModel | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -145,7 +148,7 @@ class CameraRigConfig:
         ):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v <= 0.0:
-                raise ValueError(
+                raise SimInputError(
                     f"CameraRigConfig.{name} must be finite and > 0, got {v!r}"
                     + (
                         "; use measure(..., noise=False) for noise-free images"
@@ -154,44 +157,46 @@ class CameraRigConfig:
                     )
                 )
         if int(self.width_px) < 16 or int(self.height_px) < 16:
-            raise ValueError("CameraRigConfig.width_px/height_px must be at least 16 pixels")
+            raise SimInputError("CameraRigConfig.width_px/height_px must be at least 16 pixels")
         if len(self.azimuths_deg) != len(self.elevations_deg) or len(self.azimuths_deg) < 2:
-            raise ValueError(
+            raise SimInputError(
                 "CameraRigConfig.azimuths_deg and elevations_deg need one entry per camera "
                 f"(>= 2), got {len(self.azimuths_deg)} and {len(self.elevations_deg)}"
             )
         if any(abs(e) >= 89.0 for e in self.elevations_deg):
-            raise ValueError("CameraRigConfig.elevations_deg must lie within +-89 deg")
+            raise SimInputError("CameraRigConfig.elevations_deg must lie within +-89 deg")
         if len(self.distortion) != 5 or not np.all(np.isfinite(self.distortion)):
-            raise ValueError("CameraRigConfig.distortion must be 5 finite k1, k2, p1, p2, k3")
+            raise SimInputError("CameraRigConfig.distortion must be 5 finite k1, k2, p1, p2, k3")
         if self.incidence_limit_deg > 90.0:
-            raise ValueError("CameraRigConfig.incidence_limit_deg must be <= 90 deg")
+            raise SimInputError("CameraRigConfig.incidence_limit_deg must be <= 90 deg")
         if not 2 <= int(self.min_cameras) <= len(self.azimuths_deg):
-            raise ValueError(
+            raise SimInputError(
                 f"CameraRigConfig.min_cameras must be 2..{len(self.azimuths_deg)}, got "
                 f"{self.min_cameras}"
             )
         if self.image_margin_px < 0:
-            raise ValueError("CameraRigConfig.image_margin_px must be >= 0")
-        if not isinstance(self.calibration_error, RigCalibrationError):
-            raise ValueError("CameraRigConfig.calibration_error must be a RigCalibrationError")
+            raise SimInputError("CameraRigConfig.image_margin_px must be >= 0")
+        if not isinstance(self.calibration_error, RigCalibrationErrorModel):
+            raise SimInputError(
+                "CameraRigConfig.calibration_error must be a RigCalibrationErrorModel"
+            )
         if self.systematic_errors is not None and not isinstance(
-            self.systematic_errors, cerr.RigSystematicErrors
+            self.systematic_errors, CameraErrorModel
         ):
-            raise ValueError(
-                "CameraRigConfig.systematic_errors must be a RigSystematicErrors or None"
+            raise SimInputError(
+                "CameraRigConfig.systematic_errors must be a CameraErrorModel or None"
             )
 
     @_ClassOrInstanceMethod
     def with_layout(self_or_cls: Any, layout: str, **fields: object) -> CameraRigConfig:
-        """The cameras of :data:`sim.camera_layouts.RIG_LAYOUTS` ``[layout]``, other ``fields``.
+        """The cameras of :data:`sim.camera.RIG_LAYOUTS` ``[layout]``, other ``fields``.
 
         Called on the class, every other field takes its default; called on a config, it keeps
         that config's fields (noise, calibration error, systematic errors) and changes only the
         cameras and ``fields``.
         """
         if layout not in RIG_LAYOUTS:
-            raise ValueError(f"layout must be one of {sorted(RIG_LAYOUTS)}, got {layout!r}")
+            raise SimInputError(f"layout must be one of {sorted(RIG_LAYOUTS)}, got {layout!r}")
         cams = {
             "azimuths_deg": RIG_LAYOUTS[layout].azimuths_deg,
             "elevations_deg": RIG_LAYOUTS[layout].elevations_deg,

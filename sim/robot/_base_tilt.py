@@ -29,11 +29,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.units import ARCSEC
+from sim.errors import SimInputError
 
 __all__ = [
     "DEFAULT_BASE_TILT_STD_RAD",
+    "base_tilt_budget_entry",
     "draw_base_tilt",
-    "error_budget_entry",
     "tilted_base_pose",
 ]
 
@@ -44,8 +46,6 @@ Array = NDArray[np.float64]
 #: (0.1-1 mm/m); KUKA's instructions require a level foundation without a figure (module doc).
 DEFAULT_BASE_TILT_STD_RAD = 0.25e-3
 
-_ARCSEC = math.pi / (180.0 * 3600.0)
-
 
 def draw_base_tilt(rng: np.random.Generator, std_rad: float = DEFAULT_BASE_TILT_STD_RAD) -> Array:
     """``(3,)`` rotation vector ``w = (w_x, w_y, 0)`` of the tilt (world frame), rad.
@@ -53,9 +53,9 @@ def draw_base_tilt(rng: np.random.Generator, std_rad: float = DEFAULT_BASE_TILT_
     Always draws two normals from ``rng``, so the stream's use does not depend on the size.
     """
     if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        raise SimInputError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     if not (math.isfinite(std_rad) and std_rad >= 0):
-        raise ValueError(f"std_rad must be a finite tilt >= 0 in rad, got {std_rad!r}")
+        raise SimInputError(f"std_rad must be a finite tilt >= 0 in rad, got {std_rad!r}")
     w = rng.standard_normal(2) * float(std_rad)
     return np.array([w[0], w[1], 0.0])
 
@@ -73,7 +73,7 @@ def tilted_base_pose(base_pose: ArrayLike, tilt_rotvec: ArrayLike) -> Array:
         or w.shape != (3,)
         or not (np.all(np.isfinite(m)) and np.all(np.isfinite(w)))
     ):
-        raise ValueError(
+        raise SimInputError(
             f"base_pose must be a finite (4, 4) transform and tilt_rotvec a finite (3,) rotation "
             f"vector in rad, got {m.shape} and {w.shape}"
         )
@@ -82,11 +82,11 @@ def tilted_base_pose(base_pose: ArrayLike, tilt_rotvec: ArrayLike) -> Array:
     return out
 
 
-def error_budget_entry(std_rad: float = DEFAULT_BASE_TILT_STD_RAD) -> dict[str, object]:
+def base_tilt_budget_entry(std_rad: float = DEFAULT_BASE_TILT_STD_RAD) -> dict[str, object]:
     """The tilt's row of the error budget (size in arc-seconds per axis, 1 sigma)."""
     return {
         "source": "robot base mounting tilt against gravity, per horizontal axis",
-        "size": std_rad / _ARCSEC,
+        "size": std_rad / ARCSEC,
         "unit": "arcsec (1 sigma; 0.25 mm/m)",
         "basis": "assumption: spirit-level levelling of floor-mounted machinery, 0.1 to 1 mm/m; "
         "KUKA's assembly instructions ask for a level foundation without a figure; the "

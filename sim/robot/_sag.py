@@ -9,7 +9,7 @@ with ``g(q)`` MuJoCo's generalised gravity force (``qfrc_bias`` at zero velocity
 point is solved by iteration; the contraction factor is ``|K^-1 dg/dq|``, about 1e-3 here, so
 a few iterations reach 1e-13 rad.
 
-Thermal growth (issue 13): a warm arm's links are longer (:mod:`sim.robot_errors`, item 4), so
+Thermal growth (issue 13): a warm arm's links are longer (``_error_model.py``, item 4), so
 its centres of mass sit further out and gravity's torques grow with them. The sag is solved on
 the geometry of the visit: the link translations of the MuJoCo model are scaled by the visit's
 factors while ``g(q)`` is evaluated (``scales``), and put back cold afterwards.
@@ -24,6 +24,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+
+from sim.errors import SimInputError
 
 __all__ = ["GravitySag"]
 
@@ -124,14 +126,14 @@ class GravitySag:
             q_new = q_servo - self.torque(q, scales) / self.stiffness
             step = np.max(np.abs(q_new - q))
             if not np.isfinite(step):
-                raise ValueError(
+                raise SimInputError(
                     "gravity deflection diverged (NaN or inf joint angles): raise the stiffness"
                 )
             q = q_new
             if step <= tol:
                 break
         else:
-            raise ValueError(
+            raise SimInputError(
                 f"gravity deflection did not converge in max_iter={max_iter} iterations "
                 f"(last step {step:.3g} rad): raise max_iter or the stiffness"
             )
@@ -161,7 +163,7 @@ class GravitySag:
             quiet = quiet + 1 if np.max(np.abs(d.qvel[self.dofadr])) < vel_tol else 0
             if quiet >= 50:
                 return d.qpos[self.qadr].copy()
-        raise ValueError(
+        raise SimInputError(
             f"the arm did not come to rest (joint speed < vel_tol={vel_tol} rad/s) in "
             f"max_steps={max_steps} steps: raise max_steps or vel_tol"
         )

@@ -1,6 +1,6 @@
 """Non-geometric errors of the physical robot: repeatability, lost motion, transmission, heat.
 
-The geometric errors (:mod:`sim.perturbation`) and gravity sag (:mod:`sim.robot`) repeat
+The geometric errors (``_perturbation.py``) and gravity sag (:mod:`sim.robot`) repeat
 perfectly. A real arm also has (issue 13), each switched on separately in
 :class:`RobotErrorConfig` (all off by default):
 
@@ -36,12 +36,12 @@ perfectly. A real arm also has (issue 13), each switched on separately in
    when the joint did not move; ``+1`` at the start of a session).
 3. **Transmission error** (function of the angle, on whether a session is declared or not):
    ``dq_j = sum_k A_k sin(n_k q_cmd_j + phi_jk)``, phases ``phi_jk`` uniform in
-   ``[0, 2 pi)`` drawn once per robot (:meth:`RobotErrors.draw`).
+   ``[0, 2 pi)`` drawn once per robot (:meth:`RobotErrorModel.draw`).
 4. **Thermal growth** (per visit, from the visit's session time ``t``). Link ``i``'s
    translation (its D-H ``a_i``, ``d_i`` and link error translation) grows by
    ``alpha_i dT(t)``, ``dT(t) = dT_inf (1 - exp(-t / tau))`` (first-order warm-up from the
    start of the session, the arm cold at ``t = 0``). Gravity sag is solved on this warm
-   geometry (:mod:`sim.robot_sag`): longer links put the masses further out and the sag grows
+   geometry (``_sag.py``): longer links put the masses further out and the sag grows
    by about the same relative 1e-4.
 
 Joint errors 1-3 are link-side angle errors: the servo holds ``q_cmd + dq`` and gravity sags
@@ -57,6 +57,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from numpy.typing import NDArray
 
+from calib.units import ARCSEC
+from sim.errors import SimInputError
+
 __all__ = [
     "DEFAULT_JOINT_JITTER_STD_RAD",
     "DEFAULT_LOST_MOTION_RAD",
@@ -69,14 +72,13 @@ __all__ = [
     "FIRST_ORDER_JITTER_STD_RAD",
     "ISO_TEST_CORRECTION",
     "RobotErrorConfig",
-    "RobotErrors",
+    "RobotErrorModel",
     "error_budget_entries",
 ]
 
 Array = NDArray[np.float64]
 
 N_JOINTS = 6
-_ARCSEC = math.pi / (180.0 * 3600.0)
 
 #: The first-order sizing of item 1: the jitter whose expected RP at the ISO cube's worst
 #: point (P4) is the data sheet's 0.04 mm, rad (2.45 arcsec; tests/sim/test_robot_errors.py).
@@ -99,7 +101,7 @@ DEFAULT_JOINT_JITTER_STD_RAD = FIRST_ORDER_JITTER_STD_RAD * ISO_TEST_CORRECTION
 #: (``J b``, about 1.5 m/rad x b at the ISO cube) near 0.04 mm, the same size as the data
 #: sheet's unidirectional repeatability, which it must not dominate. An assumed fraction,
 #: not a KR 5 arc measurement.
-DEFAULT_LOST_MOTION_RAD = 6.0 * _ARCSEC
+DEFAULT_LOST_MOTION_RAD = 6.0 * ARCSEC
 
 #: Gravity torque per joint above which the gear is preloaded against one flank, N m (item 2):
 #: 3 % of the reducer's rated output torque. Basis: reducer catalogues (Nabtesco RV, Harmonic
@@ -117,7 +119,7 @@ DEFAULT_TRANSMISSION_ORDERS: tuple[int, ...] = (1, 2, 3)
 #: transmission errors below about 1 arcmin peak to peak (RV and harmonic drive classes), most
 #: of it at tooth and input-shaft frequencies; the low orders of the output angle (bearing
 #: run-out, eccentricity) are a few arc-seconds. Assumed split, not a KR 5 arc measurement.
-DEFAULT_TRANSMISSION_AMPLITUDES_RAD: tuple[float, ...] = (3.0 * _ARCSEC, 2.0 * _ARCSEC, _ARCSEC)
+DEFAULT_TRANSMISSION_AMPLITUDES_RAD: tuple[float, ...] = (3.0 * ARCSEC, 2.0 * ARCSEC, ARCSEC)
 
 #: Linear expansion coefficient per link, 1/K. Basis: links 1-4 (column, arm, link arm) cast
 #: aluminium alloy, 23e-6 /K; wrist links 5-6 steel, 11.5e-6 /K (handbook values; the material
@@ -136,7 +138,7 @@ DEFAULT_THERMAL_TIME_CONSTANT_S = 3600.0
 def _per_joint(value: object, name: str) -> tuple[float, ...]:
     a = np.broadcast_to(np.asarray(value, dtype=np.float64), (N_JOINTS,))
     if not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise ValueError(f"{name} must be 1 or 6 finite values >= 0, got {value!r}")
+        raise SimInputError(f"{name} must be 1 or 6 finite values >= 0, got {value!r}")
     return tuple(float(v) for v in a)
 
 
@@ -180,12 +182,14 @@ class RobotErrorConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             if isinstance(f.default, bool) and not isinstance(getattr(self, f.name), bool):
-                raise ValueError(f"{f.name} must be True or False, got {getattr(self, f.name)!r}")
+                raise SimInputError(
+                    f"{f.name} must be True or False, got {getattr(self, f.name)!r}"
+                )
         for name in ("joint_jitter_std_rad", "lost_motion_rad", "thermal_expansion_per_k"):
             object.__setattr__(self, name, _per_joint(getattr(self, name), name))
         tau = np.broadcast_to(np.asarray(self.preload_torque_nm, dtype=np.float64), (N_JOINTS,))
         if np.any(np.isnan(tau)) or np.any(tau < 0):
-            raise ValueError(
+            raise SimInputError(
                 f"preload_torque_nm must be 1 or 6 values >= 0 in N m (inf: never preloaded), "
                 f"got {self.preload_torque_nm!r}"
             )
@@ -193,18 +197,18 @@ class RobotErrorConfig:
         orders = tuple(int(n) for n in self.transmission_orders)
         amps = tuple(float(a) for a in self.transmission_amplitudes_rad)
         if any(n < 1 for n in orders) or len(amps) != len(orders):
-            raise ValueError(
+            raise SimInputError(
                 "transmission_orders must be integers >= 1 with one amplitude (rad) each, got "
                 f"{self.transmission_orders!r} and {self.transmission_amplitudes_rad!r}"
             )
         if not all(math.isfinite(a) and a >= 0 for a in amps):
-            raise ValueError(f"transmission_amplitudes_rad must be >= 0 rad, got {amps!r}")
+            raise SimInputError(f"transmission_amplitudes_rad must be >= 0 rad, got {amps!r}")
         object.__setattr__(self, "transmission_orders", orders)
         object.__setattr__(self, "transmission_amplitudes_rad", amps)
         if not (math.isfinite(self.thermal_rise_k) and self.thermal_rise_k >= 0):
-            raise ValueError(f"thermal_rise_k must be >= 0 K, got {self.thermal_rise_k!r}")
+            raise SimInputError(f"thermal_rise_k must be >= 0 K, got {self.thermal_rise_k!r}")
         if not (math.isfinite(self.thermal_time_constant_s) and self.thermal_time_constant_s > 0):
-            raise ValueError(
+            raise SimInputError(
                 f"thermal_time_constant_s must be > 0 s, got {self.thermal_time_constant_s!r}"
             )
 
@@ -220,7 +224,7 @@ class RobotErrorConfig:
 
 
 @dataclass(frozen=True, eq=False)
-class RobotErrors:
+class RobotErrorModel:
     """The non-geometric errors of one physical robot: the config and its per-robot draws.
 
     Attributes:
@@ -233,29 +237,31 @@ class RobotErrors:
 
     def __post_init__(self) -> None:
         if not isinstance(self.config, RobotErrorConfig):
-            raise ValueError(f"config must be a RobotErrorConfig, got {type(self.config).__name__}")
+            raise SimInputError(
+                f"config must be a RobotErrorConfig, got {type(self.config).__name__}"
+            )
         k = len(self.config.transmission_orders)
         ph = self.transmission_phases
         ph = np.zeros((N_JOINTS, k)) if ph is None else np.array(ph, dtype=np.float64)
         if ph.shape != (N_JOINTS, k) or not np.all(np.isfinite(ph)):
-            raise ValueError(f"transmission_phases must be finite, shape {(N_JOINTS, k)} (rad)")
+            raise SimInputError(f"transmission_phases must be finite, shape {(N_JOINTS, k)} (rad)")
         ph.setflags(write=False)
         object.__setattr__(self, "transmission_phases", ph)
 
     @classmethod
-    def none(cls) -> RobotErrors:
+    def none(cls) -> RobotErrorModel:
         """No non-geometric error (today's robot)."""
         return cls()
 
     @classmethod
-    def draw(cls, config: RobotErrorConfig, rng: np.random.Generator) -> RobotErrors:
+    def draw(cls, config: RobotErrorConfig, rng: np.random.Generator) -> RobotErrorModel:
         """Draw the per-robot part (transmission phases, uniform in ``[0, 2 pi)``).
 
         Always draws the phases, whether the transmission error is on or not, so switching a
         source does not shift the random stream of the others.
         """
         if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+            raise SimInputError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         phases = rng.uniform(0.0, 2.0 * np.pi, (N_JOINTS, len(config.transmission_orders)))
         return cls(config=config, transmission_phases=phases)
 
@@ -314,7 +320,7 @@ class RobotErrors:
         jitter = np.zeros(N_JOINTS)
         if c.repeatability:
             if rng is None:
-                raise ValueError("repeatability is on: move_through needs an rng")
+                raise SimInputError("repeatability is on: move_through needs an rng")
             jitter = rng.standard_normal(N_JOINTS) * np.asarray(c.joint_jitter_std_rad)
         lost = np.zeros(N_JOINTS)
         if c.lost_motion:
@@ -334,16 +340,16 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
         units users read (arc-seconds, N m, K); the preload threshold only with lost motion on.
     """
     if not isinstance(config, RobotErrorConfig):
-        raise ValueError(f"config must be a RobotErrorConfig, got {type(config).__name__}")
+        raise SimInputError(f"config must be a RobotErrorConfig, got {type(config).__name__}")
     amps = ", ".join(
-        f"{a / _ARCSEC:g} arcsec x{n}"
+        f"{a / ARCSEC:g} arcsec x{n}"
         for n, a in zip(config.transmission_orders, config.transmission_amplitudes_rad, strict=True)
     )
     alphas = "/".join(f"{a * 1e6:g}" for a in config.thermal_expansion_per_k)
     rows = [
         {
             "source": "joint jitter per visit (repeatability)",
-            "size": max(config.joint_jitter_std_rad) / _ARCSEC,
+            "size": max(config.joint_jitter_std_rad) / ARCSEC,
             "unit": "arcsec (1 sigma, each joint)",
             "basis": "KR 5 arc data sheet: ISO 9283 RP +-0.04 mm, through the joint Jacobian at "
             "the ISO cube's worst point (2.45 arcsec), scaled by 0.922 so that the median RP of "
@@ -352,7 +358,7 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
         },
         {
             "source": "lost motion (backlash, hysteresis) by approach direction",
-            "size": max(config.lost_motion_rad) / _ARCSEC,
+            "size": max(config.lost_motion_rad) / ARCSEC,
             "unit": "arcsec (full band b, each joint)",
             "basis": "RV / harmonic reducers ~1 arcmin lost motion at +-3 % rated torque; 0.1 "
             "arcmin shows on a gravity-loaded servoed arm (assumed; J b ~ 0.04 mm)",
@@ -360,7 +366,7 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
         },
         {
             "source": "cyclic joint transmission error",
-            "size": sum(config.transmission_amplitudes_rad) / _ARCSEC,
+            "size": sum(config.transmission_amplitudes_rad) / ARCSEC,
             "unit": "arcsec (sum of amplitudes, each joint)",
             "basis": f"harmonics {amps} of the joint angle; reducer catalogues <~1 arcmin p-p, "
             "low orders a few arcsec (assumed split)",

@@ -1,20 +1,20 @@
 """A virtual laser tracker (FARO/Leica class) standing in the MuJoCo cell: :class:`LaserTracker`.
 
-Its specification, the frame ``tracker`` and the stations are in :mod:`sim.tracker_config`
-(:class:`TrackerConfig`, :func:`default_tracker_pose`, :func:`second_station_pose`, re-exported
-here); this module is the instrument: its scene bodies, the station checks, visibility and
-``measure``.
+Its specification, the frame ``tracker`` and the stations are in ``_config.py``
+(:class:`TrackerConfig`, :func:`default_tracker_pose`, :func:`second_station_pose`); this module
+is the instrument: its scene bodies, the station checks, visibility and ``measure``.
 
-Noise model: :mod:`sim.tracker_noise` (per-reading noise in spherical coordinates, its
-covariance, the optional drift). Each point is read ``repeats`` times while the robot dwells (20
-in the paper) and the mean is returned with covariance ``C / repeats``.
+Noise model: ``_readings.py`` (the one readings pipeline: per-reading noise in spherical
+coordinates, its covariance, the drift, and the station's systematic error when the error model
+is on). Each point is read ``repeats`` times while the robot dwells (20 in the paper) and the
+mean is returned with covariance ``C / repeats``.
 
 Failure modes, reported as missing points with a reason: the SMR's acceptance cone (about
 +-30 deg for a standard 1.5" SMR: the angle between the SMR's normal and the beam back to the
 head), a beam blocked by the arm (``mj_ray`` through the scene), a target beyond the range.
 
 Realistic errors (off by default: ``TrackerConfig.errors = None``). With a
-:class:`sim.tracker_errors.TrackerErrorModel` the same 1-sigma budget is split into a per-station
+:class:`sim.tracker.TrackerErrorModel` the same 1-sigma budget is split into a per-station
 systematic part (encoder harmonics, axis and beam tilt, beam offset, ADM zero and scale; drawn
 once per station, it does *not* average with repeats), a smaller random part per reading (it
 averages as ``1 / repeats`` in covariance) and drift at each reading's time stamp. The result's
@@ -26,13 +26,14 @@ Units: SI inside; the config fields say their unit in their name.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from sim import tracker_errors as terr
-from sim import tracker_noise as tnoise
+from sim.errors import SimInputError
 from sim.measurement import Measurement
 from sim.sensors_common import (
     add_sensor_body,
@@ -41,14 +42,14 @@ from sim.sensors_common import (
     line_of_sight,
     make_display_only,
 )
-from sim.tracker_config import TrackerConfig, default_tracker_pose, second_station_pose
+from sim.tracker._config import TrackerConfig, default_tracker_pose
+from sim.tracker._error_model import draw_parameters, systematic_covariance
+from sim.tracker._readings import random_covariance, readings, sigmas
 
-__all__ = [
-    "LaserTracker",
-    "TrackerConfig",
-    "default_tracker_pose",
-    "second_station_pose",
-]
+if TYPE_CHECKING:
+    from sim.robot import SimRobot
+
+__all__ = ["LaserTracker"]
 
 Array = NDArray[np.float64]
 
@@ -68,7 +69,7 @@ class LaserTracker:
     Attributes:
         config, T_world_tracker, T_tracker_world, name.
         systematic_parameters: ``(14,)`` the station's drawn errors
-            (:data:`sim.tracker_errors.PARAMETER_NAMES`, simulator truth), or ``None``.
+            (:data:`sim.tracker.PARAMETER_NAMES`, simulator truth), or ``None``.
     """
 
     frame = "tracker"
@@ -84,7 +85,7 @@ class LaserTracker:
         if config is None:
             config = TrackerConfig()
         if not isinstance(config, TrackerConfig):
-            raise ValueError(f"config must be a TrackerConfig, got {type(config).__name__}")
+            raise SimInputError(f"config must be a TrackerConfig, got {type(config).__name__}")
         self.config = config
         self.T_world_tracker = check_pose(
             default_tracker_pose() if T_world_tracker is None else T_world_tracker,
@@ -95,7 +96,7 @@ class LaserTracker:
         self.systematic_parameters: Array | None = None
         if config.errors is not None:
             gen = np.random.default_rng(config.errors.seed) if rng is None else rng
-            self.systematic_parameters = terr.draw_parameters(config, gen)
+            self.systematic_parameters = draw_parameters(config, gen)
 
     @property
     def head_position(self) -> Array:
@@ -126,10 +127,10 @@ class LaserTracker:
             make_display_only(g)
 
     # ------------------------------------------------------------------ checks
-    def check_station(self, robot: object) -> None:
+    def check_station(self, robot: SimRobot) -> None:
         """Raise ValueError if the station stands inside the robot's envelope or in the floor."""
         if self.head_position[2] < 0.2:
-            raise ValueError(
+            raise SimInputError(
                 f"T_world_tracker: head at z = {self.head_position[2] * 1e3:.0f} mm is at or "
                 "below the floor (world z = 0); stand the tracker on its stand (z about 1 m)"
             )
@@ -137,7 +138,7 @@ class LaserTracker:
         d = float(np.linalg.norm(self.head_position - t_world_base[:3, 3]))
         if d < self.config.min_standoff_m:
             p = self.head_position * 1e3
-            raise ValueError(
+            raise SimInputError(
                 f"T_world_tracker: station head at ({p[0]:.0f}, {p[1]:.0f}, {p[2]:.0f}) mm is "
                 f"{d * 1e3:.0f} mm from the robot base, inside the robot's envelope "
                 f"(min_standoff_m = {self.config.min_standoff_m} m): place the tracker 2 to 3 m "
@@ -146,7 +147,7 @@ class LaserTracker:
 
     def sigmas_at(self, points_tracker: ArrayLike) -> tuple[Array, Array]:
         """``(sigma_along, sigma_across)`` per reading at points in the tracker frame, m."""
-        return tnoise.sigmas(points_tracker, self.config)
+        return sigmas(points_tracker, self.config)
 
     def covariance_at(self, points_tracker: ArrayLike, repeats: int = 1) -> Array:
         """Covariance of the mean of ``repeats`` readings at points (tracker frame), m^2.
@@ -161,22 +162,22 @@ class LaserTracker:
 
     def random_covariance_at(self, points_tracker: ArrayLike, repeats: int = 1) -> Array:
         """Covariance of the random part of the mean of ``repeats`` readings, m^2."""
-        return tnoise.random_covariance(points_tracker, self.config, repeats)
+        return random_covariance(points_tracker, self.config, repeats)
 
     def systematic_covariance_at(self, points_tracker: ArrayLike) -> Array:
         """Expected covariance of the station's systematic error at points, m^2 (zero if off).
 
         Cross-covariances of two points follow from
-        :func:`sim.tracker_errors.systematic_jacobian` (``J_i diag(sigma^2) J_j^T``).
+        :func:`sim.tracker.systematic_jacobian` (``J_i diag(sigma^2) J_j^T``).
         """
         p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
         if self.config.errors is None:
             return np.zeros((p.shape[0], 3, 3))
-        return terr.systematic_covariance(p, self.config)
+        return systematic_covariance(p, self.config)
 
     # ------------------------------------------------------------------ visibility
     def visibility(
-        self, robot: object, q_cmd: ArrayLike, target: str = "smr"
+        self, robot: SimRobot, q_cmd: ArrayLike, target: str = "smr"
     ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
         """Whether the beam can lock on ``target`` at each commanded pose; draws no numbers.
 
@@ -200,11 +201,11 @@ class LaserTracker:
         return self._visibility(robot, q, target)
 
     def _visibility(
-        self, robot: object, q: Array, target: str
+        self, robot: SimRobot, q: Array, target: str
     ) -> tuple[NDArray[np.bool_], NDArray[np.str_], Array]:
         """:meth:`visibility` for checked ``(N, 6)`` commands."""
         if target not in robot.target_names:
-            raise ValueError(f"target must be one of {robot.target_names}, got {target!r}")
+            raise SimInputError(f"target must be one of {robot.target_names}, got {target!r}")
         self.check_station(robot)
         cfg = self.config
         n = q.shape[0]
@@ -239,7 +240,7 @@ class LaserTracker:
     # ------------------------------------------------------------------ measure
     def measure(
         self,
-        robot: object,
+        robot: SimRobot,
         q_cmd: ArrayLike,
         rng: np.random.Generator | None,
         *,
@@ -271,39 +272,17 @@ class LaserTracker:
         """
         q = check_measure_args(q_cmd, repeats, rng, noise=noise)
         valid, reasons, pos_w = self._visibility(robot, q, target)
-        cfg = self.config
-        n = q.shape[0]
         p_true = tf.apply(self.T_tracker_world, pos_w)
-        if cfg.errors is not None:
-            raw = terr.readings(
-                cfg,
-                self.systematic_parameters,
-                p_true,
-                rng,
-                repeats,
-                noise=noise,
-                start_time_s=start_time_s,
-            )
-            return self._result(raw, valid, reasons, target, repeats, return_raw)
-        raw = tnoise.readings(cfg, p_true, rng, repeats, noise=noise, start_time_s=start_time_s)
-        mean = raw.mean(axis=1)
-        cov = np.full((n, 3, 3), np.nan)
-        if np.any(valid):
-            cov[valid] = self.covariance_at(mean[valid], repeats)
-        mean[~valid] = np.nan
-        raw[~valid] = np.nan
-        return Measurement(
-            points=mean,
-            cov=cov,
-            valid=valid,
-            reasons=reasons,
-            frame=self.frame,
-            sensor=self.name,
-            n_repeats=int(repeats),
-            raw=raw if return_raw else None,
-            n_sources=valid.astype(np.int64),
-            target=target,
+        raw = readings(
+            self.config,
+            self.systematic_parameters,
+            p_true,
+            rng,
+            repeats,
+            noise=noise,
+            start_time_s=start_time_s,
         )
+        return self._result(raw, valid, reasons, target, repeats, return_raw)
 
     def _result(
         self,
@@ -314,26 +293,31 @@ class LaserTracker:
         repeats: int,
         return_raw: bool,
     ) -> Measurement:
-        """The measurement with the error model: ``cov = cov_random + cov_systematic``."""
+        """The measurement of the readings: their mean and its covariance.
+
+        With the error model, ``cov = cov_random + cov_systematic`` and both parts are kept;
+        without it ``cov`` is all random.
+        """
         n = raw.shape[0]
         mean = raw.mean(axis=1)
         cov_r = np.full((n, 3, 3), np.nan)
-        cov_s = np.full((n, 3, 3), np.nan)
+        cov_s = None if self.config.errors is None else np.full((n, 3, 3), np.nan)
         if np.any(valid):
             cov_r[valid] = self.random_covariance_at(mean[valid], repeats)
-            cov_s[valid] = self.systematic_covariance_at(mean[valid])
+            if cov_s is not None:
+                cov_s[valid] = self.systematic_covariance_at(mean[valid])
         mean[~valid] = np.nan
         raw[~valid] = np.nan
         return Measurement(
             points=mean,
-            cov=cov_r + cov_s,
+            cov=cov_r if cov_s is None else cov_r + cov_s,
             valid=valid,
             reasons=reasons,
             frame=self.frame,
             sensor=self.name,
             n_repeats=int(repeats),
             raw=raw if return_raw else None,
-            cov_random=cov_r,
+            cov_random=None if cov_s is None else cov_r,
             cov_systematic=cov_s,
             n_sources=valid.astype(np.int64),
             target=target,

@@ -2,7 +2,7 @@
 
 The robot is built with :func:`models.kr5_arc.mjcf.build_spec` from the same data as the
 controller's nominal model, with the true link transforms of a
-:class:`sim.perturbation.Perturbation`::
+:class:`sim.robot.Perturbation`::
 
     A_i_true(q_i) = A_i_nominal(q_i + joint_offset_i) @ E_i
 
@@ -11,19 +11,19 @@ variables of the nominal table); the zero offsets live in the link geometry.
 
 Gravity deflection (issue 2, item 7): each joint is a position servo of stiffness ``k_i`` and
 the arm rests where ``K (q_cmd - q) = g(q)``, solved as a fixed point on the geometry of the
-pose's visit (cold links, or the visit's thermal growth) by :mod:`sim.robot_sag`.
+pose's visit (cold links, or the visit's thermal growth) by ``_sag.py``.
 :meth:`SimRobot.settle` steps the MuJoCo model to rest instead, an independent check of the
 same equilibrium. The robot base may be tilted against gravity (``T_world_base`` with a
-rotation; :mod:`sim.base_tilt`): MuJoCo's gravity is along world ``-z``, so in the base frame
+rotation; ``_base_tilt.py``): MuJoCo's gravity is along world ``-z``, so in the base frame
 it is tilted and the sag direction follows.
 
-Non-geometric errors (issue 13, :mod:`sim.robot_errors`): repeatability jitter, lost motion,
+Non-geometric errors (issue 13, ``_error_model.py``): repeatability jitter, lost motion,
 transmission error, thermal growth. The joint errors are added to the command before the sag
 (the servo holds ``q_cmd + dq``); thermal growth scales the link translations of the MuJoCo
 model while a visit's poses are evaluated (sag included). Lost motion follows the sign of the
-joint's gravity torque where that torque preloads the gear (:mod:`sim.robot_errors`, item 2).
+joint's gravity torque where that torque preloads the gear (``_error_model.py``, item 2).
 The per-visit ones need a session
-(:meth:`SimRobot.start_session`, :meth:`SimRobot.move_through`, :mod:`sim.robot_session`);
+(:meth:`SimRobot.start_session`, :meth:`SimRobot.move_through`, ``_session.py``);
 with the errors off (the default) and no session the robot is exactly the one without them.
 
 Frames: ``world`` (MuJoCo's), ``base`` (the robot base frame, ``T_world_base``), ``flange``
@@ -44,26 +44,18 @@ from models.kr5_arc import FIXTURE_TARGETS, HOME_Q, nominal_model
 from models.kr5_arc.mjcf import (
     DEFAULT_DAMPING,
     DEFAULT_STIFFNESS,
-    FIXTURE_GEOM_GROUP,
     ROBOT_GEOM_GROUP,
-    TARGET_GEOM_GROUP,
     build_spec,
 )
-from sim.perturbation import Perturbation
-from sim.robot_checks import check_base_pose, check_kinds, check_stiffness
-from sim.robot_errors import RobotErrors
-from sim.robot_sag import GravitySag
-from sim.robot_session import RobotSession, Visit
-from sim.robot_truth import Frame, RobotTruth
+from sim.errors import SimInputError
+from sim.robot._checks import check_base_pose, check_kinds, check_stiffness
+from sim.robot._error_model import RobotErrorModel
+from sim.robot._perturbation import Perturbation
+from sim.robot._sag import GravitySag
+from sim.robot._session import RobotSession, Visit
+from sim.robot._truth import RobotTruth
 
-__all__ = [
-    "FIXTURE_GEOM_GROUP",
-    "HARD_STOP_MARGIN_RAD",
-    "ROBOT_GEOM_GROUP",
-    "TARGET_GEOM_GROUP",
-    "Frame",
-    "SimRobot",
-]
+__all__ = ["HARD_STOP_MARGIN_RAD", "SimRobot"]
 
 Array = NDArray[np.float64]
 
@@ -87,7 +79,7 @@ class SimRobot(RobotTruth):
             :data:`models.kr5_arc.mjcf.DEFAULT_STIFFNESS`.
         scene_decorators: callables ``f(spec) -> None`` applied to the spec before it is
             compiled (the sensors add their bodies and cameras this way).
-        errors: the non-geometric errors (:class:`sim.robot_errors.RobotErrors`); default none.
+        errors: the non-geometric errors (:class:`sim.robot.RobotErrorModel`); default none.
 
     Attributes:
         spec: the :class:`mujoco.MjSpec` the model was compiled from.
@@ -96,11 +88,11 @@ class SimRobot(RobotTruth):
             :meth:`set_configuration` (the ``home`` pose after construction).
         nominal: the controller's nominal :class:`calib.kinematics.KinematicModel` (base frame).
         T_world_base: ``(4, 4)`` pose of the robot base frame in the world.
-        perturbation: the :class:`sim.perturbation.Perturbation` of this robot.
+        perturbation: the :class:`sim.robot.Perturbation` of this robot.
         stiffness: ``(6,)`` joint stiffness, N m/rad.
         gravity: whether gravity (and joint deflection) is on.
-        errors: the :class:`sim.robot_errors.RobotErrors` of this robot.
-        session: the current :class:`sim.robot_session.RobotSession`, or ``None``.
+        errors: the :class:`sim.robot.RobotErrorModel` of this robot.
+        session: the current :class:`sim.robot.RobotSession`, or ``None``.
         target_names: names of the fixture targets (``"smr"``, ``"photo_0"`` ...).
         robot_body_ids: MuJoCo body ids of the robot (base, links, flange, fixture).
         robot_geom_group: geom group of the arm and fixture geoms; targets use
@@ -115,7 +107,7 @@ class SimRobot(RobotTruth):
         base_pose: ArrayLike | None = None,
         stiffness: ArrayLike | None = None,
         scene_decorators: Iterable[Callable[[mujoco.MjSpec], None]] = (),
-        errors: RobotErrors | None = None,
+        errors: RobotErrorModel | None = None,
     ) -> None:
         self.perturbation, self.errors = check_kinds(perturbation, gravity, errors)
         self.session: RobotSession | None = None
@@ -153,7 +145,7 @@ class SimRobot(RobotTruth):
         )
         for decorate in scene_decorators:
             if not callable(decorate):
-                raise ValueError(
+                raise SimInputError(
                     f"scene_decorators must be callables f(spec) -> None, got {decorate!r}"
                 )
             decorate(spec)
@@ -199,13 +191,13 @@ class SimRobot(RobotTruth):
     def target_geom_id(self, name: str) -> int:
         """MuJoCo geom id of a fixture target (``"smr"``, ``"photo_0"`` ...)."""
         if name not in self._geom_ids:
-            raise ValueError(f"name must be one of {self.target_names}, got {name!r}")
+            raise SimInputError(f"name must be one of {self.target_names}, got {name!r}")
         return int(self._geom_ids[name])
 
     def target_site_id(self, name: str) -> int:
         """MuJoCo site id at the centre of a fixture target (its z axis is the normal)."""
         if name not in self._geom_ids:
-            raise ValueError(f"name must be one of {self.target_names}, got {name!r}")
+            raise SimInputError(f"name must be one of {self.target_names}, got {name!r}")
         return int(self._site_ids[self.target_names.index(name)])
 
     # ------------------------------------------------------------------ compliance
@@ -246,9 +238,9 @@ class SimRobot(RobotTruth):
             ValueError: bad shape, NaN, outside the limits, or no convergence.
         """
         if not (np.isfinite(tol) and tol > 0):
-            raise ValueError(f"tol must be a positive angle in rad, got {tol!r}")
+            raise SimInputError(f"tol must be a positive angle in rad, got {tol!r}")
         if int(max_iter) < 1:
-            raise ValueError(f"max_iter must be >= 1, got {max_iter!r}")
+            raise SimInputError(f"max_iter must be >= 1, got {max_iter!r}")
         q_cmd_checked, single = self.nominal.check_q(q_cmd, enforce_limits=enforce_limits)
         qq = self._servo_targets(q_cmd_checked)
         if not self.gravity:
@@ -278,7 +270,7 @@ class SimRobot(RobotTruth):
     def start_session(self, *, q_start: ArrayLike | None = None, t0_s: float = 0.0) -> RobotSession:
         """Begin a session: from now on commands map to the state of their latest visit.
 
-        Replaces any current session. See :mod:`sim.robot_session`.
+        Replaces any current session. See ``_session.py``.
 
         Args:
             q_start: ``(6,)`` the command the arm rests at before the first move (approach
@@ -324,7 +316,7 @@ class SimRobot(RobotTruth):
             ValueError: no session (call :meth:`start_session`), or bad commands or times.
         """
         if self.session is None:
-            raise ValueError("move_through needs a session: call robot.start_session() first")
+            raise SimInputError("move_through needs a session: call robot.start_session() first")
         qq, _ = self.nominal.check_q(q_program, enforce_limits=True)
         torque = None
         if self.errors.config.lost_motion and self.gravity:
@@ -355,7 +347,7 @@ class SimRobot(RobotTruth):
         """
         q_arr = np.asarray(q_cmd, dtype=np.float64)
         if q_arr.shape != (_N,):
-            raise ValueError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
+            raise SimInputError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
         self.nominal.check_q(q_arr, enforce_limits=True)
         return self._sag.settle(q_arr, vel_tol=vel_tol, max_steps=max_steps)
 
@@ -375,13 +367,13 @@ class SimRobot(RobotTruth):
         """
         q_arr = np.asarray(q_cmd, dtype=np.float64)
         if q_arr.shape != (_N,):
-            raise ValueError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
+            raise SimInputError(f"q_cmd must have shape (6,) in radians, got {q_arr.shape}")
         if q_true is None:
             q_true = self.deflected(q_arr)
         else:
             q_true = np.asarray(q_true, dtype=np.float64)
             if q_true.shape != (_N,) or not np.all(np.isfinite(q_true)):
-                raise ValueError(
+                raise SimInputError(
                     f"q_true must be finite joint angles of shape (6,) in radians, got "
                     f"{q_true.shape}"
                 )

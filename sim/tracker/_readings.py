@@ -1,0 +1,128 @@
+"""The laser tracker's readings, the one pipeline, and their random covariance.
+
+Noise model (per reading). The tracker measures range ``r`` with its interferometer/ADM and two
+angles with its encoders; each standard deviation is the config's ``mpe_to_sigma * (a + b r)``
+(:meth:`TrackerConfig.sigma_range` along the beam, :meth:`TrackerConfig.sigma_transverse` in
+both transverse directions; data-sheet figures in :mod:`sim.tracker`). A reading is
+``(r + e_r, az + e_t1 / (r cos el), el + e_t2 / r)`` in spherical coordinates, converted exactly
+to Cartesian; its first-order covariance is :func:`calib.uncertainty.spherical_to_cartesian_cov`
+(several times wider across the beam than along it: at 2 m, 6.1 um along and 13.5 um across).
+With ``TrackerConfig.errors`` set, only the fraction ``errors.random_fraction`` of each sigma is
+random per reading (:func:`random_covariance`), and :func:`readings` adds the station's
+systematic error (``_error_model.py``) on top.
+
+Drift (:meth:`TrackerConfig.drift_rates`; off without the error model unless set): a systematic
+range scale change (air temperature: about 1 ppm/K in the refractive index;
+``drift_range_ppm_per_hour``) and an azimuth creep (``drift_azimuth_urad_per_hour``), both
+growing linearly with the time stamp of each reading (``start_time_s + i * seconds_per_point``,
+plus ``j * errors.seconds_per_reading`` for repeat ``j`` with the error model). Drift is not in
+the returned covariance: like a real instrument's, it is unknown to the user.
+
+Frame: ``tracker`` (:mod:`sim.tracker`); SI units.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from calib.uncertainty import spherical_to_cartesian_cov
+from sim.tracker._config import TrackerConfig
+from sim.tracker._error_model import spherical, spherical_offsets
+
+__all__ = ["random_covariance", "readings", "sigmas"]
+
+Array = NDArray[np.float64]
+
+
+def sigmas(points_tracker: ArrayLike, cfg: TrackerConfig) -> tuple[Array, Array]:
+    """``(sigma_along, sigma_across)`` of one reading at points in the tracker frame, m.
+
+    Args:
+        points_tracker: ``(N, 3)`` or ``(3,)`` points in the tracker frame, m.
+        cfg: the instrument specification.
+
+    Returns:
+        Two ``(N,)`` arrays: the whole 1-sigma budget along the beam and across it, m.
+    """
+    r = np.linalg.norm(np.atleast_2d(np.asarray(points_tracker, dtype=np.float64)), axis=1)
+    return cfg.sigma_range(r), cfg.sigma_transverse(r)
+
+
+def random_covariance(points_tracker: ArrayLike, cfg: TrackerConfig, repeats: int = 1) -> Array:
+    """``(N, 3, 3)`` covariance of the random part of the mean of ``repeats`` readings, m^2.
+
+    Args:
+        points_tracker: ``(N, 3)`` or ``(3,)`` points in the tracker frame, m.
+        cfg: the instrument specification; with ``cfg.errors`` each sigma is scaled by
+            ``errors.random_fraction`` (the rest is the station's systematic part).
+        repeats: readings averaged per point.
+    """
+    p = np.atleast_2d(np.asarray(points_tracker, dtype=np.float64))
+    s_r, s_t = sigmas(p, cfg)
+    if cfg.errors is not None:
+        rho = cfg.errors.random_fraction
+        s_r, s_t = rho * s_r, rho * s_t
+    return spherical_to_cartesian_cov(p, s_r, s_t) / float(repeats)
+
+
+def readings(
+    cfg: TrackerConfig,
+    theta: Array | None,
+    p_true: Array,
+    rng: np.random.Generator | None,
+    repeats: int,
+    *,
+    noise: bool,
+    start_time_s: float,
+) -> Array:
+    """``(N, repeats, 3)`` readings of true points (tracker frame, m): the one pipeline.
+
+    Each reading is the true point in spherical coordinates plus the station's systematic error
+    (``theta``, the same for every repeat: it does not average out), the drift at the reading's
+    time stamp (it does not average out either) and a random error along and across the beam
+    (independent per reading: it averages out as ``1 / sqrt(repeats)``), converted exactly to
+    Cartesian. Without ``cfg.errors`` the whole 1-sigma budget is random, there is no
+    systematic part and a point's readings share its time stamp
+    ``start_time_s + i seconds_per_point``; with it the random 1-sigma is
+    ``random_fraction * sigma(r)`` and repeat ``j`` is stamped ``j seconds_per_reading``
+    later.
+
+    Args:
+        cfg: the instrument specification (its drift: :meth:`TrackerConfig.drift_rates`).
+        theta: ``(14,)`` the station's systematic parameters (:data:`PARAMETER_NAMES`), or
+            ``None`` without ``cfg.errors``.
+        p_true: ``(N, 3)`` true target centres in the tracker frame, m.
+        rng: generator of the reading noise (may be ``None`` when ``noise`` is False).
+        repeats: readings per point.
+        noise: False drops the random part only (no random draw).
+        start_time_s: time stamp of the first point, s (drift only).
+    """
+    model = cfg.errors
+    n = p_true.shape[0]
+    r, az, el = spherical(p_true)
+    step = 0.0 if model is None else model.seconds_per_reading
+    t_h = (
+        start_time_s
+        + cfg.seconds_per_point * np.arange(n)[:, None]
+        + step * np.arange(repeats)[None, :]
+    ) / 3600.0
+    ppm, urad = cfg.drift_rates()
+    if theta is None:
+        r_sys, az_sys, el_sys = r, az, el
+    else:
+        dr, daz, de = spherical_offsets(p_true, theta)
+        r_sys, az_sys, el_sys = r + dr, az + daz, el + de
+    r_sys = r_sys[:, None] * (1.0 + ppm * 1e-6 * t_h)
+    az_sys = az_sys[:, None] + urad * 1e-6 * t_h
+    el_sys = np.broadcast_to(el_sys[:, None], (n, repeats))
+    rho = 1.0 if model is None else model.random_fraction
+    s_r, s_t = rho * cfg.sigma_range(r), rho * cfg.sigma_transverse(r)
+    e = rng.standard_normal((n, repeats, 3)) if noise else np.zeros((n, repeats, 3))
+    cos_el = np.maximum(np.cos(el), 1e-9)
+    rr = r_sys + s_r[:, None] * e[..., 0]
+    aa = az_sys + (s_t / (r * cos_el))[:, None] * e[..., 1]
+    ee = el_sys + (s_t / r)[:, None] * e[..., 2]
+    return np.stack(
+        [rr * np.cos(ee) * np.cos(aa), rr * np.cos(ee) * np.sin(aa), rr * np.sin(ee)], axis=-1
+    )
