@@ -214,7 +214,7 @@ def _add_error_arguments(parser: argparse.ArgumentParser) -> None:
         ),
     ):
         floor.add_argument(flag, action="store_true", help=text)
-    from sim.camera import DEFAULT_LAYOUT, RIG_LAYOUTS  # numpy only
+    from sim.rig_layouts import DEFAULT_LAYOUT, RIG_LAYOUTS  # numpy only
 
     floor.add_argument(
         "--rig-layout",

@@ -98,7 +98,7 @@ def _station_poses(
     opts: Mapping[str, Any], rng: np.random.Generator, cube_centre_base: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Tracker and rig poses moved within the study's ranges (module docstring)."""
-    from sim.camera import default_rig_pose
+    from sim.rig_layouts import default_rig_pose
     from sim.tracker import default_tracker_pose
 
     s = opts["station_shift_mm"] * 1e-3

@@ -5,7 +5,7 @@ The paper's Table 2 prints its first four points, ``x = 895, 961, 1028, 1095`` m
 80 = 4 x 4 x 5 leaves 4 levels (66.7 mm) along y and 5 levels (50 mm) along z. Our first four
 points are exactly the paper's, and the grid holds the cube's 8 corners, whose diagonals the
 characteristic-line method uses. The tool keeps one orientation, set by the rule of the cell's
-camera layout (:data:`sim.camera_layouts.TOOL_FACING`): in the default layout the flange z axis
+camera layout (:data:`sim.rig_layouts.TOOL_FACING`): in the default layout the flange z axis
 (the direction the SMR faces) points at the tracker head and the tool is rolled about it until a
 photogrammetry target (they face sideways, flange +-x and +-y) faces the camera rig; in the
 first layout (``paper_2016_v1``) the flange z axis points towards the middle of the two sensors.
@@ -29,8 +29,8 @@ from calib import transforms as tf
 from calib.errors import CalibError
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q
 from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
-from sim.camera import RIG_LAYOUTS
 from sim.cell import Cell
+from sim.rig_layouts import RIG_LAYOUTS
 
 __all__ = [
     "CUBE_CORNER_MM",
@@ -253,7 +253,7 @@ def tool_orientation(
     (:func:`roll_towards`).
 
     Without ``sensors``, the rule of the cell's camera layout
-    (:data:`sim.camera_layouts.TOOL_FACING`) decides: ``"tracker"`` (the default layout):
+    (:data:`sim.rig_layouts.TOOL_FACING`) decides: ``"tracker"`` (the default layout):
     the SMR faces the tracker and a target is rolled to the rig; ``"sensors"`` (the first
     layout, ``surround``): the SMR faces the mean of the tracker and the rig.
 

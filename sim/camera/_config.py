@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sim.camera._error_model import CameraErrorModel
-from sim.camera._layouts import DEFAULT_LAYOUT, RIG_LAYOUTS
 from sim.errors import SimInputError
+from sim.rig_layouts import DEFAULT_LAYOUT, RIG_LAYOUTS
 
 __all__ = ["NOISE_PRESETS", "CameraRigConfig", "RigCalibrationErrorModel"]
 

@@ -52,7 +52,7 @@ Visibility per camera (``_visibility.py``): in front of it, inside the image
 line to the camera, the line of sight not blocked by the robot (``mj_ray``). A point needs
 ``min_cameras`` (2) cameras, else it is missing with the per-camera reasons.
 
-The modules: ``_layouts.py`` (layouts, station), ``_config.py``
+The modules: ``sim.rig_layouts`` (layouts, station), ``_config.py``
 (specification), ``_calibration.py`` (calibration error), ``_error_model.py``
 (non-rigid errors), ``_visibility.py``, and this one (the rig: cameras, scene, measure).
 """
@@ -71,11 +71,11 @@ from calib.triangulation import PinholeCamera
 from sim.camera._calibration import calibration_covariance, draw_calibration, scaled_cameras
 from sim.camera._config import CameraRigConfig
 from sim.camera._error_model import RigErrorState
-from sim.camera._layouts import DEFAULT_WORKING_VOLUME, default_rig_pose
 from sim.camera._measure import measure_target
 from sim.camera._visibility import camera_visibility
 from sim.errors import SimInputError
 from sim.measurement import Measurement
+from sim.rig_layouts import DEFAULT_WORKING_VOLUME, default_rig_pose
 from sim.sensors_common import (
     add_sensor_body,
     check_measure_args,

@@ -58,7 +58,6 @@ from sim.camera import (
     CameraRig,
     CameraRigConfig,
     RigCalibrationErrorModel,
-    default_rig_pose,
 )
 from sim.cell._config import (
     SECONDS_PER_POSE,
@@ -70,6 +69,9 @@ from sim.cell._config import (
 )
 from sim.errors import SimInputError
 from sim.measurement import Measurement
+from sim.rig_layouts import (
+    default_rig_pose,
+)
 from sim.robot import (
     Perturbation,
     RobotErrorModel,

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from sim.camera import LEGACY_LAYOUT, RIG_LAYOUTS
 from sim.errors import SimInputError
+from sim.rig_layouts import LEGACY_LAYOUT, RIG_LAYOUTS
 from sim.robot import PerturbationConfig, RobotErrorConfig
 
 __all__ = [

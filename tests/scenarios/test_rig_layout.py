@@ -18,8 +18,8 @@ from scenarios.pipeline.cube_plan import (
     sensor_position_world,
 )
 from scenarios.pipeline.measure import PHOTO_TARGETS, measure_and_register
-from sim.camera import LEGACY_LAYOUT, RIG_LAYOUTS
 from sim.cell import CellConfig, build_cell
+from sim.rig_layouts import LEGACY_LAYOUT, RIG_LAYOUTS
 
 SEEDS = range(10)
 

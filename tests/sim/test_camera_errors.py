@@ -7,12 +7,14 @@ from scipy import stats
 from calib import transforms as tf
 from calib.uncertainty import mahalanobis_squared
 from sim.camera import (
-    LEGACY_LAYOUT,
-    RIG_LAYOUTS,
     CameraErrorModel,
     CameraRig,
     CameraRigConfig,
     RigCalibrationErrorModel,
+)
+from sim.rig_layouts import (
+    LEGACY_LAYOUT,
+    RIG_LAYOUTS,
 )
 from sim.tracker import TrackerConfig, TrackerErrorModel
 from tests.sim import cube_cell

@@ -6,11 +6,13 @@ from calib.ik import solve
 from calib.uncertainty import chi2_consistency
 from models.kr5_arc import FIXTURE_TARGETS, JOINT_LIMITS
 from sim.camera import (
-    LEGACY_LAYOUT,
     NOISE_PRESETS,
     CameraRig,
     CameraRigConfig,
     RigCalibrationErrorModel,
+)
+from sim.rig_layouts import (
+    LEGACY_LAYOUT,
     default_rig_pose,
 )
 from sim.robot import Perturbation, PerturbationConfig, SimRobot
