@@ -31,7 +31,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from calib.errors import CalibError
-from calib.files import FileWriteError, atomic_path, atomic_write_bytes, atomic_write_text
+from calib.io.files import FileWriteError, atomic_path, atomic_write_bytes, atomic_write_text
 
 __all__ = [
     "JSON_DIGITS",

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.triangulation import PinholeCamera
+from calib.camera import PinholeCamera
 from sim.camera_config import RigCalibrationError
 
 __all__ = ["calibration_covariance", "draw_calibration", "scaled_cameras"]

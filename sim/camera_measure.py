@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.triangulation import triangulate, undistort_pixels
+from calib.camera import triangulate, undistort_pixels
 from sim import camera_errors as cerr
 from sim.measurement import Measurement
 

@@ -66,7 +66,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from calib.triangulation import PinholeCamera
+from calib.camera import PinholeCamera
 from sim import camera_errors as cerr
 from sim.camera_calibration import calibration_covariance, draw_calibration, scaled_cameras
 from sim.camera_config import NOISE_PRESETS, CameraRigConfig, RigCalibrationError

@@ -12,13 +12,11 @@ PACKAGES = ("calib", "sim", "scenarios", "models")
 
 #: Modules whose classes are already on the base (must stay so); the rest are being converted.
 CONVERTED = (
-    "calib.axis_registration",
+    "calib.axis",
     "calib.errors",
-    "calib.files",
     "calib.ik",
+    "calib.io.errors",
     "calib.kinematics",
-    "calib.robot_table",
-    "calib.urdf_import",
     "scenarios.io",
 )
 
@@ -63,7 +61,7 @@ def test_converted_modules_define_only_calib_errors() -> None:
 
 
 def test_bad_input_errors_stay_value_errors() -> None:
-    from calib.axis_registration import AxisRegistrationError
+    from calib.axis import AxisRegistrationError
     from calib.ik import ConfigurationFlipError, UnreachableTargetError
     from calib.kinematics import JointLimitError
     from scenarios.io import OutputFolderError

@@ -1,9 +1,9 @@
 """The command line for measured data: ``python -m calib identify`` and ``... register``.
 
 ``identify DATA.csv --model MODEL --out DIR`` identifies a robot's kinematic parameters from a
-calibration dataset (:mod:`calib.dataset`) and writes the identified model (JSON, D-H table,
+calibration dataset (:mod:`calib.io.dataset`) and writes the identified model (JSON, D-H table,
 URDF, MJCF), ``report.md`` and ``results.json`` into ``DIR``; ``register SOURCE.csv TARGET.csv``
-fits the rigid transform between two point files (:mod:`calib.points_io`).
+fits the rigid transform between two point files (:mod:`calib.io.points`).
 
 Exit status: 0 on success; 1 when the run fails (the identification or registration cannot be
 computed, did not converge, or a file cannot be written); 2 on bad input (a file that cannot be
@@ -70,16 +70,16 @@ def build_parser() -> argparse.ArgumentParser:
         "identify",
         help="identify the kinematic parameters from a calibration dataset",
         description="Identify a robot's kinematic parameters from joint angles and measured "
-        "target positions (calib.dataset CSV). With a '# frame:' other than 'base' the sensor's "
+        "target positions (calib.io.dataset CSV). With a '# frame:' other than 'base' the sensor's "
         "pose (the base frame) is estimated with the kinematics; with frame 'base' it is held.",
     )
-    ident.add_argument("data", metavar="DATA.csv", help="calibration dataset (calib.dataset)")
+    ident.add_argument("data", metavar="DATA.csv", help="calibration dataset (calib.io.dataset)")
     ident.add_argument(
         "--model",
         required=True,
         metavar="MODEL",
         help="the nominal model: 'kr5_arc' (shipped), a D-H/Hayati table .json or .csv "
-        "(calib.robot_table), or a .urdf serial chain",
+        "(calib.io.robot_table), or a .urdf serial chain",
     )
     ident.add_argument(
         "--tip-link", metavar="LINK", help="URDF only: the chain's last link (e.g. flange)"
@@ -105,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
         "register",
         help="fit the rigid transform between two point files",
         description="Fit T_target_source with TARGET = R SOURCE + t from corresponding points "
-        "(calib.points_io CSV, x_mm,y_mm,z_mm with optional covariance and name).",
+        "(calib.io.points CSV, x_mm,y_mm,z_mm with optional covariance and name).",
     )
     reg.add_argument("source", metavar="SOURCE.csv", help="points in the source frame")
     reg.add_argument("target", metavar="TARGET.csv", help="the same points in the target frame")
@@ -137,6 +137,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    except OSError as exc:  # calib.files.FileWriteError names the path
+    except OSError as exc:  # calib.io.files.FileWriteError names the path
         print(f"error: {exc}", file=sys.stderr)
         return 1

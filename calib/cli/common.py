@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.cli import InputError
-from calib.files import atomic_write_text
+from calib.io.files import atomic_write_text
 from calib.kinematics import KinematicModel
 
 __all__ = [
@@ -64,8 +64,8 @@ def load_model(spec: str, *, tip_link: str | None, base_link: str | None) -> Loa
         InputError: unknown name, missing file, unsupported suffix, a malformed file (the
             readers' messages name the line and column or key), URDF options on a table.
     """
-    from calib.robot_table import RobotTableError, load_table
-    from calib.urdf_import import UrdfImportError, model_from_urdf
+    from calib.io.robot_table import RobotTableError, load_table
+    from calib.io.urdf import UrdfImportError, model_from_urdf
 
     path = Path(spec)
     is_urdf = path.suffix.lower() == ".urdf"

@@ -34,7 +34,7 @@ from calib.cli.common import (
     pose_text,
     transform_mm,
 )
-from calib.dataset import Dataset, load_csv
+from calib.io.dataset import Dataset, load_csv
 from calib.kinematics import KinematicModel
 
 __all__ = ["holdout_figures", "run_identify", "split_base"]

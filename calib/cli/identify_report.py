@@ -7,10 +7,11 @@ import textwrap
 from pathlib import Path
 from typing import Any
 
-from calib import model_io, robot_table
 from calib.cli.common import write_json
-from calib.dataset import Dataset
-from calib.files import atomic_write_text
+from calib.io import model_file as model_io
+from calib.io import robot_table
+from calib.io.dataset import Dataset
+from calib.io.files import atomic_write_text
 from calib.kinematics import KinematicModel
 
 __all__ = ["print_summary", "report_text", "wrap_lines", "write_files"]
@@ -105,10 +106,10 @@ def report_text(
         "",
         "## Files",
         "",
-        f"- `{names['model_json']}`: the identification (calib.model_io), model in frame "
+        f"- `{names['model_json']}`: the identification (calib.io.model_file), model in frame "
         f"'{r['frame']}'",
         f"- `{names['table_json']}`, `{names['table_csv']}`: the identified robot table "
-        "(calib.robot_table), base frame",
+        "(calib.io.robot_table), base frame",
         f"- `{names['urdf']}`, `{names['mjcf']}`: URDF and MJCF of the identified chain",
         f"- `{names['results']}`: the figures above",
         "",

@@ -20,8 +20,8 @@ from calib import transforms as tf
 from calib.cli import InputError, RunError
 from calib.cli.common import check_out_dir, transform_mm, write_json
 from calib.cli.identify_report import wrap_lines
-from calib.files import atomic_write_text
-from calib.points_io import PointSet, PointsFileError, load_points
+from calib.io.files import atomic_write_text
+from calib.io.points import PointSet, PointsFileError, load_points
 
 __all__ = ["chi2_limit", "registration_results", "run_register"]
 

@@ -35,12 +35,12 @@ from pathlib import Path
 import numpy as np
 
 from calib import transforms as tf
-from calib.dataset import Dataset
 from calib.identification import identify
+from calib.io.dataset import Dataset
+from calib.io.points import save_points
+from calib.io.robot_table import load_table
 from calib.kinematics import KinematicModel
-from calib.points_io import save_points
 from calib.registration import register
-from calib.robot_table import load_table
 
 NOISE_M = 10e-6  # tracker, 1 sigma per coordinate (the order of a laser tracker's ADM at 2 m)
 

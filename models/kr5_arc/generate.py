@@ -27,7 +27,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from calib.robot_table import table_text
+from calib.io.robot_table import table_text
 from models.kr5_arc.description import SMR_OFFSET, nominal_model
 from models.kr5_arc.mjcf import build_spec
 from models.kr5_arc.readme import readme_text

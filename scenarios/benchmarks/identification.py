@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from calib.dataset import Dataset
 from calib.identifiability import full_parameter_names, is_angle
 from calib.identification import identify, parameter_values
+from calib.io.dataset import Dataset
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET, nominal_model
 from scenarios.benchmarks.timing import time_calls
 

@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 
 from calib import transforms as tf
+from calib.camera import triangulate
 from calib.fusion import fuse, to_frame
 from calib.ik import solve
-from calib.triangulation import triangulate
 from calib.uncertainty import covariance_along_across
 from models.kr5_arc import FIXTURE_TARGETS, SMR_OFFSET
 from sim.camera_rig import CameraRig

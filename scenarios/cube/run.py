@@ -17,7 +17,7 @@ from typing import Any, TextIO
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.dataset import Dataset
+from calib.io.dataset import Dataset
 from scenarios import harness
 from scenarios import io as sio
 from scenarios.cube.config import SCENARIO, CubeConfig, load_paper_tables

@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.axis_readings import register_by_axis_directions
-from calib.axis_registration import (
+from calib.axis import (
     AxisRegistration,
     AxisSweep,
     axis_sweep,
+    register_by_axis_directions,
     register_by_axis_rotation,
 )
 from models.kr5_arc import SMR_OFFSET

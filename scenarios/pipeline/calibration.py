@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.dataset import Dataset
 from calib.identification import Identification, identify
+from calib.io.dataset import Dataset
 from calib.kinematics import KinematicModel
 from calib.registration import SuspiciousRegistrationWarning, register
 from calib.uncertainty import transform_covariance

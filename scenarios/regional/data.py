@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.axis_registration import AxisRegistration, AxisSweep
+from calib.axis import AxisRegistration, AxisSweep
 from calib.identification import Identification
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.calibration import Calibrated

@@ -13,8 +13,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TextIO
 
-from calib import model_io
-from calib.dataset import Dataset
+from calib.io import model_file as model_io
+from calib.io.dataset import Dataset
 from models.kr5_arc import SMR_OFFSET
 from scenarios import harness
 from scenarios.pipeline.calibration import base_frame_dataset

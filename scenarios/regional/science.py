@@ -15,9 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.axis_registration import AxisRegistration, AxisSweep
-from calib.dataset import Dataset
+from calib.axis import AxisRegistration, AxisSweep
 from calib.identification import Identification, hayati_model, identify
+from calib.io.dataset import Dataset
 from calib.registration import METHODS, register
 from models.kr5_arc import SMR_OFFSET
 from scenarios.pipeline import poses as poses_mod

@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 from calib import transforms as tf
-from calib.axis_readings import register_by_axis_directions, rotation_from_directions
-from calib.axis_registration import AxisRegistrationError, AxisSweep, axis_sweep
+from calib.axis import (
+    AxisRegistrationError,
+    AxisSweep,
+    axis_sweep,
+    register_by_axis_directions,
+    rotation_from_directions,
+)
 from models.kr5_arc import SMR_OFFSET, nominal_model
 
 Q_REF = np.array([0.3, -1.2, 0.4, 0.5, 0.9, 0.2])

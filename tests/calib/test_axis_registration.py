@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from calib import transforms as tf
-from calib.axis_registration import (
+from calib.axis import (
     AxisRegistrationError,
     AxisSweep,
     axis_sweep,

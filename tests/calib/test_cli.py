@@ -11,12 +11,12 @@ from calib.__main__ import main
 from calib.cli import IDENTIFY_METHODS, REGISTER_METHODS
 from calib.cli.common import load_model
 from calib.cli.identify import split_base
-from calib.dataset import Dataset
 from calib.identification import METHODS as IDENT_METHODS
-from calib.points_io import PointsFileError, load_points, save_points
+from calib.io.dataset import Dataset
+from calib.io.points import PointsFileError, load_points, save_points
+from calib.io.robot_table import load_table, save_table
+from calib.io.urdf import model_from_urdf
 from calib.registration import METHODS as REG_METHODS
-from calib.robot_table import load_table, save_table
-from calib.urdf_import import model_from_urdf
 
 ROOT = Path(__file__).resolve().parents[2]
 URDF = ROOT / "models" / "kr5_arc" / "kr5_arc.urdf"
@@ -215,7 +215,7 @@ def test_identify_bad_input_exits_2_with_one_line(case, message, tracker_case, t
 
 
 def test_identify_too_few_poses_is_a_run_failure(tracker_case, tmp_path, capsys):
-    from calib.dataset import load_csv
+    from calib.io.dataset import load_csv
 
     few = load_csv(tracker_case["dir"] / "data.csv").subset(np.arange(6))
     few.to_csv(tmp_path / "few.csv")

@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from calib.dataset import Dataset, DatasetError, load_csv
+from calib.io.dataset import Dataset, DatasetError, load_csv
 
 
 def _dataset(rng, n=7, with_cov=True, sensor=True):

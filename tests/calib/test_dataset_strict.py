@@ -7,8 +7,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from calib.dataset import Dataset, DatasetError, load_csv
 from calib.errors import CalibError
+from calib.io.dataset import Dataset, DatasetError, load_csv
 from models.kr5_arc import nominal_model
 
 HEAD = "q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,x_mm,y_mm,z_mm"
@@ -182,8 +182,8 @@ def test_a_misspelt_header_key_is_refused_not_dropped(tmp_path):
 @pytest.mark.parametrize("cell", ["9_0", "nan", "infinity", "\u0666", "1e999", "0x10"])
 def test_every_csv_reader_refuses_what_float_alone_would_take(cell, tmp_path):
     """One strict cell reader (calib.cells) serves datasets, point files and robot tables."""
-    from calib.cells import decimal_number
-    from calib.points_io import PointsFileError, load_points
+    from calib.io.cells import decimal_number
+    from calib.io.points import PointsFileError, load_points
 
     with pytest.raises(ValueError, match=r"is not (a number|finite)"):
         decimal_number(cell, "here", ValueError)

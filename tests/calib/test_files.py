@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from calib import files
 from calib.errors import CalibError
-from calib.files import FileWriteError, atomic_path, atomic_write_bytes, atomic_write_text
+from calib.io import files
+from calib.io.files import FileWriteError, atomic_path, atomic_write_bytes, atomic_write_text
 
 
 def _mode(path: Path) -> int:

@@ -6,14 +6,9 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from calib.dataset import Dataset
 from calib.identifiability import full_jacobian, full_parameter_names
-from calib.identification import (
-    IdentificationError,
-    hayati_model,
-    identify,
-    parameter_values,
-)
+from calib.identification import IdentificationError, hayati_model, identify, parameter_values
+from calib.io.dataset import Dataset
 from calib.kinematics import JointLimitError
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET, nominal_model
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from calib import transforms as tf
-from calib.dataset import Dataset
 from calib.errors import CalibError
 from calib.identification import IdentificationError, IdentifyOptions, identify
+from calib.io.dataset import Dataset
 from models.kr5_arc import SMR_OFFSET, nominal_model
 from tests.calib.test_identification import _truth_minimal, noise, poses, tracker_cov
 

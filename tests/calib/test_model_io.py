@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from calib.dataset import Dataset
 from calib.errors import CalibError
 from calib.identification import identify
-from calib.model_io import (
+from calib.io.dataset import Dataset
+from calib.io.model_file import (
     ModelFileError,
     dh_table_csv,
     dh_table_text,

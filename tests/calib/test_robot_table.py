@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from calib import transforms as tf
-from calib.robot_table import (
+from calib.io.robot_table import (
     RobotTableError,
     load_table,
     pose_from_mm_deg,

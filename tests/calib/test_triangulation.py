@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from calib import transforms as tf
-from calib.triangulation import (
+from calib.camera import (
     PinholeCamera,
     distort_normalized,
     triangulate,

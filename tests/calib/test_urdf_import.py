@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from calib.urdf_import import UrdfImportError, model_from_urdf, read_chain
+from calib.io.urdf import UrdfImportError, model_from_urdf, read_chain
 from models.kr5_arc.description import nominal_model
 
 KR5_URDF = Path(__file__).resolve().parents[2] / "models" / "kr5_arc" / "kr5_arc.urdf"

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from calib.compensation import compensate
-from calib.dataset import Dataset
 from calib.identification import hayati_model, identify
+from calib.io.dataset import Dataset
 from calib.validation import held_out_errors, iso9283_accuracy, prediction_errors
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET, nominal_model
 

@@ -183,7 +183,7 @@ def test_urdf_inertias_equal_mjcf():
 
 @pytest.mark.parametrize("name", ["kr5_arc_dh.json", "kr5_arc_dh.csv"])
 def test_checked_in_robot_tables_are_the_nominal_model(name):
-    from calib.robot_table import load_table
+    from calib.io.robot_table import load_table
     from models.kr5_arc import SMR_OFFSET
 
     table = load_table(MODEL_DIR / name)

@@ -12,7 +12,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from calib import transforms as tf
-from calib.dataset import load_csv
+from calib.io.dataset import load_csv
 from calib.registration import METHODS
 from scenarios import cube_registration as cr
 from scenarios import io as sio

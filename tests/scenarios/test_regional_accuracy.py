@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from calib import model_io
 from calib import transforms as tf
-from calib.dataset import load_csv
+from calib.io import model_file as model_io
+from calib.io.dataset import load_csv
 from calib.registration import METHODS
 from scenarios import regional_accuracy as ra
 from scenarios.io import OutputFolderError

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib.dataset import Dataset
 from calib.identifiability import full_jacobian, full_parameter_names
 from calib.identification import identify, parameter_values
+from calib.io.dataset import Dataset
 from calib.validation import prediction_errors
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET
 from sim.perturbation import Perturbation, PerturbationConfig

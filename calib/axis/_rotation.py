@@ -1,0 +1,391 @@
+"""Base-frame registration by rotating single robot axes and fitting circles (method [19]).
+
+This is the comparison method of Liu et al. (Sensors 2016, ref. [19], Zhang et al.): the
+sensor-to-base transform is found without common points, from the robot's own axes. Each
+axis ``j`` used (1 and 2, optionally 3) is swept alone, the other joints fixed, while the sensor
+measures the target on the flange. The target then runs on a circle whose axis is joint ``j``'s
+axis, so a plane + circle fit in the sensor frame gives that axis as a line
+``L_j^S = (c_j, n_j)`` (centre on the axis, unit normal along it).
+
+The robot's nominal kinematics give the same lines in the base frame: joint ``j``'s axis is the
+``z`` axis of D-H frame ``j-1`` through its origin, ``L_j^B = (o_{j-1}, z_{j-1})``, evaluated at
+the fixed joint readings of that sweep (for axis 2 only ``q_1`` matters). For the KR 5 arc
+(``theta_1 = 0``, ``alpha_1 = -90 deg``):
+
+* axis 1 is the base ``z`` axis through the base origin;
+* axis 2 at reading ``q_1`` has direction ``z_1 = (-sin q_1, cos q_1, 0)`` and meets the
+  common normal ``x_1 = (cos q_1, sin q_1, 0)`` of axes 1 and 2 at height ``d_1`` above the base
+  origin, a distance ``a_1`` from axis 1.
+
+**Construction.** From two non-parallel lines ``(p_1, u_1)`` and ``(p_2, u_2)`` build the frame
+
+    z = u_1,   x = unit(u_2 x u_1),   y = z x x,
+    origin = foot of the common perpendicular on line 1
+           = p_1 + s u_1,  s = ((p_2 - p_1) . (u_1 - (u_1 . u_2) u_2)) / (1 - (u_1 . u_2)^2),
+
+i.e. ``F(L_1, L_2) = [x y z origin]``. For the KR 5 arc in the base frame ``x = z_1 x z_0 = x_1``,
+the origin is ``(0, 0, d_1)``, so ``F_B = Rz(q_1) Tz(d_1)``. The same construction applied to the
+measured lines gives ``F_S``, and because a rigid motion maps the one pair of lines onto the
+other,
+
+    T_sensor_base = F_S @ inverse(F_B).
+
+Spelled out: the base ``z`` is axis 1's fitted normal; the base origin lies on axis 1 at the
+nominal ``d_1`` below the foot of the common perpendicular with axis 2; the base ``x`` is axis 2's
+normal crossed with axis 1's, turned back about ``z`` by the robot's own reading ``q_1``
+(the nominal kinematics). Axis 1's circle fixes ``z`` (two angles) and the line of the origin
+(two offsets); axis 2's circle fixes the rotation about ``z`` and the height: six constraints.
+
+When axis 3 is swept too, its direction (parallel to axis 2 on this arm) is averaged with axis
+2's, each expressed back at the axis-2 reading through the nominal kinematics, before ``x`` is
+formed: ``u_2 <- unit(u_2^S + R_S (R_B^3)^T ...)``; see :func:`register_by_axis_rotation`.
+
+**What it inherits.** Every step trusts the nominal geometry: the measured axes are the *true*
+axes of the manufactured robot, but ``d_1``, ``theta_1`` and the 90 degree angle between axes 1
+and 2 are taken from the data sheet. A tilt of axis 2, an error of ``d_1`` or a zero offset of
+joint 1 goes straight into the transform, and identification afterwards freezes that error into
+the link parameters. That is the point of the paper's comparison (its 45.8 percent).
+
+**Circle fit** (:func:`calib.axis.fit_circle`): a plane and a circle through each sweep's
+points, the normal along the joint's axis.
+
+The transform covariance is propagated to first order through the construction with central
+differences over the fitted lines' parameters (centre 3 + normal 2 each). Units: metres, radians.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from calib import transforms as tf
+from calib.axis._circle_fit import (
+    AxisRegistrationError,
+    CircleFit,
+    _check_cov,
+    _check_points,
+    _unit,
+    fit_circle,
+)
+from calib.kinematics import KinematicModel
+
+__all__ = [
+    "AxisRegistration",
+    "AxisSweep",
+    "axis_sweep",
+    "frame_from_lines",
+    "register_by_axis_rotation",
+]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class AxisSweep:
+    """One single-axis sweep: joint readings and the target measured in the sensor frame.
+
+    Attributes:
+        axis: joint index, 1-based.
+        q: ``(M, n)`` joint readings (rad); only joint ``axis`` changes between rows.
+        points: ``(M, 3)`` measured target positions in the sensor frame (m).
+        cov: optional ``(M, 3, 3)`` covariances of the points (m^2).
+    """
+
+    axis: int
+    q: Array
+    points: Array
+    cov: Array | None = None
+
+
+@dataclass(frozen=True)
+class AxisRegistration:
+    """Result of :func:`register_by_axis_rotation`.
+
+    Attributes:
+        T_sensor_base: ``(4, 4)`` maps base-frame points into the sensor frame.
+        T_base_sensor: ``(4, 4)`` its inverse, maps sensor points into the base frame.
+        circles: the circle fitted per axis (1-based keys).
+        covariance: ``(6, 6)`` first-order covariance of the left perturbation
+            ``T_sensor_base <- Exp(w, v) T_sensor_base``, ``(w (rad), v (m))``, sensor frame.
+        axes_angle_error_rad: measured angle between axes 1 and 2 minus the nominal one (rad):
+            a direct view of the manufacturing error the method cannot absorb.
+        axes: the axes used, in order.
+    """
+
+    T_sensor_base: Array
+    T_base_sensor: Array
+    circles: dict[int, CircleFit]
+    covariance: Array
+    axes_angle_error_rad: float
+    axes: tuple[int, ...]
+
+    @property
+    def rotation_std_rad(self) -> float:
+        """RMS rotation standard deviation ``sqrt(trace(cov_w))`` (rad)."""
+        return float(np.sqrt(np.trace(self.covariance[:3, :3])))
+
+    @property
+    def translation_std_m(self) -> float:
+        """RMS translation standard deviation ``sqrt(trace(cov_v))`` (m)."""
+        return float(np.sqrt(np.trace(self.covariance[3:, 3:])))
+
+    def to_base(self, points: ArrayLike) -> Array:
+        """Carry ``(N, 3)`` sensor-frame points (m) into the base frame."""
+        return tf.apply(self.T_base_sensor, points)
+
+    def report(self) -> str:
+        """A short text summary in mm and degrees."""
+        lines = [f"axis-rotation registration (method [19]) from axes {self.axes}:"]
+        for j, c in self.circles.items():
+            lines.append(
+                f"  axis {j}: {c.n_points} points, radius {c.radius * 1e3:.3f} mm, "
+                f"plane rms {c.plane_rms * 1e6:.2f} um, radial rms {c.radial_rms * 1e6:.2f} um, "
+                f"normal std {np.degrees(c.normal_std_rad) * 3600:.2f} arcsec"
+            )
+        lines.append(
+            f"  angle between axes 1 and 2 minus nominal: "
+            f"{np.degrees(self.axes_angle_error_rad) * 3600:.2f} arcsec"
+        )
+        lines.append(
+            f"  predicted std: rotation {np.degrees(self.rotation_std_rad) * 3600:.2f} arcsec, "
+            f"translation {self.translation_std_m * 1e3:.4f} mm"
+        )
+        return "\n".join(lines)
+
+
+def frame_from_lines(p1: ArrayLike, u1: ArrayLike, p2: ArrayLike, u2: ArrayLike) -> Array:
+    """The frame ``F(L_1, L_2)`` of two skew or intersecting lines (module docstring).
+
+    Args:
+        p1: a point on line 1 (m).
+        u1: line 1's direction (unit-normalised here).
+        p2: a point on line 2 (m).
+        u2: line 2's direction.
+
+    Returns:
+        ``(4, 4)``: ``z = u1``, ``x = unit(u2 x u1)``, origin the foot of the common
+        perpendicular on line 1.
+
+    Raises:
+        AxisRegistrationError: the lines are parallel (within 1e-6 rad).
+    """
+    p1, u1, p2, u2 = (np.asarray(v, dtype=np.float64) for v in (p1, u1, p2, u2))
+    u1 = _unit(u1)
+    u2 = _unit(u2)
+    cr = np.cross(u2, u1)
+    sin_angle = float(np.linalg.norm(cr))
+    if sin_angle < 1e-6:
+        raise AxisRegistrationError(
+            "the two axes are parallel: their common perpendicular (and so the base origin and x "
+            "axis) is undefined; sweep two non-parallel joints (axes 1 and 2)"
+        )
+    x = cr / sin_angle
+    cosang = float(u1 @ u2)
+    s = float((p2 - p1) @ (u1 - cosang * u2)) / (1.0 - cosang**2)
+    origin = p1 + s * u1
+    y = np.cross(u1, x)
+    return tf.homogeneous(np.column_stack([x, y, u1]), origin)
+
+
+def axis_sweep(q_ref: ArrayLike, axis: int, angles: ArrayLike) -> Array:
+    """Joint configurations sweeping one axis: ``q_ref`` with joint ``axis`` set to ``angles``.
+
+    Args:
+        q_ref: ``(n,)`` joint readings held fixed (rad).
+        axis: 1-based joint index to sweep.
+        angles: ``(M,)`` absolute angles of that joint (rad).
+
+    Returns:
+        ``(M, n)`` joint configurations.
+    """
+    q0 = np.asarray(q_ref, dtype=np.float64)
+    if q0.ndim != 1 or not np.all(np.isfinite(q0)):
+        raise ValueError(f"q_ref must be one finite joint vector (rad), got shape {q0.shape}")
+    if not 1 <= axis <= q0.shape[0]:
+        raise ValueError(f"axis must be between 1 and {q0.shape[0]}, got {axis}")
+    ang = np.atleast_1d(np.asarray(angles, dtype=np.float64))
+    out = np.tile(q0, (ang.shape[0], 1))
+    out[:, axis - 1] = ang
+    return out
+
+
+def _nominal_axis(model: KinematicModel, q: Array, axis: int) -> tuple[Array, Array]:
+    """Joint ``axis``'s line in the model's reference frame at readings ``q`` (n,)."""
+    frame = model.frames(q[None])[0, axis - 1]
+    return frame[:3, 3], frame[:3, 2]
+
+
+def _check_sweep(sweep: AxisSweep, n: int) -> tuple[Array, Array, Array | None]:
+    q = np.asarray(sweep.q, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != n or not np.all(np.isfinite(q)):
+        raise ValueError(
+            f"sweep of axis {sweep.axis}: q must be (M, {n}) finite joint readings (rad), got "
+            f"{q.shape}"
+        )
+    pts = _check_points(sweep.points, f"sweep of axis {sweep.axis}: points")
+    if pts.shape[0] != q.shape[0]:
+        raise ValueError(
+            f"sweep of axis {sweep.axis}: {q.shape[0]} joint readings but {pts.shape[0]} points"
+        )
+    others = np.delete(q, sweep.axis - 1, axis=1)
+    if np.ptp(others, axis=0).max(initial=0.0) > 1e-9:
+        raise ValueError(
+            f"sweep of axis {sweep.axis}: joints other than {sweep.axis} change between poses "
+            f"(by up to {np.degrees(np.ptp(others, axis=0).max()):.4f} deg); hold them fixed"
+        )
+    cov = _check_cov(sweep.cov, pts.shape[0], f"sweep of axis {sweep.axis}: cov")
+    return q, pts, cov
+
+
+def _construct(
+    lines_s: Mapping[int, tuple[Array, Array]],
+    lines_b: Mapping[int, tuple[Array, Array]],
+    rot_b2_from: Mapping[int, Array],
+) -> Array:
+    """``T_sensor_base`` from measured and nominal lines (see module docstring)."""
+    p1s, u1s = lines_s[1]
+    p2s, u2s = lines_s[2]
+    p1b, u1b = lines_b[1]
+    p2b, u2b = lines_b[2]
+    if 3 in lines_s:
+        # Axis 3's direction, carried to where axis 2 points, in both frames, averaged with it.
+        # Nominal: u2b = R u3b with R = rot_b2_from[3] (rotation taking axis 3's nominal
+        # direction onto axis 2's, about axis 1 only); in the sensor frame use the same
+        # rotation expressed about the measured axis 1.
+        u3s = lines_s[3][1]
+        u3b = lines_b[3][1]
+        ang = rot_b2_from[3]
+        r_s = tf.axis_angle_matrix(u1s, ang)
+        u2s = _unit(u2s + r_s @ u3s)
+        u2b = _unit(u2b + tf.axis_angle_matrix(u1b, ang) @ u3b)
+    f_s = frame_from_lines(p1s, u1s, p2s, u2s)
+    f_b = frame_from_lines(p1b, u1b, p2b, u2b)
+    return f_s @ tf.inverse(f_b)
+
+
+def _sweeps_by_axis(
+    sweeps: Mapping[int, AxisSweep] | list[AxisSweep], model: KinematicModel
+) -> dict[int, AxisSweep]:
+    """The sweeps by axis number, checked: axes 1 and 2 present, only 1..3, base identity."""
+    if isinstance(sweeps, Mapping):
+        by_axis = dict(sweeps)
+    else:
+        by_axis = {s.axis: s for s in sweeps}
+    for k, s in by_axis.items():
+        if not isinstance(s, AxisSweep) or s.axis != k:
+            raise ValueError(f"sweeps[{k}] must be an AxisSweep of axis {k}")
+    if 1 not in by_axis or 2 not in by_axis:
+        raise AxisRegistrationError(
+            f"sweeps: axes 1 and 2 are both required, got {sorted(by_axis)}; sweep joint 1 and "
+            "joint 2 separately"
+        )
+    unknown = set(by_axis) - {1, 2, 3}
+    if unknown:
+        raise ValueError(f"sweeps: only axes 1, 2 and 3 are used, got {sorted(unknown)}")
+    if not np.allclose(model.base, np.eye(4), atol=1e-12):
+        raise ValueError(
+            "model.base must be the identity: pass the nominal model in the robot base frame"
+        )
+    return by_axis
+
+
+def _transform_covariance(
+    circles: dict[int, CircleFit],
+    lines_s: dict[int, tuple[Array, Array]],
+    lines_b: dict[int, tuple[Array, Array]],
+    rot_b2_from: dict[int, Array],
+    t_sb: Array,
+) -> Array:
+    """``(6, 6)`` first-order covariance of ``T_sensor_base`` (rotation vector, translation).
+
+    Central differences of the construction over each fitted line's centre (3) and normal (2),
+    with the circles' parameter covariances as the input.
+    """
+    axes = tuple(circles)
+    blocks = []
+    jac_cols = []
+    eps_c, eps_n = 1e-7, 1e-7
+    for j in axes:
+        c = circles[j]
+        blocks.append(c.covariance[:5, :5])
+        for k in range(5):
+            cols = []
+            for sign in (1.0, -1.0):
+                lines = dict(lines_s)
+                if k < 3:
+                    dc = np.zeros(3)
+                    dc[k] = sign * eps_c
+                    lines[j] = (c.centre + dc, c.normal)
+                else:
+                    e = c.tangent_basis[k - 3]
+                    lines[j] = (c.centre, _unit(c.normal + sign * eps_n * e))
+                t_pert = _construct(lines, lines_b, rot_b2_from)
+                d = t_pert @ tf.inverse(t_sb)
+                cols.append(np.concatenate([tf.matrix_to_rotvec(d[:3, :3]), d[:3, 3]]))
+            eps = eps_c if k < 3 else eps_n
+            jac_cols.append((cols[0] - cols[1]) / (2 * eps))
+    jac = np.column_stack(jac_cols)
+    size = 5 * len(axes)
+    cov_in = np.zeros((size, size))
+    for i, b in enumerate(blocks):
+        cov_in[5 * i : 5 * i + 5, 5 * i : 5 * i + 5] = b
+    cov_t = jac @ cov_in @ jac.T
+
+    return cov_t
+
+
+def register_by_axis_rotation(
+    sweeps: Mapping[int, AxisSweep] | list[AxisSweep],
+    model: KinematicModel,
+) -> AxisRegistration:
+    """Sensor-to-base transform from single-axis sweeps (method [19]; module docstring).
+
+    Args:
+        sweeps: the sweeps of axes 1 and 2 (required) and optionally 3, as a mapping from axis
+            number or a list of :class:`AxisSweep`. Points in the sensor frame (m).
+        model: the controller's nominal kinematic model (its base must be the identity, the
+            base frame being what is sought; its D-H rows give ``d_1`` and the axis geometry).
+
+    Returns:
+        :class:`AxisRegistration` with ``T_sensor_base`` and its covariance.
+
+    Raises:
+        AxisRegistrationError: a required axis is missing, a fit is degenerate, or axes 1 and
+            2 are parallel.
+        ValueError: malformed sweeps.
+    """
+    by_axis = _sweeps_by_axis(sweeps, model)
+    n = model.n_joints
+    axes = tuple(sorted(by_axis))
+    circles: dict[int, CircleFit] = {}
+    lines_b: dict[int, tuple[Array, Array]] = {}
+    for j in axes:
+        q, pts, cov = _check_sweep(by_axis[j], n)
+        circles[j] = fit_circle(pts, angles=q[:, j - 1], cov=cov)
+        lines_b[j] = _nominal_axis(model, q[0], j)
+    lines_s = {j: (circles[j].centre, circles[j].normal) for j in axes}
+    rot_b2_from: dict[int, Array] = {}
+    if 3 in axes:
+        # The nominal rotation about axis 1 taking axis 3's direction onto axis 2's.
+        u2b, u3b, u1b = lines_b[2][1], lines_b[3][1], lines_b[1][1]
+        a2 = u2b - (u2b @ u1b) * u1b
+        a3 = u3b - (u3b @ u1b) * u1b
+        rot_b2_from[3] = np.float64(np.arctan2(np.cross(a3, a2) @ u1b, a3 @ a2))
+    t_sb = _construct(lines_s, lines_b, rot_b2_from)
+
+    cov_t = _transform_covariance(circles, lines_s, lines_b, rot_b2_from, t_sb)
+
+    u1s, u2s = lines_s[1][1], lines_s[2][1]
+    u1b, u2b = lines_b[1][1], lines_b[2][1]
+    angle_err = float(np.arccos(np.clip(u1s @ u2s, -1, 1)) - np.arccos(np.clip(u1b @ u2b, -1, 1)))
+    return AxisRegistration(
+        T_sensor_base=t_sb,
+        T_base_sensor=tf.inverse(t_sb),
+        circles=circles,
+        covariance=0.5 * (cov_t + cov_t.T),
+        axes_angle_error_rad=angle_err,
+        axes=axes,
+    )

@@ -1,0 +1,282 @@
+"""Kinematic identification from joint angles and measured target positions.
+
+Two identifiers share one measurement model. For pose ``k`` with joint angles ``q_k`` the
+target (the point ``t`` on the flange, flange frame) is predicted in the dataset's frame as
+
+    p_k(x) = T_ref_flange(q_k; x) t,
+
+and the measured ``y_k`` (with optional ``3 x 3`` covariance ``S_k``) gives the residual
+``r_k = y_k - p_k(x)``. The columns of ``dp_k / dx`` come analytically from
+:meth:`calib.kinematics.KinematicModel.parameter_jacobian` and ``offset_jacobian`` (see
+:func:`calib.identifiability.full_jacobian`).
+
+``method="paper"`` (Liu et al., Sensors 2016, sec. 3.2, eqs. (17)-(20))
+    the 24 standard D-H parameters ``theta_i, alpha_i, a_i, d_i`` and the fixture translation
+    ``tx, ty, tz``, base frame held at the registered one, ordinary least squares in the
+    generalised-inverse sense iterated to convergence: Gauss-Newton
+    ``x <- x + J^+ r`` with the Moore-Penrose pseudo-inverse ``J^+``. On this arm the 27
+    columns have rank 22, so ``J^+`` silently returns the minimum-norm split of the unobservable
+    combinations; the report says which.
+
+``method="default"``
+    1. *Hayati rows*: a row whose next axis is (nearly) parallel (``|sin alpha_i| < 1e-3``)
+       uses ``beta_i`` (rotation about y) instead of ``d_i`` (Hayati and Mirmirani 1985), which
+       keeps the model continuous when the axes tilt by a hundredth of a degree.
+    2. *Minimal set*: the candidate columns (rows, optionally the 6 base parameters, target
+       offset) are scaled to unit norm and the dependent ones removed by QR with column
+       pivoting (:func:`calib.identifiability.analyse`); each removal is reported with the
+       combination it belongs to.
+    3. *Generalised least squares*: residuals whitened by ``L_k^-1`` with ``S_k = L_k L_k^T``,
+       so the cost is ``sum_k r_k^T S_k^-1 r_k``.
+    4. *Levenberg-Marquardt* (Marquardt 1963, with Moré's diagonal scaling) on the analytic
+       Jacobian: ``(J^T W J + lambda diag(J^T W J)) dx = J^T W r``.
+    5. *Huber loss* (optional): iteratively reweighted per pose on the whitened residual norm
+       ``e_k``, ``w_k = min(1, c / e_k)``; poses with ``w_k < 1`` are reported as outliers.
+    6. *Covariance*: ``C = (J^T W J)^-1`` at the solution; if no covariance was given, scaled by
+       the residual variance ``s^2 = sum |r|^2 / (3 N - p)``.
+
+*Base frame* (``estimate_base=True``, option ``base_pivot``): with ``"data_origin"`` (the
+numbers of earlier versions) the base is corrected on the left in the data frame,
+``base <- Exp(w, v) base``, a rotation about the data frame's origin: from a registration of a
+tracker two metres away each rotation drags a translation along, and the columns dropped for
+the theta1 / d1 duplicates (``base_ty, base_tz``) fix those directions only as well as the
+start's tilt allows (from a start 1 deg off in base axes: condition numbers 2e6-4e7, 22-100
+iterations). With ``"robot_base"`` the problem is solved in the start model's base frame
+(points ``T0^-1 y``, covariances rotated with them, base ``I``), i.e.
+``base <- base Exp(w, v)`` (the default):
+``base_rz`` and ``base_tz`` are exactly ``theta1`` and ``d1`` and
+are dropped, and the conditioning and the iteration count do not depend on where the data
+frame is (24-30 and 4-6 from a registration and from the identity alike). The base values and
+covariance are then those of the right delta ``base0^-1 base`` in the start's base axes.
+
+Sanity checks of the result (data scale, rank, reduced chi^2, implausible changes, convergence)
+are in :mod:`calib.identification._checks`; their texts land in :attr:`Identification.warnings`.
+
+Lengths are metres, angles radians inside; reports print mm, um and degrees.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.stats
+from numpy.typing import NDArray
+
+from calib import transforms as tf
+from calib.identification import _checks as checks
+from calib.identification._setup import _Data, _prepare, _Setup, _setup
+from calib.identification._solvers import _gauss_newton_pinv, _lm, _SolveResult
+from calib.identification.options import IdentificationError, IdentifyOptions, resolve_options
+from calib.identification.result import Identification, parameter_values
+from calib.kinematics import KinematicModel
+
+if TYPE_CHECKING:
+    from calib.io.dataset import Dataset
+
+__all__ = ["METHODS", "identify"]
+
+Array = NDArray[np.float64]
+
+#: The identifiers :func:`identify` offers.
+METHODS: tuple[str, ...] = ("default", "paper")
+
+
+def _solve(
+    s: _Setup, data: _Data, method: str, opts: IdentifyOptions
+) -> tuple[_SolveResult, float]:
+    """Run the method's solver; returns the result and the robust scale (1 without one)."""
+    prob, start, off0 = s.prob, s.start, data.offset
+    if method == "paper":
+        res = _gauss_newton_pinv(
+            prob, start, off0, max_iter=opts.max_iter, xtol=opts.xtol, rcond=opts.pinv_rcond
+        )
+        return res, 1.0
+    lm_opts = {"max_iter": opts.max_iter, "ftol": opts.ftol, "xtol": opts.xtol, "gtol": opts.gtol}
+    res = _lm(prob, start, off0, huber=None, **lm_opts)
+    robust_scale = 1.0
+    if opts.robust == "huber":
+        huber_c = (
+            float(np.sqrt(scipy.stats.chi2.ppf(0.99, 3)))
+            if opts.huber_threshold is None
+            else float(opts.huber_threshold)
+        )
+        if data.winv is None:
+            # No covariance: whiten by a robust scale (MAD of the per-pose norms).
+            e = np.linalg.norm(prob.residual(res.model, res.offset), axis=1)
+            scale = float(np.median(e) / np.sqrt(scipy.stats.chi2.ppf(0.5, 3)))
+            robust_scale = max(scale, 1e-15)
+            prob.winv = np.broadcast_to(np.eye(3) / robust_scale, (data.q.shape[0], 3, 3))
+        first = res
+        res = _lm(prob, res.model, res.offset, huber=huber_c, **lm_opts)
+        res.iterations += first.iterations
+        res.history = first.history + res.history
+        res.converged = res.converged and first.converged
+    return res, robust_scale
+
+
+def identify(
+    dataset: Dataset,
+    model: KinematicModel,
+    method: str = "default",
+    *,
+    options: IdentifyOptions | None = None,
+    **kwargs: Any,
+) -> Identification:
+    """Identify the kinematic parameters of ``model`` from a calibration dataset.
+
+    Args:
+        dataset: a :class:`calib.io.dataset.Dataset` (``q`` rad, ``points`` m in ``frame``,
+            optional ``cov`` m^2, optional ``target_offset`` m).
+        model: the initial (nominal) model; its reference frame must be the dataset's frame
+            (``base``), or ``estimate_base=True`` with ``model.base`` a rough registration.
+        method: ``"default"`` or ``"paper"`` (see module docstring).
+        options: an :class:`IdentifyOptions` (fields, defaults and units documented there).
+        **kwargs: the same fields as keywords (they override ``options``), e.g.
+            ``robust="huber"``; an unknown keyword, or one the method does not use
+            (``robust`` with ``"paper"``), is refused by name.
+
+    Returns:
+        An :class:`Identification`; suspicious figures (reduced chi^2 outside its band, a rank
+        below what spread poses give, an implausible parameter change, no convergence) are
+        listed in its ``warnings`` (thresholds: :mod:`calib.identification._checks`).
+
+    Raises:
+        IdentificationError: unknown method or option, fewer measurements than parameters,
+            NaN, non-positive-definite covariances, missing target offset, data whose size
+            cannot belong to this robot (mm under a metre header), an identified length
+            change of more than a quarter of the robot's size.
+        calib.kinematics.JointLimitError: joint angles outside the limits.
+    """
+    if method not in METHODS:
+        raise IdentificationError(f"method={method!r} is unknown; use one of {METHODS}")
+    opts = resolve_options(options, kwargs, method)
+    if not isinstance(model, KinematicModel):
+        raise IdentificationError(f"model must be a calib.kinematics.KinematicModel, got {model!r}")
+    data = _prepare(dataset, model, method, opts)
+    allow = opts.allow_implausible
+    warns = checks.scale_warnings(data.y, model.point(data.q, data.offset), allow=allow)
+    s = _setup(data, model, method, opts)
+    res, robust_scale = _solve(s, data, method, opts)
+    return _result(s, data, method, opts, res, robust_scale, model, warns)
+
+
+def _result(
+    s: _Setup,
+    data: _Data,
+    method: str,
+    opts: IdentifyOptions,
+    res: _SolveResult,
+    robust_scale: float,
+    model: KinematicModel,
+    warns: list[str],
+) -> Identification:
+    est, ident = s.est, s.ident
+    dof, red, cov_p, cond = _fit_statistics(s, data, method, res)
+    std = np.sqrt(np.maximum(np.diag(cov_p), 0.0))
+    fit_model, start = res.model, s.start
+    if s.shift is not None:
+        unshift = tf.inverse(s.shift)
+        fit_model = res.model.with_(base=unshift @ res.model.base)
+        start = s.start.with_(base=unshift @ s.start.base)
+    residuals = data.y - fit_model.point(data.q, res.offset)
+    outliers = tuple(int(k) for k in np.flatnonzero(res.weights < 1.0))
+    final_model = fit_model.with_(
+        name=f"{model.name} identified ({method})" if "identified" not in model.name else model.name
+    )
+    # values in the solver's frame: base parameters are its left delta (module docstring)
+    base0 = s.start.base.copy()
+    v0 = parameter_values(s.start, data.offset, est, reference_base=base0)
+    values = parameter_values(res.model, res.offset, est, reference_base=base0)
+    red_out = red if data.winv is not None else red * robust_scale**2
+    warns = warns + _diagnostics(s, data, opts, res, red_out, dof, v0, values)
+    for arr in (res.offset, cov_p, std, residuals, res.weights):
+        arr.setflags(write=False)
+    return Identification(
+        model=final_model,
+        target_offset=res.offset,
+        method=method,
+        parameter_names=est,
+        values=values,
+        initial_values=v0,
+        covariance=cov_p,
+        std=std,
+        rank=ident.rank,
+        n_parameters=len(est),
+        n_candidates=len(s.cand),
+        unidentifiable=ident.unidentifiable,
+        removed=s.removed,
+        identifiability=ident,
+        converged=res.converged,
+        stop_reason=res.reason,
+        iterations=res.iterations,
+        cost_history=np.array(res.history),
+        residuals=residuals,
+        weights=res.weights,
+        outliers=outliers,
+        reduced_chi2=red_out,
+        condition_number=cond,
+        weighted=data.winv is not None,
+        frame=data.frame,
+        estimate_base=data.estimate_base,
+        initial_model=start,
+        warnings=tuple(warns),
+        options=opts,
+    )
+
+
+def _fit_statistics(
+    s: _Setup, data: _Data, method: str, res: _SolveResult
+) -> tuple[int, float, Array, float]:
+    """Degrees of freedom, reduced chi^2, parameter covariance and scaled condition number.
+
+    The covariance is ``(J^T W J)^-1`` at the solution (the pseudo-inverse for ``paper``),
+    scaled by the residual variance when no measurement covariance weighted the fit.
+    """
+    prob, ident = s.prob, s.ident
+    idx = prob.idx
+    r_w = prob.residual(res.model, res.offset)
+    j = prob.jacobian(res.model, res.offset)
+    jw = (j * np.sqrt(res.weights)[:, None, None]).reshape(-1, idx.size)
+    a = jw.T @ jw
+    n_meas = 3 * data.q.shape[0]
+    dof = n_meas - (ident.rank if method == "paper" else idx.size)
+    chi2 = float(np.sum(res.weights[:, None] * r_w**2))
+    red = chi2 / dof
+    cov_p = (
+        np.linalg.pinv(a, rcond=1e-12, hermitian=True) if method == "paper" else np.linalg.inv(a)
+    )
+    if data.winv is None:
+        # No measurement covariance: unit (or robust-scale) weights, so scale C by the
+        # residual variance in the same whitened units (C = s^2 (J^T J)^-1).
+        cov_p = cov_p * red
+    cov_p = 0.5 * (cov_p + cov_p.T)
+    jn = jw / np.maximum(np.linalg.norm(jw, axis=0), 1e-300)
+    sv = np.linalg.svd(jn, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 1e-12 * sv[0] else float("inf")
+    return dof, red, cov_p, cond
+
+
+def _diagnostics(
+    s: _Setup,
+    data: _Data,
+    opts: IdentifyOptions,
+    res: _SolveResult,
+    red: float,
+    dof: int,
+    v0: Array,
+    values: Array,
+) -> list[str]:
+    """The sanity checks after the fit (:mod:`calib.identification._checks`)."""
+    out: list[str] = []
+    if not res.converged:
+        out.append(
+            f"NOT CONVERGED after {res.iterations} iterations: {res.reason}; the values are the "
+            "last iterate, not a minimum"
+        )
+    generic = checks.generic_rank(s.start, data.offset, s.cand, opts.rank_rtol)
+    out += checks.rank_warnings(s.ident.rank, generic, len(s.cand), s.ident.unidentifiable)
+    out += checks.chi2_warnings(red, dof, data.winv is not None)
+    size = checks.robot_size_m(s.start, data.offset)
+    out += checks.change_warnings(s.est, v0, values, size, allow=opts.allow_implausible)
+    return out

@@ -1,0 +1,371 @@
+"""A serial arm's D-H/Hayati table as a file: JSON or CSV, mm and degrees, read strictly.
+
+One row per joint ``i`` (1-based) gives the link transform of :mod:`calib.kinematics`,
+``A_i(q_i) = Rz(q_i + theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i) Ry(beta_i)``, and the joint's limits
+in the D-H joint variable ``q_i``. ``row`` is ``dh`` (a standard row, ``beta = 0`` nominally) or
+``hayati`` (consecutive axes parallel: ``d_i`` held, ``beta_i`` the parameter). Columns, with the
+unit in the name:
+
+=========== ======= ==========================================================================
+column      unit    meaning
+=========== ======= ==========================================================================
+joint       --      1, 2, ..., n in order
+theta_deg   deg     joint offset ``theta_i``
+d_mm        mm      offset ``d_i`` along ``z_{i-1}``
+a_mm        mm      length ``a_i`` of the common normal
+alpha_deg   deg     twist ``alpha_i`` about the common normal
+beta_deg    deg     Hayati rotation ``beta_i`` about the new y axis
+row         --      ``dh`` or ``hayati``
+lower_deg   deg     lower joint limit (D-H joint variable)
+upper_deg   deg     upper joint limit, greater than lower_deg
+=========== ======= ==========================================================================
+
+A pose (``base``: D-H frame 0 in the robot's reference frame; ``tool``: the flange in the last
+D-H frame) is ``x_mm, y_mm, z_mm`` and ``roll_deg, pitch_deg, yaw_deg`` with URDF's convention,
+``R = Rz(yaw) Ry(pitch) Rx(roll)``. ``target_offset_mm`` is the measured point in the flange frame
+(the reflector's centre). ``base`` and ``tool`` are optional (identity), so is ``target_offset_mm``.
+
+JSON::
+
+    {"format": "robcal-robot-table", "version": 1, "name": "KUKA KR 5 arc",
+     "joints": [{"joint": 1, "theta_deg": 0.0, ..., "upper_deg": 155.0}, ...],
+     "base": {"x_mm": 0, "y_mm": 0, "z_mm": 0, "roll_deg": 0, "pitch_deg": 0, "yaw_deg": 0},
+     "tool": {...}, "target_offset_mm": [60.0, 40.0, 100.0]}
+
+CSV: ``# key: value`` header lines (``format``, ``version``, ``name``, ``base`` and ``tool`` as
+``x_mm=0, y_mm=0, ...``, ``target_offset_mm`` as three numbers), then the column header and one
+line per joint (:mod:`calib.io.robot_table`). Reading is strict: an unknown, duplicate or missing
+key or column, a cell that is not a number, a row out of order raise :class:`RobotTableError`
+naming the file and the line and column (CSV) or the key (JSON).
+Floats are written with ``repr`` precision, so a round trip reproduces the model to about 1e-16
+relative (the unit conversion's last bit).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from calib import transforms as tf
+from calib.io.errors import RobotTableError
+from calib.io.files import atomic_write_text
+from calib.kinematics import KinematicModel
+
+__all__ = [
+    "COLUMNS",
+    "FORMAT",
+    "POSE_KEYS",
+    "VERSION",
+    "RobotTable",
+    "RobotTableError",
+    "check_row",
+    "load_table",
+    "model_from_rows",
+    "pose_from_mm_deg",
+    "pose_to_mm_deg",
+    "rows_from_model",
+    "save_table",
+    "table_text",
+]
+
+Array = NDArray[np.float64]
+
+#: The ``format`` tag of robot-table files.
+FORMAT = "robcal-robot-table"
+#: The format version this module reads and writes.
+VERSION = 1
+#: The joint-row columns, in file order.
+COLUMNS: tuple[str, ...] = (
+    "joint",
+    "theta_deg",
+    "d_mm",
+    "a_mm",
+    "alpha_deg",
+    "beta_deg",
+    "row",
+    "lower_deg",
+    "upper_deg",
+)
+#: The keys of a pose (base, tool).
+POSE_KEYS: tuple[str, ...] = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
+_TOP_KEYS = ("format", "version", "name", "joints", "base", "tool", "target_offset_mm")
+_REQUIRED_TOP = ("format", "version", "joints")
+
+
+@dataclass(frozen=True, eq=False)
+class RobotTable:
+    """A kinematic model and the measured point on its flange, as read from a table file.
+
+    Attributes:
+        model: the arm (SI units inside).
+        target_offset: ``(3,)`` measured point in the flange frame, m; ``None`` if not given.
+    """
+
+    model: KinematicModel
+    target_offset: Array | None = None
+
+
+# ----------------------------------------------------------------------------- poses
+def pose_to_mm_deg(transform: ArrayLike) -> dict[str, float]:
+    """A rigid transform as ``x_mm ... yaw_deg`` (URDF roll-pitch-yaw, ``Rz Ry Rx``)."""
+    t = np.asarray(transform, dtype=np.float64)
+    values = (*(t[:3, 3] * 1e3), *np.degrees(tf.matrix_to_rpy(t[:3, :3])))
+    return {k: float(v) + 0.0 for k, v in zip(POSE_KEYS, values, strict=True)}  # no -0.0
+
+
+def pose_from_mm_deg(pose: Mapping[str, float]) -> Array:
+    """The ``(4, 4)`` transform of a pose given as :data:`POSE_KEYS` (mm, deg)."""
+    rpy = np.radians([pose["roll_deg"], pose["pitch_deg"], pose["yaw_deg"]])
+    xyz = np.array([pose["x_mm"], pose["y_mm"], pose["z_mm"]]) * 1e-3
+    return tf.homogeneous(tf.rpy_to_matrix(rpy), xyz)
+
+
+# ----------------------------------------------------------------------------- rows <-> model
+def rows_from_model(model: KinematicModel) -> list[dict[str, Any]]:
+    """The model's joint rows as :data:`COLUMNS` dictionaries (mm, deg).
+
+    The D-H part is :meth:`KinematicModel.dh_table_mm_deg`; each row adds its kind and limits.
+    """
+    rows = model.dh_table_mm_deg()
+    for row, hayati, (lo, hi) in zip(rows, model.hayati, model.joint_limits, strict=True):
+        row["row"] = "hayati" if hayati else "dh"
+        row["lower_deg"] = float(np.degrees(lo))
+        row["upper_deg"] = float(np.degrees(hi))
+    return rows
+
+
+def model_from_rows(
+    rows: Sequence[Mapping[str, Any]],
+    base: Array | None,
+    tool: Array | None,
+    name: str,
+    where: str,
+) -> KinematicModel:
+    """The model of checked joint rows (mm, deg); ``where`` prefixes the error message.
+
+    Raises:
+        RobotTableError: the rows do not make a valid :class:`KinematicModel`.
+    """
+    dh = [
+        [
+            math.radians(r["theta_deg"]),
+            r["d_mm"] * 1e-3,
+            r["a_mm"] * 1e-3,
+            math.radians(r["alpha_deg"]),
+        ]
+        for r in rows
+    ]
+    try:
+        return KinematicModel(
+            dh=np.array(dh),
+            beta=np.radians([r["beta_deg"] for r in rows]),
+            hayati=tuple(r["row"] == "hayati" for r in rows),
+            base=base,
+            tool=tool,
+            joint_limits=np.radians([[r["lower_deg"], r["upper_deg"]] for r in rows]),
+            name=name,
+        )
+    except ValueError as exc:
+        raise RobotTableError(f"{where}: {exc}") from exc
+
+
+def check_row(row: Mapping[str, Any], index: int, where: str) -> None:
+    """Check row ``index`` (0-based): joint number in order, row kind, finite numbers, limits.
+
+    Raises:
+        RobotTableError: naming ``where`` and the column.
+    """
+    if row["joint"] != index + 1:
+        raise RobotTableError(
+            f"{where}, column joint: expected joint {index + 1}, got {row['joint']}"
+        )
+    if row["row"] not in ("dh", "hayati"):
+        raise RobotTableError(f"{where}, column row: {row['row']!r} is neither 'dh' nor 'hayati'")
+    for key in COLUMNS:
+        if key not in ("joint", "row") and not math.isfinite(row[key]):
+            raise RobotTableError(f"{where}, column {key}: {row[key]!r} is not a finite number")
+    if not row["lower_deg"] < row["upper_deg"]:
+        raise RobotTableError(
+            f"{where}, columns lower_deg/upper_deg: lower {row['lower_deg']} is not below "
+            f"upper {row['upper_deg']}"
+        )
+
+
+# ----------------------------------------------------------------------------- JSON
+def _json_number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise RobotTableError(f"{where}: {value!r} is not a finite number")
+    return float(value)
+
+
+def _json_keys(obj: Any, allowed: Sequence[str], required: Sequence[str], where: str) -> None:
+    if not isinstance(obj, dict):
+        raise RobotTableError(f"{where}: expected an object, got {type(obj).__name__}")
+    unknown = sorted(set(obj) - set(allowed))
+    if unknown:
+        raise RobotTableError(f"{where}: unknown key(s) {unknown}; allowed: {list(allowed)}")
+    missing = [k for k in required if k not in obj]
+    if missing:
+        raise RobotTableError(f"{where}: missing key(s) {missing}")
+
+
+def _json_pose(obj: Any, where: str) -> Array:
+    _json_keys(obj, POSE_KEYS, POSE_KEYS, where)
+    return pose_from_mm_deg({k: _json_number(obj[k], f"{where}, key {k}") for k in POSE_KEYS})
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    keys = [k for k, _ in pairs]
+    dup = sorted({k for k in keys if keys.count(k) > 1})
+    if dup:
+        raise _Duplicate(dup)
+    return dict(pairs)
+
+
+class _Duplicate(RobotTableError):
+    def __init__(self, keys: list[str]) -> None:
+        super().__init__(keys)
+        self.keys = keys
+
+
+def _parse_json(text: str, path: Path) -> RobotTable:
+    try:
+        doc = json.loads(text, object_pairs_hook=_no_duplicates)
+    except _Duplicate as exc:
+        raise RobotTableError(f"{path}: duplicate key(s) {exc.keys}") from None
+    except json.JSONDecodeError as exc:
+        raise RobotTableError(
+            f"{path}: line {exc.lineno}, column {exc.colno}: not JSON ({exc.msg})"
+        ) from exc
+    _json_keys(doc, _TOP_KEYS, _REQUIRED_TOP, str(path))
+    if doc["format"] != FORMAT or doc["version"] != VERSION:
+        raise RobotTableError(
+            f"{path}: format {doc['format']!r} version {doc['version']!r} is not "
+            f"{FORMAT!r} version {VERSION}"
+        )
+    joints = doc["joints"]
+    if not isinstance(joints, list) or not joints:
+        raise RobotTableError(f"{path}, key joints: expected a non-empty list of joint rows")
+    rows = []
+    for i, obj in enumerate(joints):
+        where = f"{path}, joints[{i}]"
+        _json_keys(obj, COLUMNS, COLUMNS, where)
+        if isinstance(obj["joint"], bool) or not isinstance(obj["joint"], int):
+            raise RobotTableError(f"{where}, key joint: {obj['joint']!r} is not a whole number")
+        row = {
+            k: obj[k] if k in ("joint", "row") else _json_number(obj[k], f"{where}, key {k}")
+            for k in COLUMNS
+        }
+        check_row(row, i, where)
+        rows.append(row)
+    base = _json_pose(doc["base"], f"{path}, key base") if "base" in doc else None
+    tool = _json_pose(doc["tool"], f"{path}, key tool") if "tool" in doc else None
+    offset = None
+    if "target_offset_mm" in doc:
+        value = doc["target_offset_mm"]
+        if not isinstance(value, list) or len(value) != 3:
+            raise RobotTableError(f"{path}, key target_offset_mm: expected [x, y, z] in mm")
+        offset = np.array([_json_number(v, f"{path}, key target_offset_mm") for v in value]) * 1e-3
+    name = str(doc.get("name", "robot"))
+    return RobotTable(model_from_rows(rows, base, tool, name, str(path)), offset)
+
+
+def _json_text(table: RobotTable) -> str:
+    model = table.model
+    doc: dict[str, Any] = {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": model.name,
+        "joints": rows_from_model(model),
+        "base": pose_to_mm_deg(model.base),
+        "tool": pose_to_mm_deg(model.tool),
+    }
+    if table.target_offset is not None:
+        doc["target_offset_mm"] = [float(v * 1e3) for v in table.target_offset]
+    return json.dumps(doc, indent=1) + "\n"
+
+
+# ----------------------------------------------------------------------------- public
+def _kind(path: Path, fmt: str | None) -> str:
+    kind = fmt or path.suffix.lower().lstrip(".")
+    if kind not in ("json", "csv"):
+        raise RobotTableError(f"{path}: cannot tell the format; name it .json or .csv or pass fmt")
+    return kind
+
+
+def load_table(path: str | os.PathLike[str], *, fmt: str | None = None) -> RobotTable:
+    """Read a robot table (module docstring) from a ``.json`` or ``.csv`` file.
+
+    Args:
+        path: the file.
+        fmt: ``"json"`` or ``"csv"``; default from the file's suffix.
+
+    Returns:
+        The :class:`RobotTable` (model in m and rad).
+
+    Raises:
+        RobotTableError: unreadable file, unknown, duplicate or missing keys or columns, cells
+            that are not finite numbers, joints out of order, lower limit not below upper.
+    """
+    p = Path(path)
+    kind = _kind(p, fmt)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise RobotTableError(f"cannot read robot table {p}: {exc.strerror or exc}") from exc
+    if kind == "json":
+        return _parse_json(text, p)
+    from calib.io._robot_table_csv import parse_csv
+
+    return parse_csv(text, p)
+
+
+def save_table(
+    path: str | os.PathLike[str],
+    model: KinematicModel,
+    *,
+    target_offset: ArrayLike | None = None,
+    fmt: str | None = None,
+) -> Path:
+    """Write ``model`` (and the flange point ``target_offset``, m) as a robot table, atomically.
+
+    Args:
+        path: the file (``.json`` or ``.csv`` unless ``fmt`` is given).
+        model: the arm.
+        target_offset: ``(3,)`` measured point in the flange frame, m, or ``None``.
+        fmt: ``"json"`` or ``"csv"``; default from the suffix.
+
+    Returns:
+        The path written.
+    """
+    p = Path(path)
+    return atomic_write_text(p, table_text(model, target_offset=target_offset, fmt=_kind(p, fmt)))
+
+
+def table_text(
+    model: KinematicModel, *, target_offset: ArrayLike | None = None, fmt: str = "json"
+) -> str:
+    """The text :func:`save_table` writes: ``fmt`` ``"json"`` or ``"csv"``.
+
+    Raises:
+        ValueError: ``target_offset`` is not three numbers, or an unknown ``fmt``.
+    """
+    offset = None if target_offset is None else np.asarray(target_offset, dtype=np.float64)
+    if offset is not None and offset.shape != (3,):
+        raise ValueError(f"target_offset must be (3,) m, got shape {offset.shape}")
+    table = RobotTable(model, offset)
+    if fmt == "json":
+        return _json_text(table)
+    if fmt == "csv":
+        from calib.io._robot_table_csv import csv_text
+
+        return csv_text(table)
+    raise ValueError(f"fmt must be 'json' or 'csv', got {fmt!r}")
