@@ -34,6 +34,7 @@ from calib.registration._inputs import (
     _power_of_two_scale,
     _scaled_cov,
 )
+from calib.registration._register import register
 from calib.registration.ml import as_common_cov, ml_batch
 from calib.registration.result import BatchRegistration
 
@@ -173,8 +174,6 @@ def _batch_by_loop(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", MirroredDataWarning)
         warnings.simplefilter("ignore", SuspiciousRegistrationWarning)
-        from calib.registration import register  # the single problem, one at a time
-
         regs = [register(a[i], b[i], method, **options) for i in range(nb)]
     out = BatchRegistration(
         transforms=np.stack([g.transform for g in regs]),
