@@ -19,7 +19,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from calib.errors import CalibError
+from calib.cli.errors import InputError, RunError
 
 __all__ = [
     "IDENTIFY_METHODS",
@@ -41,14 +41,6 @@ REGISTER_METHODS: tuple[str, ...] = (
     "quaternion",
     "ml",
 )
-
-
-class InputError(CalibError, ValueError):
-    """Bad input to the command line (exit status 2); the message names the file or flag."""
-
-
-class RunError(CalibError):
-    """The run failed on valid input (exit status 1)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -124,6 +116,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 1 run failed, 2 bad input)."""
     args = build_parser().parse_args(None if argv is None else list(argv))
     try:
+        # imported here, after parsing: --help stays free of numpy and scipy (module docstring)
         if args.command == "identify":
             from calib.cli.identify import run_identify
 

@@ -18,8 +18,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.cli import InputError
+from calib import transforms as tf
+from calib.cli.errors import InputError
 from calib.io.files import atomic_write_text
+from calib.io.robot_table import RobotTableError, load_table
+from calib.io.urdf import UrdfImportError, model_from_urdf
 from calib.kinematics import KinematicModel
 
 __all__ = [
@@ -64,9 +67,6 @@ def load_model(spec: str, *, tip_link: str | None, base_link: str | None) -> Loa
         InputError: unknown name, missing file, unsupported suffix, a malformed file (the
             readers' messages name the line and column or key), URDF options on a table.
     """
-    from calib.io.robot_table import RobotTableError, load_table
-    from calib.io.urdf import UrdfImportError, model_from_urdf
-
     path = Path(spec)
     is_urdf = path.suffix.lower() == ".urdf"
     if (tip_link or base_link) and not is_urdf:
@@ -144,8 +144,6 @@ def transform_mm(transform: ArrayLike) -> list[list[float]]:
 
 def pose_text(transform: ArrayLike) -> str:
     """``translation (x, y, z) mm, rotation vector (rx, ry, rz) deg`` of a transform."""
-    from calib import transforms as tf
-
     t = np.asarray(transform, dtype=np.float64)
     xyz = t[:3, 3] * 1e3
     rv = np.degrees(tf.matrix_to_rotvec(t[:3, :3]))

@@ -26,7 +26,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.cli import InputError, RunError
 from calib.cli.common import (
     LoadedModel,
     check_out_dir,
@@ -34,8 +33,12 @@ from calib.cli.common import (
     pose_text,
     transform_mm,
 )
+from calib.cli.errors import InputError, RunError
+from calib.cli.identify_report import print_summary, write_files
+from calib.identification import identify
 from calib.io.dataset import Dataset, load_csv
 from calib.kinematics import KinematicModel
+from calib.registration import register
 
 __all__ = ["holdout_figures", "run_identify", "split_base"]
 
@@ -152,9 +155,6 @@ def holdout_figures(measured: Array, predicted: Array) -> dict[str, Any]:
 
 
 def _identify(inp: _Inputs, args: argparse.Namespace) -> Any:
-    from calib.identification import identify
-    from calib.registration import register
-
     data, model = inp.data, inp.nominal.model
     options: dict[str, Any] = {"target_offset": inp.target_offset}
     if args.robust:
@@ -185,8 +185,6 @@ def run_identify(args: argparse.Namespace) -> int:
     if inp.holdout is not None:
         holdout = holdout_figures(inp.holdout.points, ident.predict(inp.holdout.q))
     results = _results(args, inp, ident, t_frame_base, holdout)
-    from calib.cli.identify_report import print_summary, write_files
-
     write_files(out, FILES, args, inp.data, ident, model_base, results)
     print_summary(results, out)
     return 0 if ident.converged else 1

@@ -17,11 +17,12 @@ from typing import Any
 import numpy as np
 
 from calib import transforms as tf
-from calib.cli import InputError, RunError
 from calib.cli.common import check_out_dir, transform_mm, write_json
+from calib.cli.errors import InputError, RunError
 from calib.cli.identify_report import wrap_lines
 from calib.io.files import atomic_write_text
 from calib.io.points import PointSet, PointsFileError, load_points
+from calib.registration import register
 
 __all__ = ["chi2_limit", "registration_results", "run_register"]
 
@@ -55,7 +56,7 @@ def chi2_limit(dof: int) -> float:
 
     1e-6 is the false-alarm rate of :mod:`calib.registration._diagnostics`.
     """
-    import scipy.stats
+    import scipy.stats  # here, not at the top: about 1 s a run without covariances skips
 
     return float(scipy.stats.chi2.isf(1e-6, dof))
 
@@ -148,8 +149,6 @@ def _report(doc: dict[str, Any], lines: list[str]) -> str:
 
 def run_register(args: argparse.Namespace) -> int:
     """Run ``register`` (module docstring); return the exit status."""
-    from calib.registration import register
-
     out = None if args.out is None else check_out_dir(args.out)
     src, dst = _read(args.source), _read(args.target)
     _check_pair(src, dst, args)

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.errors import CalibError
+from calib.ik._configuration import CONFIGURATION_NAMES
 
 __all__ = ["ConfigurationFlipError", "UnreachableTargetError"]
 
@@ -126,8 +127,6 @@ def _raise_unreachable(
 
 def _raise_flipped(pos: Array, cfg: Array, ref: Array, flipped: Array) -> None:
     """:class:`ConfigurationFlipError` for the first target reached only flipped."""
-    from calib.ik._configuration import CONFIGURATION_NAMES
-
     k = int(np.flatnonzero(flipped)[0])
     names = tuple(CONFIGURATION_NAMES[i] for i in range(3) if ref[i] != 0 and cfg[k, i] == -ref[i])
     raise ConfigurationFlipError(

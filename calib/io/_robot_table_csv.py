@@ -16,20 +16,20 @@ from typing import Any
 
 import numpy as np
 
-from calib.io.cells import decimal_number, refuse_swallowed_keys
-from calib.io.robot_table import (
+from calib.io._robot_table_rows import (
     COLUMNS,
     FORMAT,
     POSE_KEYS,
     VERSION,
     RobotTable,
-    RobotTableError,
     check_row,
     model_from_rows,
     pose_from_mm_deg,
     pose_to_mm_deg,
     rows_from_model,
 )
+from calib.io.cells import decimal_number, refuse_swallowed_keys
+from calib.io.errors import RobotTableError
 
 __all__ = ["csv_text", "parse_csv"]
 
