@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import ik
+from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
 
 __all__ = ["CompensationResult", "compensate"]
@@ -87,7 +88,7 @@ def compensate(
     if isinstance(identified, KinematicModel):
         model = identified
         if target_offset is None:
-            raise ValueError("target_offset (m, flange frame) is required with a bare model")
+            raise InvalidInputError("target_offset (m, flange frame) is required with a bare model")
         off = np.asarray(target_offset, dtype=np.float64)
     elif hasattr(identified, "model") and hasattr(identified, "target_offset"):
         model = identified.model
@@ -96,14 +97,14 @@ def compensate(
             dtype=np.float64,
         )
     else:
-        raise ValueError(
+        raise InvalidInputError(
             f"identified must be a KinematicModel or an Identification, got {type(identified)}"
         )
     x = np.asarray(targets, dtype=np.float64)
     single = x.ndim == 1
     x2 = x[None] if single else x
     if x2.ndim != 2 or x2.shape[1] != 3 or not np.all(np.isfinite(x2)):
-        raise ValueError(f"targets must be finite (3,) or (N, 3) m, got shape {x.shape}")
+        raise InvalidInputError(f"targets must be finite (3,) or (N, 3) m, got shape {x.shape}")
     res = ik.solve(model, x2, off, seed=seed, **ik_options)
     q = np.atleast_2d(res.q)
     pred = model.point(q, off)

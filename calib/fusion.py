@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.errors import InvalidInputError
+
 __all__ = ["Fusion", "fuse", "to_frame"]
 
 Array = NDArray[np.float64]
@@ -62,9 +64,11 @@ def to_frame(points: ArrayLike, cov: ArrayLike, T_target_source: ArrayLike) -> t
     c = np.asarray(cov, dtype=np.float64)
     t = np.asarray(T_target_source, dtype=np.float64)
     if t.shape != (4, 4):
-        raise ValueError(f"T_target_source: expected a (4, 4) transform, got {t.shape}")
+        raise InvalidInputError(f"T_target_source: expected a (4, 4) transform, got {t.shape}")
     if p.shape[-1] != 3 or c.shape != p.shape + (3,):
-        raise ValueError(f"points/cov: expected (N, 3) and (N, 3, 3), got {p.shape} and {c.shape}")
+        raise InvalidInputError(
+            f"points/cov: expected (N, 3) and (N, 3, 3), got {p.shape} and {c.shape}"
+        )
     r = t[:3, :3]
     return p @ r.T + t[:3, 3], r @ c @ r.T
 
@@ -77,16 +81,16 @@ def _checked_inputs(
 ) -> tuple[list[Array], list[Array], list[Array]]:
     """:func:`fuse`'s inputs checked: the point stacks, covariance stacks and validity masks."""
     if len(points) == 0 or len(points) != len(covs):
-        raise ValueError(
+        raise InvalidInputError(
             f"points/covs: need one covariance stack per point stack, got {len(points)} and "
             f"{len(covs)}"
         )
     if frames is not None:
         if len(frames) != len(points):
-            raise ValueError(f"frames: expected {len(points)} names, got {len(frames)}")
+            raise InvalidInputError(f"frames: expected {len(points)} names, got {len(frames)}")
         for s_i, fr in enumerate(frames):
             if fr != frames[0]:
-                raise ValueError(
+                raise InvalidInputError(
                     f"frames: points[{s_i}] are in frame {fr!r} but points[0] in {frames[0]!r}; "
                     "bring every sensor into one frame first (calib.fusion.to_frame with the "
                     "registered transform)"
@@ -96,7 +100,7 @@ def _checked_inputs(
     n = ps[0].shape[0]
     for s, (p, c) in enumerate(zip(ps, cs, strict=True)):
         if p.shape != (n, 3) or c.shape != (n, 3, 3):
-            raise ValueError(
+            raise InvalidInputError(
                 f"points[{s}]/covs[{s}]: expected ({n}, 3) and ({n}, 3, 3) like sensor 0, "
                 f"got {p.shape} and {c.shape}; bring every sensor to the same point list"
             )
@@ -107,13 +111,13 @@ def _checked_inputs(
         ]
     else:
         if len(valid) != len(ps):
-            raise ValueError(f"valid: expected {len(ps)} masks, got {len(valid)}")
+            raise InvalidInputError(f"valid: expected {len(ps)} masks, got {len(valid)}")
         vs = [np.asarray(v, dtype=bool).reshape(-1) for v in valid]
         for s, v in enumerate(vs):
             if v.shape != (n,):
-                raise ValueError(f"valid[{s}]: expected shape ({n},), got {v.shape}")
+                raise InvalidInputError(f"valid[{s}]: expected shape ({n},), got {v.shape}")
             if not (np.all(np.isfinite(ps[s][v])) and np.all(np.isfinite(cs[s][v]))):
-                raise ValueError(
+                raise InvalidInputError(
                     f"points[{s}]/covs[{s}]: NaN or inf in a row marked valid; mark it missing"
                 )
     return ps, cs, vs
@@ -154,7 +158,7 @@ def fuse(
             try:
                 np.linalg.cholesky(c[v])
             except np.linalg.LinAlgError as exc:
-                raise ValueError(
+                raise InvalidInputError(
                     f"covs[{s}]: a covariance is not positive definite; check its sigmas"
                 ) from exc
             ci[v] = np.linalg.inv(c[v])

@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.errors import InvalidInputError
+
 __all__ = [
     "apply",
     "axis_angle_matrix",
@@ -117,7 +119,9 @@ def axis_angle_matrix(axis: ArrayLike, angle: ArrayLike) -> Array:
     axis = np.asarray(axis, dtype=np.float64)
     norm = np.linalg.norm(axis, axis=-1, keepdims=True)
     if np.any(norm == 0.0):
-        raise ValueError("axis_angle_matrix: axis has zero length; give a non-zero direction")
+        raise InvalidInputError(
+            "axis_angle_matrix: axis has zero length; give a non-zero direction"
+        )
     k = skew(axis / norm)
     c, s = _angles(angle)
     c = c[..., None, None]
@@ -193,7 +197,7 @@ def quaternion_to_matrix(quaternion: ArrayLike) -> Array:
     q = np.asarray(quaternion, dtype=np.float64)
     n = np.linalg.norm(q, axis=-1, keepdims=True)
     if np.any(n == 0.0):
-        raise ValueError("quaternion_to_matrix: quaternion has zero norm")
+        raise InvalidInputError("quaternion_to_matrix: quaternion has zero norm")
     w, x, y, z = np.moveaxis(q / n, -1, 0)
     return _stack_rotation(
         [

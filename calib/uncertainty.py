@@ -25,6 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 
+from calib.errors import InvalidInputError
+
 __all__ = [
     "angular_to_cartesian_cov",
     "beam_frame",
@@ -43,12 +45,14 @@ def _points(points: ArrayLike, name: str = "points") -> tuple[Array, bool]:
     single = p.ndim == 1
     p = np.atleast_2d(p)
     if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(
+        raise InvalidInputError(
             f"{name}: expected shape (3,) or (N, 3) in metres, got {np.shape(points)}; "
             "pass one xyz row per point"
         )
     if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name}: contains NaN or inf; drop missing points before propagating")
+        raise InvalidInputError(
+            f"{name}: contains NaN or inf; drop missing points before propagating"
+        )
     return p, single
 
 
@@ -57,9 +61,9 @@ def _sigma(value: ArrayLike, n: int, name: str) -> Array:
     if s.ndim == 0:
         s = np.full(n, float(s))
     if s.shape != (n,):
-        raise ValueError(f"{name}: expected a scalar or shape ({n},), got {np.shape(value)}")
+        raise InvalidInputError(f"{name}: expected a scalar or shape ({n},), got {np.shape(value)}")
     if not np.all(np.isfinite(s)) or np.any(s <= 0.0):
-        raise ValueError(
+        raise InvalidInputError(
             f"{name}: standard deviations must be finite and > 0 (got min {np.min(s)!r}); "
             "a zero sigma makes the covariance singular"
         )
@@ -83,7 +87,7 @@ def beam_frame(points: ArrayLike) -> tuple[Array, Array, Array, Array]:
     p, _ = _points(points)
     r = np.linalg.norm(p, axis=1)
     if np.any(r < 1e-9):
-        raise ValueError(
+        raise InvalidInputError(
             "points: a point is at the instrument origin; the beam direction is undefined"
         )
     u = p / r[:, None]
@@ -181,9 +185,9 @@ def transform_covariance(cov: ArrayLike, transform: ArrayLike) -> Array:
     c = np.asarray(cov, dtype=np.float64)
     t = np.asarray(transform, dtype=np.float64)
     if c.shape[-2:] != (3, 3):
-        raise ValueError(f"cov: expected (3, 3) or (N, 3, 3), got {c.shape}")
+        raise InvalidInputError(f"cov: expected (3, 3) or (N, 3, 3), got {c.shape}")
     if t.shape not in ((4, 4), (3, 3)):
-        raise ValueError(
+        raise InvalidInputError(
             f"transform: expected a (4, 4) transform or (3, 3) rotation, got {t.shape}"
         )
     r = t[:3, :3]
@@ -205,7 +209,9 @@ def covariance_along_across(cov: ArrayLike, direction: ArrayLike) -> tuple[Array
     d = np.asarray(direction, dtype=np.float64)
     norm = np.linalg.norm(d, axis=-1, keepdims=True)
     if np.any(norm == 0.0):
-        raise ValueError("direction: zero vector; give the line of sight from sensor to point")
+        raise InvalidInputError(
+            "direction: zero vector; give the line of sight from sensor to point"
+        )
     u = d / norm
     along = np.einsum("...i,...ij,...j->...", u, c, u)
     across = (np.trace(c, axis1=-2, axis2=-1) - along) / 2.0

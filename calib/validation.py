@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
 
 __all__ = [
@@ -83,11 +84,11 @@ def prediction_errors(predicted: ArrayLike, measured: ArrayLike) -> PredictionEr
     p = np.asarray(predicted, dtype=np.float64)
     m = np.asarray(measured, dtype=np.float64)
     if p.shape != m.shape or p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 1:
-        raise ValueError(
+        raise InvalidInputError(
             f"predicted and measured must both be (N, 3) m with N >= 1, got {p.shape} and {m.shape}"
         )
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(m))):
-        raise ValueError("predicted or measured contains NaN/inf; drop missing poses first")
+        raise InvalidInputError("predicted or measured contains NaN/inf; drop missing poses first")
     e = m - p
     norm = np.linalg.norm(e, axis=1)
     e.setflags(write=False)
@@ -120,12 +121,12 @@ def held_out_errors(
     """
     if isinstance(model, KinematicModel):
         if target_offset is None:
-            raise ValueError("target_offset (m, flange frame) is required with a bare model")
+            raise InvalidInputError("target_offset (m, flange frame) is required with a bare model")
         pred = model.point(q, target_offset)
     elif hasattr(model, "predict"):
         pred = model.predict(q)  # type: ignore[attr-defined]
     else:
-        raise ValueError(f"model must be a KinematicModel or have predict(q), got {model!r}")
+        raise InvalidInputError(f"model must be a KinematicModel or have predict(q), got {model!r}")
     return prediction_errors(pred, measured)
 
 
@@ -181,12 +182,12 @@ def iso9283_accuracy(commanded: ArrayLike, attained: ArrayLike) -> ISO9283Result
     if a.ndim == 2:
         a = a[:, None, :]
     if c.ndim != 2 or c.shape[1] != 3 or a.ndim != 3 or a.shape[0] != c.shape[0] or a.shape[2] != 3:
-        raise ValueError(
+        raise InvalidInputError(
             f"commanded must be (M, 3) and attained (M, 3) or (M, n, 3) m, got {c.shape} and "
             f"{np.shape(attained)}"
         )
     if not (np.all(np.isfinite(c)) and np.all(np.isfinite(a))):
-        raise ValueError("commanded or attained contains NaN/inf")
+        raise InvalidInputError("commanded or attained contains NaN/inf")
     bary = a.mean(axis=1)
     ap_xyz = bary - c
     ap = np.linalg.norm(ap_xyz, axis=1)

@@ -78,3 +78,39 @@ def test_bad_input_errors_stay_value_errors() -> None:
 
 def test_every_exception_class_subclasses_calib_error() -> None:
     assert _not_on_base() == []
+
+
+def test_every_exception_class_under_calib_derives_from_calib_error() -> None:
+    found = {name: cls for name, cls in _exception_classes().items() if name.startswith("calib.")}
+    # the walk reaches the sub-packages' errors modules
+    for name in (
+        "calib.errors.InvalidInputError",
+        "calib.io.errors.DatasetError",
+        "calib.kinematics.JointLimitError",
+        "calib.cli.errors.InputError",
+    ):
+        assert name in found
+    assert sorted(name for name, cls in found.items() if not issubclass(cls, CalibError)) == []
+
+
+def test_generic_errors_keep_the_builtin_bases() -> None:
+    from calib.errors import InvalidInputError, InvalidTypeError
+
+    assert issubclass(InvalidInputError, CalibError) and issubclass(InvalidInputError, ValueError)
+    assert issubclass(InvalidTypeError, CalibError) and issubclass(InvalidTypeError, TypeError)
+
+
+def test_calib_raises_no_plain_builtin_error() -> None:
+    """``raise ValueError(...)`` or ``TypeError`` would bypass the base: calib raises its own."""
+    import ast
+    from pathlib import Path
+
+    calib_dir = Path(__file__).resolve().parents[1] / "calib"
+    plain = []
+    for path in sorted(calib_dir.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Raise) and node.exc is not None:
+                exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
+                if isinstance(exc, ast.Name) and exc.id in ("ValueError", "TypeError"):
+                    plain.append(f"{path.relative_to(calib_dir.parent)}:{node.lineno}")
+    assert plain == []

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.axis.errors import AxisRegistrationError
+from calib.errors import InvalidInputError
 
 __all__ = ["CircleFit", "fit_circle"]
 
@@ -89,9 +90,11 @@ def _tangent_basis(n: Array) -> Array:
 def _check_points(points: ArrayLike, name: str) -> Array:
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"{name} must be an (M, 3) array of positions in metres, got {p.shape}")
+        raise InvalidInputError(
+            f"{name} must be an (M, 3) array of positions in metres, got {p.shape}"
+        )
     if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} contains NaN or inf: drop the missing measurements first")
+        raise InvalidInputError(f"{name} contains NaN or inf: drop the missing measurements first")
     return p
 
 
@@ -100,11 +103,11 @@ def _check_cov(cov: ArrayLike | None, m: int, name: str) -> Array | None:
         return None
     c = np.asarray(cov, dtype=np.float64)
     if c.shape != (m, 3, 3):
-        raise ValueError(f"{name} must be ({m}, 3, 3) covariances in m^2, got {c.shape}")
+        raise InvalidInputError(f"{name} must be ({m}, 3, 3) covariances in m^2, got {c.shape}")
     if not np.all(np.isfinite(c)):
-        raise ValueError(f"{name} contains NaN or inf")
+        raise InvalidInputError(f"{name} contains NaN or inf")
     if np.any(np.linalg.eigvalsh(0.5 * (c + np.swapaxes(c, 1, 2)))[:, 0] <= 0.0):
-        raise ValueError(f"{name}: every covariance must be positive definite")
+        raise InvalidInputError(f"{name}: every covariance must be positive definite")
     return c
 
 
@@ -149,7 +152,9 @@ def fit_circle(
     if angles is not None:
         ang = np.asarray(angles, dtype=np.float64)
         if ang.shape != (m,) or not np.all(np.isfinite(ang)):
-            raise ValueError(f"angles must be {m} finite joint readings (rad), got {ang.shape}")
+            raise InvalidInputError(
+                f"angles must be {m} finite joint readings (rad), got {ang.shape}"
+            )
     c, n, r = _algebraic_start(p)
     c, n, r, iterations = _refine(p, c, n, r, c_pts, max_iter)
     res, jac, parts = _circle_residuals(p, c, n, r, c_pts)

@@ -41,6 +41,7 @@ from calib.axis._rotation import (
     CircleFit,
     fit_circle,
 )
+from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
 
 __all__ = ["register_by_axis_directions", "rotation_from_directions"]
@@ -77,12 +78,12 @@ def _sweep_arrays(sweep: AxisSweep, n: int) -> tuple[Array, Array, Array | None]
     q = np.asarray(sweep.q, dtype=np.float64)
     pts = np.asarray(sweep.points, dtype=np.float64)
     if q.ndim != 2 or q.shape[1] != n or pts.shape != (q.shape[0], 3):
-        raise ValueError(
+        raise InvalidInputError(
             f"sweep of axis {sweep.axis}: q must be (M, {n}) readings (rad) and points (M, 3) "
             f"(m), got {q.shape} and {pts.shape}"
         )
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(pts))):
-        raise ValueError(f"sweep of axis {sweep.axis}: readings and points must be finite")
+        raise InvalidInputError(f"sweep of axis {sweep.axis}: readings and points must be finite")
     cov = None if sweep.cov is None else np.asarray(sweep.cov, dtype=np.float64)
     return q, pts, cov
 
@@ -112,7 +113,7 @@ def register_by_axis_directions(
     """
     by_axis = dict(sweeps) if isinstance(sweeps, Mapping) else {s.axis: s for s in sweeps}
     if not np.allclose(model.base, np.eye(4), atol=1e-12):
-        raise ValueError(
+        raise InvalidInputError(
             "model.base must be the identity: pass the nominal model in the base frame"
         )
     axes = tuple(sorted(by_axis))

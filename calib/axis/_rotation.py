@@ -70,6 +70,7 @@ from calib.axis._circle_fit import (
     _unit,
     fit_circle,
 )
+from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
 
 __all__ = [
@@ -203,9 +204,11 @@ def axis_sweep(q_ref: ArrayLike, axis: int, angles: ArrayLike) -> Array:
     """
     q0 = np.asarray(q_ref, dtype=np.float64)
     if q0.ndim != 1 or not np.all(np.isfinite(q0)):
-        raise ValueError(f"q_ref must be one finite joint vector (rad), got shape {q0.shape}")
+        raise InvalidInputError(
+            f"q_ref must be one finite joint vector (rad), got shape {q0.shape}"
+        )
     if not 1 <= axis <= q0.shape[0]:
-        raise ValueError(f"axis must be between 1 and {q0.shape[0]}, got {axis}")
+        raise InvalidInputError(f"axis must be between 1 and {q0.shape[0]}, got {axis}")
     ang = np.atleast_1d(np.asarray(angles, dtype=np.float64))
     out = np.tile(q0, (ang.shape[0], 1))
     out[:, axis - 1] = ang
@@ -221,18 +224,18 @@ def _nominal_axis(model: KinematicModel, q: Array, axis: int) -> tuple[Array, Ar
 def _check_sweep(sweep: AxisSweep, n: int) -> tuple[Array, Array, Array | None]:
     q = np.asarray(sweep.q, dtype=np.float64)
     if q.ndim != 2 or q.shape[1] != n or not np.all(np.isfinite(q)):
-        raise ValueError(
+        raise InvalidInputError(
             f"sweep of axis {sweep.axis}: q must be (M, {n}) finite joint readings (rad), got "
             f"{q.shape}"
         )
     pts = _check_points(sweep.points, f"sweep of axis {sweep.axis}: points")
     if pts.shape[0] != q.shape[0]:
-        raise ValueError(
+        raise InvalidInputError(
             f"sweep of axis {sweep.axis}: {q.shape[0]} joint readings but {pts.shape[0]} points"
         )
     others = np.delete(q, sweep.axis - 1, axis=1)
     if np.ptp(others, axis=0).max(initial=0.0) > 1e-9:
-        raise ValueError(
+        raise InvalidInputError(
             f"sweep of axis {sweep.axis}: joints other than {sweep.axis} change between poses "
             f"(by up to {np.degrees(np.ptp(others, axis=0).max()):.4f} deg); hold them fixed"
         )
@@ -276,7 +279,7 @@ def _sweeps_by_axis(
         by_axis = {s.axis: s for s in sweeps}
     for k, s in by_axis.items():
         if not isinstance(s, AxisSweep) or s.axis != k:
-            raise ValueError(f"sweeps[{k}] must be an AxisSweep of axis {k}")
+            raise InvalidInputError(f"sweeps[{k}] must be an AxisSweep of axis {k}")
     if 1 not in by_axis or 2 not in by_axis:
         raise AxisRegistrationError(
             f"sweeps: axes 1 and 2 are both required, got {sorted(by_axis)}; sweep joint 1 and "
@@ -284,9 +287,9 @@ def _sweeps_by_axis(
         )
     unknown = set(by_axis) - {1, 2, 3}
     if unknown:
-        raise ValueError(f"sweeps: only axes 1, 2 and 3 are used, got {sorted(unknown)}")
+        raise InvalidInputError(f"sweeps: only axes 1, 2 and 3 are used, got {sorted(unknown)}")
     if not np.allclose(model.base, np.eye(4), atol=1e-12):
-        raise ValueError(
+        raise InvalidInputError(
             "model.base must be the identity: pass the nominal model in the robot base frame"
         )
     return by_axis

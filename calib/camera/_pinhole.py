@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.errors import InvalidInputError
+
 __all__ = ["PinholeCamera", "distort_normalized", "undistort_normalized", "undistort_pixels"]
 
 Array = NDArray[np.float64]
@@ -99,21 +101,23 @@ class PinholeCamera:
         t = np.asarray(self.T_camera_ref, dtype=np.float64)
         d = np.asarray(self.distortion, dtype=np.float64)
         if k.shape != (3, 3) or k[0, 0] <= 0 or k[1, 1] <= 0 or k[2, 2] != 1.0:
-            raise ValueError(
+            raise InvalidInputError(
                 f"PinholeCamera.K: expected [[fx,0,cx],[0,fy,cy],[0,0,1]] with fx, fy > 0, "
                 f"got {k.tolist()}"
             )
         if t.shape != (4, 4):
-            raise ValueError(f"PinholeCamera.T_camera_ref: expected (4, 4), got {t.shape}")
+            raise InvalidInputError(f"PinholeCamera.T_camera_ref: expected (4, 4), got {t.shape}")
         r = t[:3, :3]
         if not np.allclose(r @ r.T, np.eye(3), atol=1e-9) or np.linalg.det(r) < 0:
-            raise ValueError("PinholeCamera.T_camera_ref: rotation part is not a proper rotation")
+            raise InvalidInputError(
+                "PinholeCamera.T_camera_ref: rotation part is not a proper rotation"
+            )
         if d.shape != (5,):
-            raise ValueError(
+            raise InvalidInputError(
                 f"PinholeCamera.distortion: expected (5,) k1,k2,p1,p2,k3, got {d.shape}"
             )
         if int(self.width) <= 0 or int(self.height) <= 0:
-            raise ValueError(
+            raise InvalidInputError(
                 f"PinholeCamera.width/height: must be positive pixels, got "
                 f"{self.width} x {self.height}"
             )

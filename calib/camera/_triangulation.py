@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib.camera._pinhole import (
     PinholeCamera,
 )
+from calib.errors import InvalidInputError
 
 __all__ = ["Triangulation", "triangulate"]
 
@@ -64,13 +65,15 @@ def _check_inputs(
     pixels: ArrayLike, cameras: Sequence[PinholeCamera], mask: ArrayLike | None
 ) -> tuple[Array, NDArray[np.bool_], bool]:
     if len(cameras) < 2:
-        raise ValueError(f"cameras: need at least 2 cameras to triangulate, got {len(cameras)}")
+        raise InvalidInputError(
+            f"cameras: need at least 2 cameras to triangulate, got {len(cameras)}"
+        )
     m = np.asarray(pixels, dtype=np.float64)
     single = m.ndim == 2
     if single:
         m = m[None]
     if m.ndim != 3 or m.shape[1:] != (len(cameras), 2):
-        raise ValueError(
+        raise InvalidInputError(
             f"pixels: expected (C, 2) or (N, C, 2) with C = {len(cameras)} cameras, "
             f"got {np.shape(pixels)}"
         )
@@ -81,9 +84,9 @@ def _check_inputs(
         if single and mk.ndim == 1:
             mk = mk[None]
         if mk.shape != m.shape[:2]:
-            raise ValueError(f"mask: expected shape {m.shape[:2]}, got {np.shape(mask)}")
+            raise InvalidInputError(f"mask: expected shape {m.shape[:2]}, got {np.shape(mask)}")
         if np.any(~np.isfinite(m[mk])):
-            raise ValueError("pixels: NaN or inf in an observation marked valid by mask")
+            raise InvalidInputError("pixels: NaN or inf in an observation marked valid by mask")
     return m, mk, single
 
 
@@ -209,7 +212,7 @@ def triangulate(
     n, c = mk.shape
     sig = np.broadcast_to(np.asarray(sigma_px, dtype=np.float64), (n, c))
     if not np.all(np.isfinite(sig)) or np.any(sig <= 0):
-        raise ValueError("sigma_px: pixel sigmas must be finite and > 0")
+        raise InvalidInputError("sigma_px: pixel sigmas must be finite and > 0")
     w = np.where(mk, 1.0 / sig**2, 0.0)
     rs = np.stack([cam.T_camera_ref[:3, :3] for cam in cameras])
     ts = np.stack([cam.T_camera_ref[:3, 3] for cam in cameras])

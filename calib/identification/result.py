@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 from calib.identifiability import OFFSET_PARAMETER_NAMES, IdentifiabilityReport, is_angle
 from calib.identification.options import IdentifyOptions
 from calib.kinematics import KinematicModel
@@ -50,7 +51,7 @@ def _value_of(model: KinematicModel, offset: Array, base0: Array, name: str) -> 
         if name.startswith(kind) and name[len(kind) :].isdigit():
             i = int(name[len(kind) :]) - 1
             return float(model.beta[i] if col < 0 else model.dh[i, col])
-    raise ValueError(f"unknown parameter name {name!r}")
+    raise InvalidInputError(f"unknown parameter name {name!r}")
 
 
 def parameter_values(

@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
 
 __all__ = ["CONFIGURATION_NAMES", "arm_configuration"]
@@ -37,7 +38,7 @@ def arm_configuration(model: KinematicModel, q: ArrayLike) -> Array:
         ValueError: the model does not have 6 joints, or ``q`` is malformed.
     """
     if model.n_joints != 6:
-        raise ValueError(
+        raise InvalidInputError(
             f"model: arm_configuration needs a 6-joint arm, got {model.n_joints} joints"
         )
     qq, single = model.check_q(q)

@@ -69,6 +69,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.errors import InvalidInputError
 from calib.ik._configuration import (
     _config_ok,
     _fill_reference,
@@ -134,10 +135,10 @@ def _as_points(value: ArrayLike, name: str) -> tuple[Array, bool]:
     single = arr.ndim == 1
     arr2 = arr[None] if single else arr
     if arr2.ndim != 2 or arr2.shape[1] != 3 or arr2.shape[0] < 1:
-        raise ValueError(f"{name} must have shape (3,) or (N, 3) in metres, got {arr.shape}")
+        raise InvalidInputError(f"{name} must have shape (3,) or (N, 3) in metres, got {arr.shape}")
     if not np.all(np.isfinite(arr2)):
         bad = int(np.argwhere(~np.isfinite(arr2))[0, 0])
-        raise ValueError(f"{name} contains NaN or inf (row {bad}); give finite metres")
+        raise InvalidInputError(f"{name} contains NaN or inf (row {bad}); give finite metres")
     return arr2, single
 
 
@@ -146,18 +147,18 @@ def _as_rotations(value: ArrayLike, n_targets: int) -> Array:
     if arr.shape == (3, 3):
         arr = np.broadcast_to(arr, (n_targets, 3, 3))
     if arr.shape != (n_targets, 3, 3):
-        raise ValueError(
+        raise InvalidInputError(
             f"orientations must have shape (3, 3) or ({n_targets}, 3, 3) (one flange rotation "
             f"per target), got {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
-        raise ValueError("orientations contains NaN or inf; give finite rotation matrices")
+        raise InvalidInputError("orientations contains NaN or inf; give finite rotation matrices")
     ortho = np.abs(np.einsum("nki,nkj->nij", arr, arr) - np.eye(3)).max(axis=(1, 2))
     det = np.linalg.det(arr)
     bad = (ortho > 1e-6) | (det < 0)
     if np.any(bad):
         k = int(np.flatnonzero(bad)[0])
-        raise ValueError(
+        raise InvalidInputError(
             f"orientations[{k}] is not a proper rotation (|R^T R - I| = {ortho[k]:.2e}, "
             f"det = {det[k]:.4f}); give an orthonormal matrix with det +1"
         )
@@ -169,7 +170,7 @@ def _as_rotations(value: ArrayLike, n_targets: int) -> Array:
 def _as_flange_point(value: ArrayLike) -> Array:
     pf = np.asarray(value, dtype=np.float64)
     if pf.shape != (3,) or not np.all(np.isfinite(pf)):
-        raise ValueError(
+        raise InvalidInputError(
             f"p_flange must be one finite point (3,) in the flange frame, metres; got shape "
             f"{pf.shape}" + ("" if pf.shape != (3,) else " with NaN/inf")
         )
@@ -178,13 +179,13 @@ def _as_flange_point(value: ArrayLike) -> Array:
 
 def _check_options(tol: float, max_iter: int, on_flip: str, config_threshold: float) -> None:
     if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a positive number (m and rad), got {tol}")
+        raise InvalidInputError(f"tol must be a positive number (m and rad), got {tol}")
     if int(max_iter) != max_iter or max_iter < 1:
-        raise ValueError(f"max_iter must be a positive integer, got {max_iter}")
+        raise InvalidInputError(f"max_iter must be a positive integer, got {max_iter}")
     if on_flip not in ("raise", "report"):
-        raise ValueError(f"on_flip must be 'raise' or 'report', got {on_flip!r}")
+        raise InvalidInputError(f"on_flip must be 'raise' or 'report', got {on_flip!r}")
     if not (0 < config_threshold < 1):
-        raise ValueError(f"config_threshold must lie in (0, 1), got {config_threshold}")
+        raise InvalidInputError(f"config_threshold must lie in (0, 1), got {config_threshold}")
 
 
 def _as_seeds(
@@ -196,11 +197,11 @@ def _as_seeds(
         return np.broadcast_to(model.joint_limits.mean(axis=1), (n_t, n)).copy()
     s = np.asarray(seed, dtype=np.float64)
     if s.shape not in ((n,), (n_t, n)):
-        raise ValueError(
+        raise InvalidInputError(
             f"seed must have shape ({n},) or ({n_t}, {n}) joint angles in rad, got {s.shape}"
         )
     if not np.all(np.isfinite(s)):
-        raise ValueError("seed contains NaN or inf; give finite joint angles in rad")
+        raise InvalidInputError("seed contains NaN or inf; give finite joint angles in rad")
     try:
         model.check_q(s, enforce_limits=enforce_limits)
     except JointLimitError as exc:
@@ -276,7 +277,9 @@ def solve(
         ConfigurationFlipError: ``on_flip="raise"`` and a target is only reached flipped.
     """
     if not isinstance(model, KinematicModel):
-        raise ValueError(f"model must be a calib.kinematics.KinematicModel, got {type(model)}")
+        raise InvalidInputError(
+            f"model must be a calib.kinematics.KinematicModel, got {type(model)}"
+        )
     pos, single = _as_points(positions, "positions")
     n_t, n = pos.shape[0], model.n_joints
     pf = _as_flange_point(p_flange)

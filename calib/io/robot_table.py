@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.errors import InvalidInputError
 from calib.io._robot_table_csv import csv_text, parse_csv
 from calib.io._robot_table_rows import (
     COLUMNS,
@@ -252,10 +253,10 @@ def table_text(
     """
     offset = None if target_offset is None else np.asarray(target_offset, dtype=np.float64)
     if offset is not None and offset.shape != (3,):
-        raise ValueError(f"target_offset must be (3,) m, got shape {offset.shape}")
+        raise InvalidInputError(f"target_offset must be (3,) m, got shape {offset.shape}")
     table = RobotTable(model, offset)
     if fmt == "json":
         return _json_text(table)
     if fmt == "csv":
         return csv_text(table)
-    raise ValueError(f"fmt must be 'json' or 'csv', got {fmt!r}")
+    raise InvalidInputError(f"fmt must be 'json' or 'csv', got {fmt!r}")

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 from calib.kinematics._jacobians import joint_jacobian_from_frames, parameter_jacobian_from_frames
 from calib.kinematics.errors import JointLimitError
 
@@ -60,12 +61,14 @@ def _as_matrix4(value: ArrayLike | None, name: str) -> Array:
         return np.eye(4)
     m = np.array(value, dtype=np.float64)
     if m.shape != (4, 4):
-        raise ValueError(f"{name} must be a 4x4 homogeneous transform, got shape {m.shape}")
+        raise InvalidInputError(f"{name} must be a 4x4 homogeneous transform, got shape {m.shape}")
     if not np.all(np.isfinite(m)):
-        raise ValueError(f"{name} contains NaN or inf")
+        raise InvalidInputError(f"{name} contains NaN or inf")
     r = m[:3, :3]
     if not np.allclose(r.T @ r, np.eye(3), atol=1e-9) or np.linalg.det(r) < 0:
-        raise ValueError(f"{name} rotation part is not a proper rotation (R^T R != I or det < 0)")
+        raise InvalidInputError(
+            f"{name} rotation part is not a proper rotation (R^T R != I or det < 0)"
+        )
     return m
 
 
@@ -94,27 +97,27 @@ class KinematicModel:
     def __post_init__(self) -> None:
         dh = np.array(self.dh, dtype=np.float64)
         if dh.ndim != 2 or dh.shape[1] != 4:
-            raise ValueError(
+            raise InvalidInputError(
                 f"dh must be an (n, 4) table of (theta_offset, d, a, alpha) rows, got shape "
                 f"{dh.shape}"
             )
         if dh.shape[0] < 1:
-            raise ValueError("dh must have at least one row")
+            raise InvalidInputError("dh must have at least one row")
         if not np.all(np.isfinite(dh)):
-            raise ValueError("dh contains NaN or inf")
+            raise InvalidInputError("dh contains NaN or inf")
         n = dh.shape[0]
         beta = np.zeros(n) if self.beta is None else np.array(self.beta, dtype=np.float64)
         if beta.shape != (n,) or not np.all(np.isfinite(beta)):
-            raise ValueError(f"beta must be {n} finite values (rad), got shape {beta.shape}")
+            raise InvalidInputError(f"beta must be {n} finite values (rad), got shape {beta.shape}")
         hayati = tuple(bool(h) for h in self.hayati) if self.hayati else (False,) * n
         if len(hayati) != n:
-            raise ValueError(f"hayati must have {n} flags, got {len(hayati)}")
+            raise InvalidInputError(f"hayati must have {n} flags, got {len(hayati)}")
         if self.joint_limits is None:
             limits = np.tile([-np.pi, np.pi], (n, 1))
         else:
             limits = np.array(self.joint_limits, dtype=np.float64)
         if limits.shape != (n, 2) or np.any(limits[:, 0] >= limits[:, 1]):
-            raise ValueError(
+            raise InvalidInputError(
                 f"joint_limits must be ({n}, 2) with lower < upper (rad), got {limits.tolist()}"
             )
         for name, value in (("dh", dh), ("beta", beta), ("joint_limits", limits)):
@@ -169,9 +172,9 @@ class KinematicModel:
         delta = np.asarray(delta, dtype=np.float64)
         n = self.n_joints
         if delta.shape != (5 * n + 6,):
-            raise ValueError(f"delta must have {5 * n + 6} entries, got shape {delta.shape}")
+            raise InvalidInputError(f"delta must have {5 * n + 6} entries, got shape {delta.shape}")
         if not np.all(np.isfinite(delta)):
-            raise ValueError("delta contains NaN or inf")
+            raise InvalidInputError("delta contains NaN or inf")
         links = delta[: 5 * n].reshape(n, 5)
         dh = self.dh + links[:, :4]
         beta = self.beta + links[:, 4]
@@ -191,10 +194,12 @@ class KinematicModel:
         arr2 = arr[None] if single else arr
         n = self.n_joints
         if arr2.ndim != 2 or arr2.shape[1] != n:
-            raise ValueError(f"q must have shape ({n},) or (N, {n}) in radians, got {arr.shape}")
+            raise InvalidInputError(
+                f"q must have shape ({n},) or (N, {n}) in radians, got {arr.shape}"
+            )
         if not np.all(np.isfinite(arr2)):
             bad = np.argwhere(~np.isfinite(arr2))[0]
-            raise ValueError(f"q contains NaN or inf (pose {bad[0]}, joint {bad[1] + 1})")
+            raise InvalidInputError(f"q contains NaN or inf (pose {bad[0]}, joint {bad[1] + 1})")
         if enforce_limits:
             lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
             out = (arr2 < lo - 1e-12) | (arr2 > hi + 1e-12)
@@ -349,9 +354,9 @@ def _check_point(p_flange: ArrayLike, n_poses: int) -> Array:
     if p.shape == (3,):
         p = np.broadcast_to(p, (n_poses, 3))
     if p.shape != (n_poses, 3):
-        raise ValueError(
+        raise InvalidInputError(
             f"p_flange must have shape (3,) or ({n_poses}, 3) in metres, got {p.shape}"
         )
     if not np.all(np.isfinite(p)):
-        raise ValueError("p_flange contains NaN or inf")
+        raise InvalidInputError("p_flange contains NaN or inf")
     return p

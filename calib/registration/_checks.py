@@ -24,7 +24,7 @@ from typing import NamedTuple, NoReturn
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.errors import CalibError
+from calib.errors import CalibError, InvalidInputError
 from calib.registration._vec import eigvalsh as _eigvalsh
 from calib.registration._vec import svd as _svd
 from calib.registration._vec import svd_one as _svd_one
@@ -79,18 +79,18 @@ def as_points(name: str, points: ArrayLike, *, batch: bool = False) -> Array:
 
 
 def _raise_unreadable(name: str, exc: Exception) -> NoReturn:
-    raise ValueError(f"{name}: cannot be read as a float array of points ({exc})") from None
+    raise InvalidInputError(f"{name}: cannot be read as a float array of points ({exc})") from None
 
 
 def _raise_bad_shape(name: str, shape_txt: str, shape: tuple[int, ...]) -> NoReturn:
-    raise ValueError(
+    raise InvalidInputError(
         f"{name}: expected shape {shape_txt} (corresponding 3-D points), got {shape}; "
         "stack the points row by row"
     )
 
 
 def _raise_too_few(name: str, n: int) -> NoReturn:
-    raise ValueError(
+    raise InvalidInputError(
         f"{name}: {n} points given; a rigid transform needs at least 3 "
         "non-collinear corresponding points"
     )
@@ -98,7 +98,7 @@ def _raise_too_few(name: str, n: int) -> NoReturn:
 
 def _raise_not_finite(name: str, p: Array) -> None:
     bad = np.argwhere(~np.all(np.isfinite(p), axis=-1))
-    raise ValueError(
+    raise InvalidInputError(
         f"{name}: contains NaN or inf at point index {bad[0].tolist()} "
         f"({len(bad)} bad rows); drop missing measurements before registering"
     )
@@ -146,29 +146,29 @@ def as_covariance(name: str, cov: ArrayLike | None, shape: tuple[int, ...]) -> A
     c = np.asarray(cov, dtype=np.float64)
     if c.ndim == 0:
         if not np.isfinite(c) or c <= 0:
-            raise ValueError(
+            raise InvalidInputError(
                 f"{name}: a scalar covariance is a variance and must be finite and > 0, got {c}"
             )
         c = c * np.eye(3)
     if c.shape[-2:] != (3, 3):
-        raise ValueError(
+        raise InvalidInputError(
             f"{name}: expected a variance, a (3, 3) matrix or one (3, 3) matrix per point "
             f"{shape + (3, 3)}, got shape {c.shape}"
         )
     try:
         c = np.broadcast_to(c, shape + (3, 3))
     except ValueError:
-        raise ValueError(
+        raise InvalidInputError(
             f"{name}: shape {c.shape} does not match the points; expected (3, 3) or "
             f"{shape + (3, 3)}"
         ) from None
     if not np.all(np.isfinite(c)):
-        raise ValueError(f"{name}: contains NaN or inf; give finite covariances in m^2")
+        raise InvalidInputError(f"{name}: contains NaN or inf; give finite covariances in m^2")
     scale = np.max(np.abs(c), axis=(-1, -2), keepdims=True)
     asym = np.abs(c - np.swapaxes(c, -1, -2)) > 1e-9 * scale
     if np.any(asym):
         idx = np.argwhere(np.any(asym, axis=(-1, -2)))[0].tolist()
-        raise ValueError(
+        raise InvalidInputError(
             f"{name}: matrix at index {idx} is not symmetric; a covariance must equal its "
             "transpose (symmetrise it with (C + C.T) / 2)"
         )
@@ -176,7 +176,7 @@ def as_covariance(name: str, cov: ArrayLike | None, shape: tuple[int, ...]) -> A
     bad = eig[..., 0] <= 1e-15 * np.maximum(eig[..., -1], 0.0)
     if np.any(bad | (eig[..., -1] <= 0)):
         idx = np.argwhere(bad | (eig[..., -1] <= 0))[0].tolist()
-        raise ValueError(
+        raise InvalidInputError(
             f"{name}: matrix at index {idx} is not positive definite (eigenvalues "
             f"{np.array2string(eig[tuple(idx)], precision=3)}); every direction needs a "
             "non-zero variance"
@@ -238,7 +238,7 @@ def geometry(
         DegenerateGeometryError: if the points coincide or are collinear.
     """
     if not (0.0 < collinear_tol < 1.0):
-        raise ValueError(f"collinear_tol: must be in (0, 1), got {collinear_tol}")
+        raise InvalidInputError(f"collinear_tol: must be in (0, 1), got {collinear_tol}")
     if a_c.ndim == 2:  # single registration: scalar arithmetic is several times faster
         h = a_c.T @ b_c
         if sum_sq is None:

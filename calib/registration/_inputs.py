@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from calib.errors import InvalidInputError
+
 Array = NDArray[np.float64]
 
 METHODS: tuple[str, ...] = (
@@ -45,20 +47,20 @@ _MIRROR_MSG = (
 
 def _check_method(method: str, options: dict[str, Any]) -> None:
     if method not in _OPTIONS:
-        raise ValueError(f"method: unknown {method!r}; choose one of {', '.join(METHODS)}")
+        raise InvalidInputError(f"method: unknown {method!r}; choose one of {', '.join(METHODS)}")
     if not options:
         return
     extra = set(options) - _OPTIONS[method] - _COMMON
     if extra:
         allowed = sorted(_OPTIONS[method] | _COMMON)
-        raise ValueError(
+        raise InvalidInputError(
             f"options: {sorted(extra)} not understood by method {method!r}; it accepts {allowed}"
         )
 
 
 def _check_pair(a: Array, b: Array) -> None:
     if a.shape != b.shape:
-        raise ValueError(
+        raise InvalidInputError(
             f"source and target: shapes differ ({a.shape} vs {b.shape}); give the same number "
             "of corresponding points in the same order"
         )
@@ -68,7 +70,7 @@ def _check_covariances_wanted(
     method: str, source_cov: object, target_cov: object, common: object = None
 ) -> None:
     if method != "ml" and (source_cov is not None or target_cov is not None or common is not None):
-        raise ValueError(
+        raise InvalidInputError(
             f"source_cov/target_cov/target_common_cov: used only by method='ml'; method "
             f"{method!r} weights all points equally (drop the covariances or use method='ml')"
         )
@@ -92,7 +94,7 @@ def _scaled_cov(name: str, cov: Array | None, f: float) -> Array | None:
         return None
     out = cov * f * f  # (f * f could underflow)
     if not np.all(np.isfinite(out)) or np.any(np.linalg.eigvalsh(out)[..., 0] <= 0):
-        raise ValueError(
+        raise InvalidInputError(
             f"{name}: with coordinates of magnitude ~{1 / f:.0e} the covariances (largest "
             f"{float(np.max(np.abs(cov))):.3g}) fall outside double precision once the points "
             "are scaled to unit size; give points and covariances in a length unit where both "

@@ -53,6 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 from calib.registration._vec import Vec3, add, dot, norm, scale, sub, vec3
 from calib.registration.charline_equations import Turn, step_matrix, turn
 from calib.registration.charline_lines import (
@@ -286,7 +287,7 @@ def solve(
         DegenerateGeometryError: lines parallel or too short.
     """
     if translation_from not in _TRANSLATION_FROM:
-        raise ValueError(
+        raise InvalidInputError(
             f"translation_from: expected 'lines', 'line_a' or 'centroid', got {translation_from!r}"
         )
     if lines is None:

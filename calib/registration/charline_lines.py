@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.errors import CalibError
+from calib.errors import CalibError, InvalidInputError
 from calib.registration._checks import DegenerateGeometryError
 from calib.registration._vec import Vec3, add, norm, scale, sub
 
@@ -132,22 +132,24 @@ def parse_lines(lines: Any, n: int) -> list[list[int]]:
     try:
         out = [_index_list(k, line) for k, line in enumerate(lines)]
     except _FractionalIndexError as exc:
-        raise ValueError(str(exc)) from None
+        raise InvalidInputError(str(exc)) from None
     except (TypeError, ValueError, OverflowError):
-        raise ValueError(
+        raise InvalidInputError(
             "lines: expected two sequences of point indices, e.g. ((0, 7), (3, 4)) for two "
             f"point pairs or longer index lists for fitted lines; got {lines!r}"
         ) from None
     if len(out) != 2:
-        raise ValueError(f"lines: expected exactly two characteristic lines, got {len(out)}")
+        raise InvalidInputError(f"lines: expected exactly two characteristic lines, got {len(out)}")
     for k, idx in enumerate(out):
         if len(idx) < 2:
-            raise ValueError(f"lines[{k}]: needs at least 2 distinct point indices, got {idx}")
+            raise InvalidInputError(
+                f"lines[{k}]: needs at least 2 distinct point indices, got {idx}"
+            )
         if any(i < -n or i >= n for i in idx):
-            raise ValueError(f"lines[{k}]: indices {idx} out of range for {n} points")
+            raise InvalidInputError(f"lines[{k}]: indices {idx} out of range for {n} points")
         out[k] = [i + n if i < 0 else i for i in idx]
         if len(set(out[k])) != len(idx):  # after the wrap: -1 and n - 1 are one point
-            raise ValueError(
+            raise InvalidInputError(
                 f"lines[{k}]: needs at least 2 distinct point indices, got {idx}"
                 + ("" if len(set(idx)) != len(idx) else f" (the points {out[k]} for {n} points)")
             )

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 from calib.registration._checks import DegenerateGeometryError, Geometry
 from calib.registration._vec import eigh, eigvalsh, norm3, solve
 
@@ -259,9 +260,9 @@ def three_point_frames(
         try:
             idx = tuple(int(i) for i in indices)
         except (TypeError, ValueError):
-            raise ValueError(f"indices: expected three integers, got {indices!r}") from None
+            raise InvalidInputError(f"indices: expected three integers, got {indices!r}") from None
         if len(idx) != 3 or len(set(idx)) != 3 or not all(-n <= i < n for i in idx):
-            raise ValueError(
+            raise InvalidInputError(
                 f"indices: expected three distinct point indices in [0, {n}), got {indices!r}"
             )
     sel = list(idx)

@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 from calib.registration._vec import inv, solve_stack, svd
 from calib.transforms import skew
 
@@ -85,17 +86,19 @@ def as_common_cov(cov: object) -> Array | None:
         return None
     c = np.asarray(cov, dtype=np.float64)
     if c.shape not in ((3, 3), (6, 6)):
-        raise ValueError(
+        raise InvalidInputError(
             "target_common_cov: expected a (3, 3) translation covariance (m^2) or a (6, 6) "
             f"covariance of (rotation rad, translation m), got shape {c.shape}"
         )
     if not np.all(np.isfinite(c)):
-        raise ValueError("target_common_cov: contains NaN or inf")
+        raise InvalidInputError("target_common_cov: contains NaN or inf")
     scale = float(np.max(np.abs(c)))
     if np.any(np.abs(c - c.T) > 1e-9 * scale):
-        raise ValueError("target_common_cov: not symmetric; symmetrise it with (C + C.T) / 2")
+        raise InvalidInputError(
+            "target_common_cov: not symmetric; symmetrise it with (C + C.T) / 2"
+        )
     if np.linalg.eigvalsh(c)[0] < -1e-12 * scale:
-        raise ValueError("target_common_cov: not positive semi-definite")
+        raise InvalidInputError("target_common_cov: not positive semi-definite")
     if c.shape == (3, 3):
         full = np.zeros((6, 6))
         full[3:, 3:] = c
@@ -158,9 +161,9 @@ def ml_batch(
         (steps rejected because ``F`` would have grown) and ``last_step (B,)``.
     """
     if not (isinstance(max_iter, int) and max_iter >= 1):
-        raise ValueError(f"max_iter: expected an integer >= 1, got {max_iter!r}")
+        raise InvalidInputError(f"max_iter: expected an integer >= 1, got {max_iter!r}")
     if not tol > 0:
-        raise ValueError(f"tol: expected a positive step tolerance, got {tol!r}")
+        raise InvalidInputError(f"tol: expected a positive step tolerance, got {tol!r}")
     nb, n, _ = a.shape
     unknown_scale = cov_a is None and cov_b is None
     if unknown_scale:

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 
 __all__ = ["BatchRegistration", "Registration"]
 
@@ -32,7 +33,7 @@ def _tre_cov(rotation: Array, translation: Array, cov: Array, points: ArrayLike)
     del translation
     p = np.asarray(points, dtype=np.float64)
     if p.shape[-1:] != (3,) or p.ndim > 2 or not np.all(np.isfinite(p)):
-        raise ValueError(
+        raise InvalidInputError(
             f"points: expected finite (3,) or (M, 3) source-frame points, got shape {p.shape}"
         )
     rp = p @ rotation.T
@@ -135,7 +136,7 @@ class Registration:
         """Map ``(3,)`` or ``(N, 3)`` source-frame points into the target frame: ``R p + t``."""
         p = np.asarray(points, dtype=np.float64)
         if p.shape[-1:] != (3,) or p.ndim > 2:
-            raise ValueError(f"points: expected (3,) or (N, 3), got shape {p.shape}")
+            raise InvalidInputError(f"points: expected (3,) or (N, 3), got shape {p.shape}")
         return p @ self.rotation.T + self.translation
 
     def inverse(self) -> Registration:
@@ -189,7 +190,7 @@ class Registration:
             ValueError: if this registration has no covariance (only ``ml`` provides one).
         """
         if self.covariance is None:
-            raise ValueError(
+            raise InvalidInputError(
                 f"tre_covariance: method {self.method!r} gives no covariance; register with "
                 "method='ml' (and source_cov/target_cov) to predict the registration error"
             )
@@ -243,7 +244,7 @@ class BatchRegistration:
     def tre_covariance(self, points: ArrayLike) -> Array:
         """Per-trial TRE covariance ``(B, 3, 3)`` or ``(B, M, 3, 3)`` of source ``points``."""
         if self.covariance is None:
-            raise ValueError(
+            raise InvalidInputError(
                 f"tre_covariance: method {self.method!r} gives no covariance; use method='ml'"
             )
         p = np.asarray(points, dtype=np.float64)
