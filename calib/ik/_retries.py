@@ -28,47 +28,50 @@ Array = NDArray[np.float64]
 class _Attempts:
     """The best attempt so far per target (arrays updated in place by every retry).
 
-    ``q`` ``(N, n)`` rad; ``perr`` m, ``rerr`` rad; ``iters`` LM iterations over all attempts;
-    ``cfg`` raw configuration signs; ``conv`` both errors within ``tol``; ``ok_cfg`` no sign
-    against the reference ``ref``; ``check_cfg`` whether a flip counts as unsolved.
+    The fields of :class:`calib.ik.IKResult`, spelled the same, always ``(N, ...)``;
+    ``configuration`` holds the raw signs (no singularity threshold), ``iterations`` count all
+    attempts; ``tol`` the convergence tolerance; ``check_configuration`` whether a flip counts
+    as unsolved.
     """
 
     q: Array
-    perr: Array
-    rerr: Array
-    iters: NDArray[np.int64]
-    cfg: NDArray[np.int64]
-    conv: NDArray[np.bool_]
-    ok_cfg: NDArray[np.bool_]
-    ref: NDArray[np.int64]
+    position_error_m: Array
+    rotation_error_rad: Array
+    iterations: NDArray[np.int64]
+    converged: NDArray[np.bool_]
+    configuration: NDArray[np.int64]
+    reference_configuration: NDArray[np.int64]
+    configuration_ok: NDArray[np.bool_]
     tol: float
-    check_cfg: bool
+    check_configuration: bool
 
     def unsolved(self) -> NDArray[np.bool_]:
         """Targets not converged, or flipped when the configuration is kept."""
-        return ~self.conv | (~self.ok_cfg if self.check_cfg else False)
+        return ~self.converged | (~self.configuration_ok if self.check_configuration else False)
 
     def merge(
         self, idx: NDArray[np.int64], qn: Array, pn: Array, rn: Array, itn: Array, cn: Array
     ) -> None:
         """Keep a new attempt where it ranks above the current one (see :func:`_accept`)."""
-        self.iters[idx] += itn
+        self.iterations[idx] += itn
         tol = self.tol
         for m, k in enumerate(idx):
             if _accept(
                 pn[m],
                 rn[m],
                 cn[m],
-                self.perr[k],
-                self.rerr[k],
-                self.ok_cfg[k],
-                self.ref,
+                self.position_error_m[k],
+                self.rotation_error_rad[k],
+                self.configuration_ok[k],
+                self.reference_configuration,
                 tol,
-                self.check_cfg,
+                self.check_configuration,
             ):
-                self.q[k], self.perr[k], self.rerr[k], self.cfg[k] = qn[m], pn[m], rn[m], cn[m]
-                self.conv[k] = (pn[m] <= tol) & (rn[m] <= tol)
-                self.ok_cfg[k] = _config_ok(cn[m : m + 1], self.ref)[0]
+                self.q[k], self.configuration[k] = qn[m], cn[m]
+                self.position_error_m[k], self.rotation_error_rad[k] = pn[m], rn[m]
+                self.converged[k] = (pn[m] <= tol) & (rn[m] <= tol)
+                ref = self.reference_configuration
+                self.configuration_ok[k] = _config_ok(cn[m : m + 1], ref)[0]
 
 
 def _accept(
@@ -153,11 +156,11 @@ def _retry_unsolved(
                 pf,
                 pos[idx],
                 targets.rotations(idx),
-                best.ref,
+                best.reference_configuration,
                 limits,
                 tol,
                 max_iter,
-                best.check_cfg,
+                best.check_configuration,
                 n_starts=n_starts,
             )
             best.merge(idx, qg, pg, rg, ig, cg)
@@ -176,7 +179,7 @@ def _retry_from_solved(best: _Attempts, targets: _Targets, retry: NDArray[np.boo
         return
     tried: dict[int, set[int]] = {}
     for _ in range(4):
-        good = np.flatnonzero(best.conv & best.ok_cfg)
+        good = np.flatnonzero(best.converged & best.configuration_ok)
         idx = np.flatnonzero(bad)
         if good.size == 0 or idx.size == 0:
             break

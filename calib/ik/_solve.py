@@ -297,7 +297,18 @@ def solve(
         )
     conv = (perr <= tol) & (rerr <= tol)
     ref, cfg = _first_configuration(model, seeds, q, conv, config_threshold)
-    best = _Attempts(q, perr, rerr, iters, cfg, conv, _config_ok(cfg, ref), ref, tol, check_cfg)
+    best = _Attempts(
+        q=q,
+        position_error_m=perr,
+        rotation_error_rad=rerr,
+        iterations=iters,
+        converged=conv,
+        configuration=cfg,
+        reference_configuration=ref,
+        configuration_ok=_config_ok(cfg, ref),
+        tol=tol,
+        check_configuration=check_cfg,
+    )
 
     # Targets the link lengths already prove out of reach are not retried (the retries cost
     # most of the time on random targets, and cannot succeed there). The margin is the largest
@@ -306,10 +317,11 @@ def solve(
     if not chain:
         targets = _Targets(model, pf, pos, rot, limits, max_iter)
         _retry_unsolved(best, targets, seeds, ~(gap > 1e-9))
-    q, perr, rerr, iters, conv = best.q, best.perr, best.rerr, best.iters, best.conv
+    q, iters, conv = best.q, best.iterations, best.converged
+    perr, rerr = best.position_error_m, best.rotation_error_rad
     if raise_unreachable and not np.all(conv):
         _raise_unreachable(pos, perr, rerr, conv, rot is not None, tol, iters, gap)
-    cfg, ok_cfg = best.cfg, best.ok_cfg
+    cfg, ok_cfg = best.configuration, best.configuration_ok
     if n == 6:
         cfg = _signs(_indicators(model.frames(q)), config_threshold)
         ok_cfg = _config_ok(cfg, ref)
