@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.io.cells import decimal_number, refuse_swallowed_keys
+from calib.io.cells import decimal_number, header_items, refuse_swallowed_keys
 from calib.io.errors import DatasetError
 
 __all__: list[str] = []
@@ -87,20 +87,16 @@ def _split_row(line: str, where: str) -> list[str]:
 def _read_metadata(p: Path, lines: list[str]) -> tuple[dict[str, str], int]:
     """``# key: value`` items before the column header; returns them and the header's index."""
     meta: dict[str, str] = {}
-    i = 0
-    while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
-        line = lines[i].lstrip("#").strip()
-        i += 1
-        if not line:
-            continue
-        if ":" not in line:
-            raise DatasetError(f"{p}: line {i}: header item {line!r} is not 'key: value'")
-        k, v = (s.strip() for s in line.split(":", 1))
+    items, i = header_items(lines)
+    for item in items:
+        n, line, k, v = item.line, item.text, item.key, item.value
+        if not item.has_colon:
+            raise DatasetError(f"{p}: line {n}: header item {line!r} is not 'key: value'")
         if not k:
-            raise DatasetError(f"{p}: line {i}: header item {line!r} has an empty key")
+            raise DatasetError(f"{p}: line {n}: header item {line!r} has an empty key")
         if k in meta:
-            raise DatasetError(f"{p}: line {i}: header item {k!r} given twice")
-        refuse_swallowed_keys(k, v, _HEADER_KEYS, f"{p}: line {i}", DatasetError)
+            raise DatasetError(f"{p}: line {n}: header item {k!r} given twice")
+        refuse_swallowed_keys(k, v, _HEADER_KEYS, f"{p}: line {n}", DatasetError)
         meta[k] = v
     if i >= len(lines):
         raise DatasetError(f"{p}: no column header line (q1_deg,..., x_mm, y_mm, z_mm)")

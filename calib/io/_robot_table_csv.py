@@ -28,7 +28,7 @@ from calib.io._robot_table_rows import (
     pose_to_mm_deg,
     rows_from_model,
 )
-from calib.io.cells import decimal_number, refuse_swallowed_keys
+from calib.io.cells import decimal_number, header_items, refuse_swallowed_keys
 from calib.io.errors import RobotTableError
 
 __all__ = ["csv_text", "parse_csv"]
@@ -60,23 +60,18 @@ def _csv_pose(text: str, where: str) -> Array:
 
 def _csv_meta(lines: list[str], path: Path) -> tuple[dict[str, tuple[str, int]], int]:
     meta: dict[str, tuple[str, int]] = {}
-    i = 0
-    while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
-        line = lines[i].lstrip("#").strip()
-        i += 1
-        if not line:
-            continue
-        key, sep, value = line.partition(":")
-        key = key.strip()
-        if not sep or key not in _CSV_META:
+    items, i = header_items(lines)
+    for item in items:
+        n, key, value = item.line, item.key, item.value
+        if not item.has_colon or key not in _CSV_META:
             raise RobotTableError(
-                f"{path}: line {i}: header item {line!r} is not 'key: value' with a key of "
+                f"{path}: line {n}: header item {item.text!r} is not 'key: value' with a key of "
                 f"{list(_CSV_META)}"
             )
         if key in meta:
-            raise RobotTableError(f"{path}: line {i}: duplicate header key {key!r}")
-        refuse_swallowed_keys(key, value, _CSV_META, f"{path}: line {i}", RobotTableError)
-        meta[key] = (value.strip(), i)
+            raise RobotTableError(f"{path}: line {n}: duplicate header key {key!r}")
+        refuse_swallowed_keys(key, value, _CSV_META, f"{path}: line {n}", RobotTableError)
+        meta[key] = (value, n)
     return meta, i
 
 

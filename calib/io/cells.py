@@ -1,5 +1,9 @@
 """Strict readers shared by every CSV format of ``calib``: numeric cells and header items.
 
+:func:`header_items` is the one reader of the ``# key: value`` lines before a file's column
+header (datasets, point files, robot tables); each format judges the items it gets (allowed
+keys, duplicates) with its own error.
+
 A cell must be a plain decimal number as the writers write it: ``float()`` alone would also take
 ``"1_0"``, ``"nan"``, ``"infinity"`` and non-ASCII digits, none of which belongs in a data file.
 A ``# key: value`` header item whose value holds another key the reader interprets (``# name:
@@ -12,8 +16,9 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Iterable
+from dataclasses import dataclass
 
-__all__ = ["decimal_number", "refuse_swallowed_keys"]
+__all__ = ["HeaderItem", "decimal_number", "header_items", "refuse_swallowed_keys"]
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NON_FINITE = {"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
@@ -46,3 +51,40 @@ def refuse_swallowed_keys(
             f"{where}: header item {key!r} holds {swallowed[0] + ':'!r} in its value: two items "
             "on one line? put each 'key: value' on its own line"
         )
+
+
+@dataclass(frozen=True)
+class HeaderItem:
+    """One ``# key: value`` line before the column header.
+
+    Attributes:
+        line: its 1-based line number.
+        text: the line without its leading ``#`` characters, stripped.
+        key: the text before the first ``:``, stripped (all of ``text`` without a ``:``).
+        value: the text after the first ``:``, stripped (empty without a ``:``).
+        has_colon: whether the line holds a ``:`` at all.
+    """
+
+    line: int
+    text: str
+    key: str
+    value: str
+    has_colon: bool
+
+
+def header_items(lines: list[str]) -> tuple[list[HeaderItem], int]:
+    """The header items of a file's ``lines`` and the index of its first other line.
+
+    Header lines start with ``#``; blank lines among them are skipped. The returned index is the
+    column header's, ``len(lines)`` if the file holds no other line.
+    """
+    items: list[HeaderItem] = []
+    i = 0
+    while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
+        text = lines[i].lstrip("#").strip()
+        i += 1
+        if not text:
+            continue
+        key, sep, value = text.partition(":")
+        items.append(HeaderItem(i, text, key.strip(), value.strip(), bool(sep)))
+    return items, i

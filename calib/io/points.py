@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.io.cells import decimal_number
+from calib.io.cells import decimal_number, header_items
 from calib.io.errors import PointsFileError
 from calib.io.files import atomic_write_text
 
@@ -72,16 +72,13 @@ class PointSet:
 
 def _header(lines: list[str], path: Path) -> tuple[dict[str, str], int]:
     meta: dict[str, str] = {}
-    i = 0
-    while i < len(lines) and (lines[i].startswith("#") or not lines[i].strip()):
-        text = lines[i].lstrip("#").strip()
-        i += 1
-        if not text:
-            continue
-        if ":" not in text:
-            raise PointsFileError(f"{path}: line {i}: header item {text!r} is not 'key: value'")
-        key, value = text.split(":", 1)
-        meta[key.strip()] = value.strip()
+    items, i = header_items(lines)
+    for item in items:
+        if not item.has_colon:
+            raise PointsFileError(
+                f"{path}: line {item.line}: header item {item.text!r} is not 'key: value'"
+            )
+        meta[item.key] = item.value
     if i >= len(lines):
         raise PointsFileError(f"{path}: no column header line (x_mm,y_mm,z_mm)")
     return meta, i
