@@ -24,6 +24,7 @@ from calib.io.files import atomic_write_text
 from calib.io.robot_table import RobotTableError, load_table
 from calib.io.urdf import UrdfImportError, model_from_urdf
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M, to_deg
 
 __all__ = [
     "LoadedModel",
@@ -138,15 +139,15 @@ def write_json(path: Path, doc: dict[str, Any]) -> Path:
 def transform_mm(transform: ArrayLike) -> list[list[float]]:
     """A ``(4, 4)`` transform with its translation in mm, as nested lists."""
     t = np.array(transform, dtype=np.float64)
-    t[:3, 3] *= 1e3
+    t[:3, 3] *= MM_PER_M
     return t.tolist()
 
 
 def pose_text(transform: ArrayLike) -> str:
     """``translation (x, y, z) mm, rotation vector (rx, ry, rz) deg`` of a transform."""
     t = np.asarray(transform, dtype=np.float64)
-    xyz = t[:3, 3] * 1e3
-    rv = np.degrees(tf.matrix_to_rotvec(t[:3, :3]))
+    xyz = t[:3, 3] * MM_PER_M
+    rv = to_deg(tf.matrix_to_rotvec(t[:3, :3]))
     return (
         f"translation ({xyz[0]:.3f}, {xyz[1]:.3f}, {xyz[2]:.3f}) mm, rotation vector "
         f"({rv[0]:.5f}, {rv[1]:.5f}, {rv[2]:.5f}) deg"

@@ -39,6 +39,7 @@ from calib.identification import identify
 from calib.io.dataset import Dataset, load_csv
 from calib.kinematics import KinematicModel
 from calib.registration import register
+from calib.units import MM_PER_M, UM_PER_M, to_deg
 
 __all__ = ["holdout_figures", "run_identify", "split_base"]
 
@@ -83,8 +84,8 @@ def _check_q(model: KinematicModel, data: Dataset, path: str) -> None:
         k, j = (int(v) for v in bad[0])
         raise InputError(
             f"{path}: data row {k + 1}, column q{j + 1}: "
-            f"{np.degrees(data.q[k, j]):.4f} deg outside the model's limits "
-            f"[{np.degrees(lo[j]):.4f}, {np.degrees(hi[j]):.4f}] deg"
+            f"{to_deg(data.q[k, j]):.4f} deg outside the model's limits "
+            f"[{to_deg(lo[j]):.4f}, {to_deg(hi[j]):.4f}] deg"
         )
 
 
@@ -145,12 +146,12 @@ def holdout_figures(measured: Array, predicted: Array) -> dict[str, Any]:
     mean_vec = err.mean(axis=0)
     return {
         "n_points": int(dist.size),
-        "rms_mm": float(np.sqrt(np.mean(dist**2)) * 1e3),
-        "mean_mm": float(dist.mean() * 1e3),
-        "std_mm": float(dist.std(ddof=1) * 1e3) if dist.size > 1 else 0.0,
-        "max_mm": float(dist.max() * 1e3),
-        "ap_mm": float(np.linalg.norm(mean_vec) * 1e3),
-        "mean_error_mm": (mean_vec * 1e3).tolist(),
+        "rms_mm": float(np.sqrt(np.mean(dist**2)) * MM_PER_M),
+        "mean_mm": float(dist.mean() * MM_PER_M),
+        "std_mm": float(dist.std(ddof=1) * MM_PER_M) if dist.size > 1 else 0.0,
+        "max_mm": float(dist.max() * MM_PER_M),
+        "ap_mm": float(np.linalg.norm(mean_vec) * MM_PER_M),
+        "mean_error_mm": (mean_vec * MM_PER_M).tolist(),
     }
 
 
@@ -214,15 +215,17 @@ def _results(
         "converged": bool(ident.converged),
         "stop_reason": ident.stop_reason,
         "iterations": int(ident.iterations),
-        "residual_rms_mm": float(ident.residual_rms_m * 1e3),
-        "residual_max_mm": float(res.max() * 1e3),
+        "residual_rms_mm": float(ident.residual_rms_m * MM_PER_M),
+        "residual_max_mm": float(res.max() * MM_PER_M),
         # weighted (GLS): chi^2 / dof; unweighted: the residual variance per coordinate
         "reduced_chi2": float(ident.reduced_chi2) if ident.weighted else None,
-        "residual_sigma_um": None if ident.weighted else float(np.sqrt(ident.reduced_chi2) * 1e6),
+        "residual_sigma_um": (
+            None if ident.weighted else float(np.sqrt(ident.reduced_chi2) * UM_PER_M)
+        ),
         "weighted": bool(ident.weighted),
         "outliers": [int(k) for k in ident.outliers],
         "base_estimated": bool(ident.estimate_base),
-        "target_offset_mm": (np.asarray(ident.target_offset) * 1e3).tolist(),
+        "target_offset_mm": (np.asarray(ident.target_offset) * MM_PER_M).tolist(),
         "warnings": [str(w) for w in getattr(ident, "warnings", ())],
         "holdout": holdout,
         "files": sorted(FILES.values()),

@@ -23,6 +23,7 @@ from calib.cli.identify_report import wrap_lines
 from calib.io.files import atomic_write_text
 from calib.io.points import PointSet, PointsFileError, load_points
 from calib.registration import register
+from calib.units import DEG_PER_RAD, MM_PER_M, to_deg
 
 __all__ = ["chi2_limit", "registration_results", "run_register"]
 
@@ -63,10 +64,10 @@ def chi2_limit(dof: int) -> float:
 
 def registration_results(reg: Any, src: PointSet, dst: PointSet, notes: list[str]) -> dict:
     """The ``results.json`` dictionary of a registration (mm, degrees, arc-seconds)."""
-    err = reg.residuals * 1e3
+    err = reg.residuals * MM_PER_M
     norms = np.linalg.norm(err, axis=1)
     names = src.names or dst.names or tuple(str(k + 1) for k in range(src.n_points))
-    rotvec = np.degrees(tf.matrix_to_rotvec(reg.rotation))
+    rotvec = to_deg(tf.matrix_to_rotvec(reg.rotation))
     doc: dict[str, Any] = {
         "command": "register",
         "method": reg.method,
@@ -74,10 +75,10 @@ def registration_results(reg: Any, src: PointSet, dst: PointSet, notes: list[str
         "source_frame": src.metadata.get("frame"),
         "target_frame": dst.metadata.get("frame"),
         "T_target_source_mm": transform_mm(reg.transform),
-        "translation_mm": (reg.translation * 1e3).tolist(),
+        "translation_mm": (reg.translation * MM_PER_M).tolist(),
         "rotation_vector_deg": rotvec.tolist(),
         "rotation_angle_deg": float(np.linalg.norm(rotvec)),
-        "residual_rms_mm": float(reg.rms * 1e3),
+        "residual_rms_mm": float(reg.rms * MM_PER_M),
         "residual_max_mm": float(norms.max()),
         "residuals": [
             {"name": n, "dx_mm": e[0], "dy_mm": e[1], "dz_mm": e[2], "norm_mm": d}
@@ -99,14 +100,14 @@ def registration_results(reg: Any, src: PointSet, dst: PointSet, notes: list[str
         )
     if reg.covariance is not None:
         c = np.array(reg.covariance)
-        scale = np.array([np.degrees(1.0)] * 3 + [1e3] * 3)
+        scale = np.array([DEG_PER_RAD] * 3 + [MM_PER_M] * 3)
         sd = np.sqrt(np.diag(c))
         doc["covariance"] = {
             "order": ["rx", "ry", "rz", "tx", "ty", "tz"],
             "units": "rotation vector in deg, translation in mm (entries deg^2, deg mm, mm^2)",
             "matrix": (c * np.outer(scale, scale)).tolist(),
-            "std_rotation_arcsec": (np.degrees(sd[:3]) * 3600).tolist(),
-            "std_translation_mm": (sd[3:] * 1e3).tolist(),
+            "std_rotation_arcsec": (to_deg(sd[:3]) * 3600).tolist(),
+            "std_translation_mm": (sd[3:] * MM_PER_M).tolist(),
         }
     return doc
 

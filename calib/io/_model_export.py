@@ -23,6 +23,7 @@ from scipy.spatial.transform import Rotation
 from calib import transforms as tf
 from calib.io.files import atomic_write_text
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M
 
 __all__ = ["dh_table_csv", "dh_table_text", "to_mjcf", "to_urdf"]
 
@@ -33,7 +34,7 @@ def dh_table_text(model: KinematicModel, target_offset: ArrayLike | None = None)
     """The D-H table in mm and degrees (plus the flange point in mm), aligned text."""
     text = model.format_dh_table()
     if target_offset is not None:
-        t = np.asarray(target_offset, dtype=float) * 1e3
+        t = np.asarray(target_offset, dtype=float) * MM_PER_M
         text += f"\ntarget offset on the flange [mm]: {t[0]:.4f}, {t[1]:.4f}, {t[2]:.4f}"
     return text
 

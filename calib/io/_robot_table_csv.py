@@ -30,6 +30,7 @@ from calib.io._robot_table_rows import (
 )
 from calib.io.cells import decimal_number, header_items, refuse_swallowed_keys
 from calib.io.errors import RobotTableError
+from calib.units import MM, MM_PER_M
 
 __all__ = ["csv_text", "parse_csv"]
 
@@ -146,7 +147,7 @@ def parse_csv(text: str, path: Path) -> RobotTable:
         where = f"{path}: line {ln}, header target_offset_mm"
         if len(parts) != 3:
             raise RobotTableError(f"{where}: expected three numbers x, y, z in mm, got {value!r}")
-        offset = np.array([_csv_number(p, where) for p in parts]) * 1e-3
+        offset = np.array([_csv_number(p, where) for p in parts]) * MM
     name = meta.get("name", ("robot", 0))[0]
     model = model_from_rows(rows, poses.get("base"), poses.get("tool"), name, str(path))
     return RobotTable(model, offset)
@@ -164,7 +165,8 @@ def csv_text(table: RobotTable) -> str:
     buf.write(f"# base: {_pose_text(model.base)}\n# tool: {_pose_text(model.tool)}\n")
     if table.target_offset is not None:
         buf.write(
-            f"# target_offset_mm: {', '.join(repr(float(v * 1e3)) for v in table.target_offset)}\n"
+            "# target_offset_mm: "
+            f"{', '.join(repr(float(v * MM_PER_M)) for v in table.target_offset)}\n"
         )
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(COLUMNS)

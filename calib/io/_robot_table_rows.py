@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib import transforms as tf
 from calib.io.errors import RobotTableError
 from calib.kinematics import KinematicModel
+from calib.units import MM, MM_PER_M, to_deg
 
 __all__ = [
     "COLUMNS",
@@ -71,14 +72,14 @@ class RobotTable:
 def pose_to_mm_deg(transform: ArrayLike) -> dict[str, float]:
     """A rigid transform as ``x_mm ... yaw_deg`` (URDF roll-pitch-yaw, ``Rz Ry Rx``)."""
     t = np.asarray(transform, dtype=np.float64)
-    values = (*(t[:3, 3] * 1e3), *np.degrees(tf.matrix_to_rpy(t[:3, :3])))
+    values = (*(t[:3, 3] * MM_PER_M), *to_deg(tf.matrix_to_rpy(t[:3, :3])))
     return {k: float(v) + 0.0 for k, v in zip(POSE_KEYS, values, strict=True)}  # no -0.0
 
 
 def pose_from_mm_deg(pose: Mapping[str, float]) -> Array:
     """The ``(4, 4)`` transform of a pose given as :data:`POSE_KEYS` (mm, deg)."""
     rpy = np.radians([pose["roll_deg"], pose["pitch_deg"], pose["yaw_deg"]])
-    xyz = np.array([pose["x_mm"], pose["y_mm"], pose["z_mm"]]) * 1e-3
+    xyz = np.array([pose["x_mm"], pose["y_mm"], pose["z_mm"]]) * MM
     return tf.homogeneous(tf.rpy_to_matrix(rpy), xyz)
 
 
@@ -91,8 +92,8 @@ def rows_from_model(model: KinematicModel) -> list[dict[str, Any]]:
     rows = model.dh_table_mm_deg()
     for row, hayati, (lo, hi) in zip(rows, model.hayati, model.joint_limits, strict=True):
         row["row"] = "hayati" if hayati else "dh"
-        row["lower_deg"] = float(np.degrees(lo))
-        row["upper_deg"] = float(np.degrees(hi))
+        row["lower_deg"] = float(to_deg(lo))
+        row["upper_deg"] = float(to_deg(hi))
     return rows
 
 
@@ -111,8 +112,8 @@ def model_from_rows(
     dh = [
         [
             math.radians(r["theta_deg"]),
-            r["d_mm"] * 1e-3,
-            r["a_mm"] * 1e-3,
+            r["d_mm"] * MM,
+            r["a_mm"] * MM,
             math.radians(r["alpha_deg"]),
         ]
         for r in rows

@@ -39,6 +39,7 @@ from calib.io._model_export import dh_table_csv, dh_table_text, to_mjcf, to_urdf
 from calib.io.errors import ModelFileError
 from calib.io.files import atomic_write_text
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M
 
 __all__ = [
     "FORMAT",
@@ -296,7 +297,7 @@ def save_json(
             "converged": bool(ident.converged),
             "stop_reason": ident.stop_reason,
             "iterations": int(ident.iterations),
-            "residual_rms_mm": float(ident.residual_rms_m * 1e3),
+            "residual_rms_mm": float(ident.residual_rms_m * MM_PER_M),
             "reduced_chi2": _finite_or_str(float(ident.reduced_chi2)),
             "outliers": [int(k) for k in ident.outliers],
             "n_poses": int(ident.residuals.shape[0]),

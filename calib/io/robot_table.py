@@ -70,6 +70,7 @@ from calib.io._robot_table_rows import (
 from calib.io.errors import RobotTableError
 from calib.io.files import atomic_write_text
 from calib.kinematics import KinematicModel
+from calib.units import MM, MM_PER_M
 
 __all__ = [
     "COLUMNS",
@@ -168,7 +169,7 @@ def _parse_json(text: str, path: Path) -> RobotTable:
         value = doc["target_offset_mm"]
         if not isinstance(value, list) or len(value) != 3:
             raise RobotTableError(f"{path}, key target_offset_mm: expected [x, y, z] in mm")
-        offset = np.array([_json_number(v, f"{path}, key target_offset_mm") for v in value]) * 1e-3
+        offset = np.array([_json_number(v, f"{path}, key target_offset_mm") for v in value]) * MM
     name = str(doc.get("name", "robot"))
     return RobotTable(model_from_rows(rows, base, tool, name, str(path)), offset)
 
@@ -184,7 +185,7 @@ def _json_text(table: RobotTable) -> str:
         "tool": pose_to_mm_deg(model.tool),
     }
     if table.target_offset is not None:
-        doc["target_offset_mm"] = [float(v * 1e3) for v in table.target_offset]
+        doc["target_offset_mm"] = [float(v * MM_PER_M) for v in table.target_offset]
     return json.dumps(doc, indent=1) + "\n"
 
 

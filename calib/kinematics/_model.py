@@ -36,6 +36,7 @@ from calib import transforms as tf
 from calib.errors import InvalidInputError
 from calib.kinematics._jacobians import joint_jacobian_from_frames, parameter_jacobian_from_frames
 from calib.kinematics.errors import JointLimitError
+from calib.units import MM_PER_M, to_deg
 
 __all__ = ["BASE_PARAMETER_NAMES", "LINK_PARAMETER_KINDS", "KinematicModel"]
 
@@ -206,8 +207,8 @@ class KinematicModel:
             if np.any(out):
                 k, j = np.argwhere(out)[0]
                 raise JointLimitError(
-                    f"q[{k}] joint {j + 1} = {np.degrees(arr2[k, j]):.4f} deg is outside its "
-                    f"limits [{np.degrees(lo[j]):.2f}, {np.degrees(hi[j]):.2f}] deg"
+                    f"q[{k}] joint {j + 1} = {to_deg(arr2[k, j]):.4f} deg is outside its "
+                    f"limits [{to_deg(lo[j]):.2f}, {to_deg(hi[j]):.2f}] deg"
                 )
         return arr2, single
 
@@ -326,11 +327,11 @@ class KinematicModel:
             rows.append(
                 {
                     "joint": i + 1,
-                    "theta_deg": float(np.degrees(th)),
-                    "d_mm": float(d * 1e3),
-                    "a_mm": float(a * 1e3),
-                    "alpha_deg": float(np.degrees(al)),
-                    "beta_deg": float(np.degrees(self.beta[i])),
+                    "theta_deg": float(to_deg(th)),
+                    "d_mm": float(d * MM_PER_M),
+                    "a_mm": float(a * MM_PER_M),
+                    "alpha_deg": float(to_deg(al)),
+                    "beta_deg": float(to_deg(self.beta[i])),
                 }
             )
         return rows
