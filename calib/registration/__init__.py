@@ -22,12 +22,13 @@ and their thresholds); a failure adds a line to ``warnings`` and issues a
 :class:`SuspiciousRegistrationWarning`, as does an ``ml`` run that did not converge.
 """
 
-from calib.registration._checks import DegenerateGeometryError, MirroredDataWarning
+from calib.registration._checks import MirroredDataWarning
 from calib.registration._diagnostics import SuspiciousRegistrationWarning
 from calib.registration._inputs import METHODS
 from calib.registration._register import register
 from calib.registration.batch import register_batch
 from calib.registration.characteristic_line import CoincidenceStep, coincidence_table
+from calib.registration.errors import DegenerateGeometryError
 from calib.registration.result import BatchRegistration, Registration
 
 __all__ = [

@@ -24,14 +24,14 @@ from typing import NamedTuple, NoReturn
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.errors import CalibError, InvalidInputError
+from calib.errors import InvalidInputError
 from calib.registration._vec import eigvalsh as _eigvalsh
 from calib.registration._vec import svd as _svd
 from calib.registration._vec import svd_one as _svd_one
+from calib.registration.errors import DegenerateGeometryError
 
 __all__ = [
     "COLLINEAR_TOL",
-    "DegenerateGeometryError",
     "Geometry",
     "MirroredDataWarning",
     "as_covariance",
@@ -47,10 +47,6 @@ COLLINEAR_TOL = 1e-12
 width across their best line is below 1e-6 of their length are treated as collinear."""
 
 _MIRROR_REL = 1e-10
-
-
-class DegenerateGeometryError(CalibError, ValueError):
-    """The point geometry cannot determine the rigid transform (collinear, coincident, ...)."""
 
 
 class MirroredDataWarning(UserWarning):

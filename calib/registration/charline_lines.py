@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.errors import CalibError, InvalidInputError
-from calib.registration._checks import DegenerateGeometryError
 from calib.registration._vec import Vec3, add, norm, scale, sub
+from calib.registration.errors import DegenerateGeometryError
 
 __all__ = ["Lines", "check_lines", "default_lines", "line_features", "parse_lines"]
 

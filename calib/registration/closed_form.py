@@ -19,8 +19,9 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.errors import InvalidInputError
-from calib.registration._checks import DegenerateGeometryError, Geometry
+from calib.registration._checks import Geometry
 from calib.registration._vec import eigh, eigvalsh, norm3, solve
+from calib.registration.errors import DegenerateGeometryError
 
 __all__ = [
     "quaternion_rotation",
