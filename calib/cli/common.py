@@ -18,9 +18,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.cli import InputError
-from calib.files import atomic_write_text
+from calib import transforms as tf
+from calib.cli.errors import InputError
+from calib.io.files import atomic_write_text
+from calib.io.robot_table import RobotTableError, load_table
+from calib.io.urdf import UrdfImportError, model_from_urdf
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M, to_deg
 
 __all__ = [
     "LoadedModel",
@@ -64,9 +68,6 @@ def load_model(spec: str, *, tip_link: str | None, base_link: str | None) -> Loa
         InputError: unknown name, missing file, unsupported suffix, a malformed file (the
             readers' messages name the line and column or key), URDF options on a table.
     """
-    from calib.robot_table import RobotTableError, load_table
-    from calib.urdf_import import UrdfImportError, model_from_urdf
-
     path = Path(spec)
     is_urdf = path.suffix.lower() == ".urdf"
     if (tip_link or base_link) and not is_urdf:
@@ -138,17 +139,15 @@ def write_json(path: Path, doc: dict[str, Any]) -> Path:
 def transform_mm(transform: ArrayLike) -> list[list[float]]:
     """A ``(4, 4)`` transform with its translation in mm, as nested lists."""
     t = np.array(transform, dtype=np.float64)
-    t[:3, 3] *= 1e3
+    t[:3, 3] *= MM_PER_M
     return t.tolist()
 
 
 def pose_text(transform: ArrayLike) -> str:
     """``translation (x, y, z) mm, rotation vector (rx, ry, rz) deg`` of a transform."""
-    from calib import transforms as tf
-
     t = np.asarray(transform, dtype=np.float64)
-    xyz = t[:3, 3] * 1e3
-    rv = np.degrees(tf.matrix_to_rotvec(t[:3, :3]))
+    xyz = t[:3, 3] * MM_PER_M
+    rv = to_deg(tf.matrix_to_rotvec(t[:3, :3]))
     return (
         f"translation ({xyz[0]:.3f}, {xyz[1]:.3f}, {xyz[2]:.3f}) mm, rotation vector "
         f"({rv[0]:.5f}, {rv[1]:.5f}, {rv[2]:.5f}) deg"

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from sim.errors import SimInputError
 
 if TYPE_CHECKING:
-    from calib.triangulation import PinholeCamera
+    from calib.camera import PinholeCamera
 
 
 __all__ = ["CameraErrorModel", "RigErrorState", "incidence_geometry"]

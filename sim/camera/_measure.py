@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
-from calib.triangulation import Triangulation, triangulate, undistort_pixels
+from calib.camera import Triangulation, triangulate, undistort_pixels
 from sim.camera._error_model import nonrigid_covariance
 from sim.camera._visibility import camera_visibility
 from sim.measurement import Measurement

@@ -67,7 +67,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from calib.triangulation import PinholeCamera
+from calib.camera import PinholeCamera
 from sim.camera._calibration import calibration_covariance, draw_calibration, scaled_cameras
 from sim.camera._config import CameraRigConfig
 from sim.camera._error_model import RigErrorState
