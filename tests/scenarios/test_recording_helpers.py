@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import rerun.blueprint as rrb
 
-import scenarios.recording_cell as cell
-import scenarios.recording_data as data
 from scenarios import recording as srec
+from scenarios.recording import _cell as cell
+from scenarios.recording import _data as data
 from tests.scenarios.rrd import column_rows
 
 # a capsule off its body origin, tilted, in the default grey; a red box; a sphere

@@ -7,6 +7,7 @@ import pytest
 import rerun as rr
 
 from scenarios import recording as srec
+from scenarios.recording import _stream
 
 
 def _log_and_close(rec: rr.RecordingStream) -> None:
@@ -15,7 +16,7 @@ def _log_and_close(rec: rr.RecordingStream) -> None:
 
 
 def test_connect_to_nobody_warns_once_and_writes_the_file(tmp_path, monkeypatch, capsys) -> None:
-    monkeypatch.setattr(srec, "VIEWER_WAIT_S", 0.3)
+    monkeypatch.setattr(_stream, "VIEWER_WAIT_S", 0.3)
     path = tmp_path / "x.rrd"
     viewer = srec.ViewerSinks(connect=True, url="rerun+http://127.0.0.1:9/proxy")
     rec = srec.open_recording("test_app", 0, path, viewer=viewer)
@@ -30,8 +31,8 @@ def test_spawn_names_its_recording_and_survives_a_missing_display(
 ) -> None:
     calls = []
     monkeypatch.setattr(rr, "spawn", lambda **kw: calls.append(kw))
-    monkeypatch.setattr(srec, "VIEWER_WAIT_S", 0.3)
-    monkeypatch.setattr(srec, "DEFAULT_VIEWER_URL", "rerun+http://127.0.0.1:9/proxy")
+    monkeypatch.setattr(_stream, "VIEWER_WAIT_S", 0.3)
+    monkeypatch.setattr(_stream, "DEFAULT_VIEWER_URL", "rerun+http://127.0.0.1:9/proxy")
     path = tmp_path / "y.rrd"
     rec = srec.open_recording("test_app", 0, path, viewer=srec.ViewerSinks(spawn=True))
     _log_and_close(rec)

@@ -1,7 +1,7 @@
 """The robot cell in a Rerun recording: frames, robot shapes and poses, cameras and their images.
 
-Part of the recording helpers (conventions in :mod:`scenarios.recording`, which re-exports every
-name here). The 3D scene lives under ``world/``, in metres, right-handed z up; robot links are
+Part of the recording helpers (conventions in :mod:`scenarios.recording`, the public path of
+every name here). The 3D scene lives under ``world/``, in metres, right-handed z up; robot links are
 ``world/robot/<body>``: their shapes are logged once (static) in the body frame from the MuJoCo
 model's geoms, their poses on the ``pose`` timeline (:func:`log_robot_shapes`,
 :func:`log_body_poses`). Cameras are pinhole frusta in OpenCV's frame (:func:`log_pinhole`) with

@@ -1,7 +1,7 @@
 """Generic data and view layout in a Rerun recording: points, residual arrows, text, series, views.
 
-Part of the recording helpers (conventions in :mod:`scenarios.recording`, which re-exports every
-name here): point clouds (:func:`log_points`), residual arrows coloured by size
+Part of the recording helpers (conventions in :mod:`scenarios.recording`, the public path of
+every name here): point clouds (:func:`log_points`), residual arrows coloured by size
 (:func:`log_arrows`), markdown documents (:func:`log_markdown`), a scalar series' legend
 (:func:`log_series_style`), and the blueprint pieces (:func:`cell_view`,
 :func:`hidden_entities`).

@@ -1,28 +1,9 @@
-"""Rerun 0.41 helpers shared by the scenarios: one explicit recording stream and what goes in it.
+"""The recording stream: open, close, its id, and the viewer sinks besides its file.
 
-Conventions (every scenario follows them, so recordings look alike):
+:func:`open_recording`, :func:`close_recording`, :func:`recording_id`, :class:`ViewerSinks`.
 
-* One explicit :class:`rerun.RecordingStream` per run (:func:`open_recording`), never Rerun's
-  global state. Deterministic settings: ``send_properties=False``, log time and log tick off,
-  and a recording id made from the application id and the seed (``"cube_registration-seed-7"``),
-  so two runs of one seed land in the same recording in the viewer. (Rerun still stamps row
-  ids, so the ``.rrd`` bytes differ between runs; the results JSON is the byte-stable output.)
-* The recording always goes to a file (``--save`` or the default in the output folder) and,
-  on request, also to a viewer (``--spawn``, ``--connect [--url]``, ``--serve``).
-* The 3D scene lives under ``world/``, in metres, in the ``world`` frame, right-handed z up
-  (``rr.ViewCoordinates.RIGHT_HAND_Z_UP``). Robot links are ``world/robot/<body>``: their
-  shapes are logged once (static) in the body frame from the MuJoCo model's geoms, their poses
-  on the ``pose`` timeline (:func:`log_robot_shapes`, :func:`log_body_poses`).
-* Positions are stored by Rerun as float32 (about 0.1 um at 2 m): for viewing, not for truth.
-* :func:`close_recording` flushes and disconnects, which writes the file's footer: call it (in a
-  ``finally``) before the process reads the file or ends.
-
-This module holds the stream (:func:`open_recording`, :func:`close_recording`,
-:func:`recording_id`, :class:`ViewerSinks`); what goes in it lives in
-:mod:`scenarios.recording_cell` (the cell: frames, robot shapes and poses, cameras, images,
-:data:`PALETTE`) and :mod:`scenarios.recording_data` (points, residual arrows coloured by size,
-markdown, series styles, blueprint views). Every name of both is re-exported here, so
-``from scenarios.recording import log_points`` keeps working.
+Part of the recording helpers (conventions in :mod:`scenarios.recording`, the public path of
+every name here).
 """
 
 from __future__ import annotations
@@ -38,47 +19,7 @@ from pathlib import Path
 import rerun as rr
 import rerun.blueprint as rrb
 
-from scenarios.recording_cell import (
-    JPEG_QUALITY,
-    PALETTE,
-    log_body_poses,
-    log_camera_image,
-    log_frame,
-    log_pinhole,
-    log_robot_shapes,
-    wxyz_to_xyzw,
-)
-from scenarios.recording_data import (
-    cell_view,
-    hidden_entities,
-    log_arrows,
-    log_markdown,
-    log_points,
-    log_series_style,
-    magnitude_colors,
-)
-
-__all__ = [
-    "JPEG_QUALITY",
-    "PALETTE",
-    "ViewerSinks",
-    "cell_view",
-    "close_recording",
-    "hidden_entities",
-    "log_arrows",
-    "log_body_poses",
-    "log_camera_image",
-    "log_frame",
-    "log_markdown",
-    "log_pinhole",
-    "log_points",
-    "log_robot_shapes",
-    "log_series_style",
-    "magnitude_colors",
-    "open_recording",
-    "recording_id",
-    "wxyz_to_xyzw",
-]
+__all__ = ["ViewerSinks", "close_recording", "open_recording", "recording_id"]
 
 
 @dataclass(frozen=True)
