@@ -3,7 +3,7 @@
 The measurement is :func:`scenarios.benchmarks.studies.dask_scaling` (both clusters started
 and warmed first, the worker counts alternating over rounds, throughput after the client's
 connection, plus CPU-free sleeping trials that measure the backend's own overhead), as
-``python -m scenarios.benchmark`` runs it; this module runs only that row. On a machine with
+``python -m scenarios.benchmarks`` runs it; this module runs only that row. On a machine with
 fewer free cores than workers, or loaded by other processes, the ratio says so: it is a
 measurement, not a promise. Run ``python -m scenarios.benchmarks.cluster [--quick]``.
 """

@@ -1,6 +1,6 @@
 """The benchmark's table: every figure with its unit and its same-run comparison.
 
-:func:`format_table` renders the dictionary :func:`scenarios.benchmark.run` returns as an
+:func:`format_table` renders the dictionary :func:`scenarios.benchmarks.suite.run` returns as an
 aligned text table or a markdown table.
 """
 

@@ -24,7 +24,7 @@ Two PNG files and a text:
     The README's "What it shows" section: the two pictures, what the Monte Carlo studies found
     (numbers read from their ``results.json``) and the benchmark table measured on this machine
     (from ``benchmark.json``, stating the machine and the file's date). A benchmark made
-    with ``python -m scenarios.benchmark --quick`` is refused unless
+    with ``python -m scenarios.benchmarks --quick`` is refused unless
     ``--allow-quick-benchmark`` is given, and then the section says loudly that its speeds are
     not for quoting.
 

@@ -85,7 +85,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--allow-quick-benchmark",
         action="store_true",
-        help="accept a benchmark.json from 'python -m scenarios.benchmark --quick' (refused "
+        help="accept a benchmark.json from 'python -m scenarios.benchmarks --quick' (refused "
         "otherwise); the README text then says loudly that its speeds are not for quoting",
     )
     p.add_argument(
@@ -124,14 +124,14 @@ def _make_readme(args: argparse.Namespace, out: Path) -> Path:
     if not args.benchmark.exists():
         raise SystemExit(
             f"error: --benchmark {args.benchmark} does not exist; run "
-            "python -m scenarios.benchmark first"
+            "python -m scenarios.benchmarks first"
         )
 
     bench = json.loads(args.benchmark.read_text())
     if bench.get("quick"):
         if not args.allow_quick_benchmark:
             raise SystemExit(
-                f"error: --benchmark {args.benchmark} came from 'python -m scenarios.benchmark "
+                f"error: --benchmark {args.benchmark} came from 'python -m scenarios.benchmarks "
                 "--quick' (one repeat, smaller problems), not figures for the README: run the "
                 "benchmark without --quick, or pass --allow-quick-benchmark to mark it as such"
             )

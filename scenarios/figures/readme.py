@@ -10,8 +10,8 @@ __all__ = ["QUICK_WARNING", "readme_section"]
 
 #: What the section says when its benchmark came from ``--quick`` (also printed by the CLI).
 QUICK_WARNING = (
-    "WARNING: these speeds come from `python -m scenarios.benchmark --quick` (one repeat, "
-    "smaller problems): a first look, not figures to quote. Run `python -m scenarios.benchmark` "
+    "WARNING: these speeds come from `python -m scenarios.benchmarks --quick` (one repeat, "
+    "smaller problems): a first look, not figures to quote. Run `python -m scenarios.benchmarks` "
     "without `--quick`, then `python -m scenarios.figures --only readme`."
 )
 
@@ -38,7 +38,7 @@ def readme_section(
     """The README's "What it shows" section (markdown) from the measured files.
 
     Args:
-        bench: ``benchmark.json`` of :mod:`scenarios.benchmark`.
+        bench: ``benchmark.json`` of :mod:`scenarios.benchmarks`.
         reg: ``results.json`` of the registration Monte Carlo, or ``None``.
         cal: ``results.json`` of the calibration Monte Carlo, or ``None``.
         image_dir: where the pictures are, relative to the README.
@@ -67,7 +67,7 @@ def readme_section(
     out += _speed_lines(bench, reg, cal, measured_on)
     out += [
         "",
-        "Reproduce: `python -m scenarios.benchmark`, `python -m scenarios.monte_carlo --study "
+        "Reproduce: `python -m scenarios.benchmarks`, `python -m scenarios.monte_carlo --study "
         "registration --trials 1000`, `python -m scenarios.monte_carlo --study calibration "
         "--trials 200`, then `python -m scenarios.figures --out docs/` (pictures and this "
         'text; needs the `plots` extra: `pip install -e ".[plots]"`).',
@@ -245,7 +245,8 @@ def _speed_lines(
     measured_on: str | None = None,
 ) -> list[str]:
     """The benchmark table measured on this machine, with the Monte Carlo studies' times."""
-    from scenarios.benchmark import describe_machine, format_table
+    from scenarios.benchmarks.machine import describe_machine
+    from scenarios.benchmarks.table import format_table
 
     quick = bool(bench.get("quick"))
     when = f" on {measured_on}" if measured_on else ""
@@ -256,7 +257,7 @@ def _speed_lines(
     if quick:
         out += [f"> **{QUICK_WARNING}**", ""]
     out += [
-        f"Measured with `python -m scenarios.benchmark{' --quick' if quick else ''}`{when} on "
+        f"Measured with `python -m scenarios.benchmarks{' --quick' if quick else ''}`{when} on "
         f"{describe_machine(bench['machine'])}"
         ": each figure the median over repeats after a warm-up, with min and max; every "
         "comparison a ratio measured in the same run (`out/benchmark/benchmark.json` has all "

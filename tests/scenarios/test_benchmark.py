@@ -9,7 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from scenarios import benchmark
+from scenarios.benchmarks.machine import machine_info
+from scenarios.benchmarks.measure import measure_subprocess, time_call
+from scenarios.benchmarks.suite import run
+from scenarios.benchmarks.table import format_table
 
 REPO = Path(__file__).resolve().parents[2]
 FAST_SECTIONS = (
@@ -36,7 +39,7 @@ def quick_run(tmp_path_factory):
         [
             sys.executable,
             "-m",
-            "scenarios.benchmark",
+            "scenarios.benchmarks",
             "--quick",
             "--out",
             str(out),
@@ -98,29 +101,27 @@ def test_subprocess_measurement_reports_that_child_alone(tmp_path):
     grow = "import numpy as np; a = np.ones(40_000_000); print(a.sum())"  # 320 MB
     small = "pass"
     ballast = np.ones(50_000_000)  # this process is big: a forked child would inherit its peak
-    big = benchmark.measure_subprocess([sys.executable, "-c", grow], repeats=1, warmup=0)
-    tiny = benchmark.measure_subprocess([sys.executable, "-c", small], repeats=2, warmup=1)
+    big = measure_subprocess([sys.executable, "-c", grow], repeats=1, warmup=0)
+    tiny = measure_subprocess([sys.executable, "-c", small], repeats=2, warmup=1)
     assert ballast.sum() == 50_000_000
     assert big["returncode"] == 0 and tiny["returncode"] == 0
     assert big["peak_rss_mb"]["median"] > 300
     assert tiny["peak_rss_mb"]["max"] < 100  # neither the earlier child nor this process
     assert tiny["wall"]["repeats"] == 2
-    fail = benchmark.measure_subprocess(
-        [sys.executable, "-c", "raise SystemExit('no')"], repeats=2, warmup=0
-    )
+    fail = measure_subprocess([sys.executable, "-c", "raise SystemExit('no')"], repeats=2, warmup=0)
     assert fail["returncode"] == 1 and "no" in fail["stderr_tail"] and "wall" not in fail
 
 
 def test_table_and_argument_errors():
     with pytest.raises(ValueError, match="sections"):
-        benchmark.run(True, sections=["nope"])
+        run(True, sections=["nope"])
     with pytest.raises(ValueError, match="repeats"):
-        benchmark.time_call(lambda: None, repeats=0)
-    t = benchmark.time_call(lambda: sum(range(100)), repeats=5, warmup=1, number=10)
+        time_call(lambda: None, repeats=0)
+    t = time_call(lambda: sum(range(100)), repeats=5, warmup=1, number=10)
     assert _is_timing(t) and t["repeats"] == 5
-    table = benchmark.format_table(
+    table = format_table(
         {
-            "machine": benchmark.machine_info(),
+            "machine": machine_info(),
             "quick": True,
             "sections": {},
             "errors": {"scenarios": "Boom: x\n"},

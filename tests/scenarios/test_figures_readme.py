@@ -27,7 +27,7 @@ def test_section_marks_a_quick_benchmark_and_only_a_quick_one():
     quick = readme_section(_bench(True), None, None, measured_on="2026-12-17")
     full = readme_section(_bench(False), None, None, measured_on="2026-12-17")
     assert QUICK_WARNING in quick and "QUICK BENCHMARK" in quick
-    assert "scenarios.benchmark --quick`" in quick
+    assert "scenarios.benchmarks --quick`" in quick
     assert QUICK_WARNING not in full and "QUICK" not in full and "--quick`" not in full
     assert "on 2026-12-17 on Test CPU" in full
 

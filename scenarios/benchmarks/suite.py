@@ -1,7 +1,7 @@
-"""How fast the testbench is: ``python -m scenarios.benchmark [--quick] [--out DIR]``.
+"""The whole benchmark as one dictionary: :func:`run` runs the sections (:data:`SECTIONS`).
 
-Prints a table and writes ``benchmark.json`` (and the same table as ``benchmark.md``) in the
-output folder (default ``out/benchmark/``). Sections:
+``python -m scenarios.benchmarks`` (:mod:`scenarios.benchmarks.__main__`) runs it, prints a
+table and writes ``benchmark.json`` (and the same table as ``benchmark.md``). Sections:
 
 ``registration``
     every method of :data:`calib.registration.METHODS` per call at 5, 80 and 1000 points beside
@@ -35,15 +35,13 @@ ratio compares figures measured in the same run. The machine (CPU model from
 ``/proc/cpuinfo``, logical cores, the cores this process may use) is recorded with them. This
 module only measures; no test asserts a time.
 
-The pieces live in :mod:`scenarios.benchmarks`: ``machine`` (the machine), ``measure`` (timing
-calls and subprocesses), ``batch`` and ``kinematics`` (two sections), ``table`` (the table);
-their public names are re-exported here.
+The pieces live beside this module in :mod:`scenarios.benchmarks`: ``machine`` (the machine),
+``measure`` (timing calls and subprocesses), ``batch``, ``kinematics`` and ``studies`` (sections),
+``table`` (the table).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import tempfile
 import time
@@ -53,36 +51,20 @@ from typing import Any
 
 import numpy as np
 
-from scenarios.benchmarks.batch import BATCH_METHODS, bench_registration_batch
+from scenarios.benchmarks.batch import bench_registration_batch
 from scenarios.benchmarks.kinematics import bench_forward_kinematics
-from scenarios.benchmarks.machine import describe_machine, machine_info
-from scenarios.benchmarks.measure import measure_subprocess, summarise_times, time_call
-from scenarios.benchmarks.table import (
-    CLOSED_FORM_TARGET_RATIO,
-    CLOSED_FORM_TARGET_US,
-    ML_TARGET_US,
-    format_table,
-)
+from scenarios.benchmarks.machine import machine_info
+from scenarios.benchmarks.measure import measure_subprocess
 
 __all__ = [
-    "BATCH_METHODS",
-    "CLOSED_FORM_TARGET_RATIO",
-    "CLOSED_FORM_TARGET_US",
-    "ML_TARGET_US",
+    "SCENARIO_MODULES",
     "SECTIONS",
-    "bench_forward_kinematics",
+    "TARGETS_S",
     "bench_identification",
     "bench_registration",
-    "bench_registration_batch",
     "bench_scenarios",
-    "describe_machine",
-    "format_table",
-    "machine_info",
-    "main",
-    "measure_subprocess",
+    "bench_sensors",
     "run",
-    "summarise_times",
-    "time_call",
 ]
 
 #: Benchmark sections in the order they run and print.
@@ -212,92 +194,3 @@ def run(
             results["errors"][name] = f"{type(exc).__name__}: {exc}\n" + traceback.format_exc()
         results.setdefault("section_wall_s", {})[name] = time.perf_counter() - t0
     return results
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float | int | str | bool) or obj is None:
-        return obj
-    return str(obj)
-
-
-def write_outputs(results: dict[str, Any], out_dir: Path) -> tuple[Path, Path]:
-    """Write ``benchmark.json`` and ``benchmark.md`` atomically into ``out_dir``."""
-    from scenarios.monte_carlo.runner import atomic_write_text
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    jpath = out_dir / "benchmark.json"
-    mpath = out_dir / "benchmark.md"
-    atomic_write_text(jpath, json.dumps(_jsonable(results), indent=1, sort_keys=True) + "\n")
-    atomic_write_text(mpath, format_table(results, markdown=True) + "\n")
-    return jpath, mpath
-
-
-def _check_writable(out_dir: Path) -> None:
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out_dir):
-            pass
-    except OSError as exc:
-        raise SystemExit(
-            f"error: --out {out_dir} is not a writable folder ({exc.strerror}); choose another"
-        ) from None
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: ``python -m scenarios.benchmark [--quick] [--out DIR] [--sections ...]``."""
-    parser = argparse.ArgumentParser(
-        prog="python -m scenarios.benchmark",
-        description="Time the testbench: registration, batch registration, forward kinematics, "
-        "identification and both scenarios end to end; medians over repeats after a warm-up "
-        "with min and max, ratios measured in the same run. Prints a table and writes "
-        "benchmark.json and benchmark.md.",
-    )
-    parser.add_argument(
-        "--quick",
-        action="store_true",
-        help="fewer repeats and smaller problems (a first look; used by the tests)",
-    )
-    parser.add_argument(
-        "--out",
-        type=Path,
-        default=Path("out/benchmark"),
-        help="output folder for benchmark.json and benchmark.md (default: out/benchmark)",
-    )
-    parser.add_argument(
-        "--sections",
-        nargs="+",
-        choices=SECTIONS,
-        default=list(SECTIONS),
-        metavar="SECTION",
-        help=f"run only these sections, of {', '.join(SECTIONS)} (default: all)",
-    )
-    parser.add_argument(
-        "--seed",
-        type=int,
-        default=0,
-        help="seed of the random problems and configurations (default 0)",
-    )
-    args = parser.parse_args(argv)
-    _check_writable(args.out)
-    results = run(
-        args.quick,
-        sections=args.sections,
-        seed=args.seed,
-        progress=lambda s: print(f"benchmark: {s} ...", file=sys.stderr, flush=True),
-    )
-    jpath, mpath = write_outputs(results, args.out)
-    print(format_table(results))
-    print(f"\nwrote {jpath} and {mpath}")
-    return 1 if results["errors"] else 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
