@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from scenarios.figures_crossover import delta_ratio_figure, delta_ratio_lines
+from scenarios.figures.crossover import delta_ratio_figure, delta_ratio_lines
 from scenarios.monte_carlo import crossover_study as xs
 from scenarios.monte_carlo.crossover_cell import WAYS
 from scenarios.monte_carlo.stats import bootstrap_median_ci

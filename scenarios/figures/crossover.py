@@ -1,6 +1,6 @@
 """The crossover study's figure: delta_2/delta_1 against the robot's error scale.
 
-``python -m scenarios.figures_crossover [--results RESULTS.json] [--out FIGURE.png]`` draws,
+``python -m scenarios.figures.crossover [--results RESULTS.json] [--out FIGURE.png]`` draws,
 from the ``combinations`` of the ``crossover`` Monte Carlo study
 (:mod:`scenarios.monte_carlo.crossover_study`), the median ratio delta(characteristic line) /
 delta(method [19]) over the seeded cells against the robot's geometric error scale, one line
@@ -151,7 +151,7 @@ def _draw_panel(plt: Any, ax: Any, lines: Mapping[tuple[str, str, str], Sequence
 def main(argv: Sequence[str] | None = None) -> int:
     """Draw the figure from a results file; exit code 0, or 2 for bad input."""
     p = argparse.ArgumentParser(
-        prog="python -m scenarios.figures_crossover",
+        prog="python -m scenarios.figures.crossover",
         description="delta_2/delta_1 against the robot's error scale, from the crossover "
         "Monte Carlo study's results.json",
     )
