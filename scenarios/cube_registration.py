@@ -1,32 +1,41 @@
 """``python -m scenarios.cube_registration``: the cube registration (:mod:`scenarios.cube`).
 
 This module keeps the command and the names users imported from it before the scenario became a
-package; the names load on first use, so ``--help`` stays fast.
+package. Run as a command it parses the arguments before anything else is imported, so
+``--help`` stays fast; imported, it imports the names from their modules.
 """
 
 from __future__ import annotations
 
 from scenarios.cube.__main__ import main
-from scenarios.harness import lazy_exports
-
-#: Public name -> the module that defines it.
-_HOMES: dict[str, str] = {
-    "ARROW_MAGNIFY": "scenarios.cube.config",
-    "SCENARIO": "scenarios.cube.config",
-    "CubeConfig": "scenarios.cube.config",
-    "CUBE_CORNER_MM": "scenarios.pipeline.cube_plan",
-    "CUBE_EDGE_MM": "scenarios.pipeline.cube_plan",
-    "CUBE_GRID": "scenarios.pipeline.cube_plan",
-    "UnreachableCubeError": "scenarios.pipeline.cube_plan",
-    "cube_points": "scenarios.pipeline.cube_plan",
-    "CubeRun": "scenarios.cube.run",
-    "run": "scenarios.cube.run",
-    "build_parser": "scenarios.cube.cli",
-    "config_from_args": "scenarios.cube.cli",
-}
-
-
-__getattr__ = lazy_exports(__name__, _HOMES)
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+# Imported, not run: the names users imported from this module (the pipeline, mujoco, rerun).
+from scenarios.cube.cli import build_parser, config_from_args
+from scenarios.cube.config import ARROW_MAGNIFY, SCENARIO, CubeConfig
+from scenarios.cube.run import CubeRun, run
+from scenarios.pipeline.cube_plan import (
+    CUBE_CORNER_MM,
+    CUBE_EDGE_MM,
+    CUBE_GRID,
+    UnreachableCubeError,
+    cube_points,
+)
+
+__all__ = [
+    "ARROW_MAGNIFY",
+    "CUBE_CORNER_MM",
+    "CUBE_EDGE_MM",
+    "CUBE_GRID",
+    "SCENARIO",
+    "CubeConfig",
+    "CubeRun",
+    "UnreachableCubeError",
+    "build_parser",
+    "config_from_args",
+    "cube_points",
+    "main",
+    "run",
+]

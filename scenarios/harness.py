@@ -28,7 +28,6 @@ __all__ = [
     "discard_on_failure",
     "files_footer",
     "finish",
-    "lazy_exports",
     "prepare_for",
     "prepare_output",
     "scenario_main",
@@ -135,22 +134,6 @@ def prepare_for(config: Any, scenario: str) -> OutputPlan:
         recording_path=config.recording_path,
         json_path=config.json_path,
     )
-
-
-def lazy_exports(module: str, homes: Mapping[str, str]) -> Callable[[str], Any]:
-    """A module ``__getattr__`` (PEP 562) that imports each public name from its home module.
-
-    The command modules ``scenarios.cube_registration`` and ``scenarios.regional_accuracy`` keep
-    the names users imported from them without importing mujoco and rerun before ``--help``.
-    """
-    import importlib
-
-    def __getattr__(name: str) -> Any:
-        if name in homes:
-            return getattr(importlib.import_module(homes[name]), name)
-        raise AttributeError(f"module {module!r} has no attribute {name!r}")
-
-    return __getattr__
 
 
 def files_footer(files: Mapping[str, Path], total_s: float | None = None) -> str:

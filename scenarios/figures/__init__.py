@@ -1,6 +1,6 @@
 """The README's pictures, made by a command: ``python -m scenarios.figures --out docs/``.
 
-Two PNG files and a text:
+Two PNG files and a text (and the crossover study's figure, by a command of its own):
 
 ``cell_camera_view.png``
     The virtual cell rendered by MuJoCo offscreen (``MUJOCO_GL=egl`` on a machine without a
@@ -28,49 +28,18 @@ Two PNG files and a text:
     ``--allow-quick-benchmark`` is given, and then the section says loudly that its speeds are
     not for quoting.
 
+``crossover_delta_ratio.png``
+    The crossover study's figure: ``python -m scenarios.figures.crossover``
+    (:mod:`~scenarios.figures.crossover`).
+
 Matplotlib draws the figures: it is the optional extra ``plots``
 (``pip install -e ".[plots]"``); nothing else in the project imports it.
 
-Modules: :mod:`~scenarios.figures.cell_view` (the render), :mod:`~scenarios.figures.regional`
-(the box plots), :mod:`~scenarios.figures.readme` (the README text), :mod:`~scenarios.figures.cli`
-(the command); their public names are re-exported here.
+Modules, each the one home of its names: :mod:`~scenarios.figures.cell_view` (the render),
+:mod:`~scenarios.figures.regional` (the box plots), :mod:`~scenarios.figures.readme` (the README
+text), :mod:`~scenarios.figures.cli` (the command), :mod:`~scenarios.figures.crossover` (the
+crossover figure), :mod:`~scenarios.figures.pyplot` (matplotlib or a clear error). This
+``__init__`` imports none of them, so that ``python -m scenarios.figures`` can set ``MUJOCO_GL``
+before anything imports MuJoCo (``scenarios.figures.regional`` imports
+``scenarios.regional.config``, hence ``sim``).
 """
-
-from importlib import import_module
-from typing import Any
-
-#: Public name -> the module that defines it. The names are loaded on first use (PEP 562), so
-#: that ``python -m scenarios.figures`` can set ``MUJOCO_GL`` before anything imports MuJoCo
-#: (``scenarios.figures.regional`` imports ``scenarios.regional.config``, hence ``sim``).
-_HOME = {
-    "PAPER_TABLE3_MM": "regional",
-    "PLOT_METHODS": "regional",
-    "REGIONS": "regional",
-    "load_calibration_csv": "regional",
-    "main": "cli",
-    "plot_regional_accuracy": "regional",
-    "readme_section": "readme",
-    "render_cell": "cell_view",
-    "render_overview": "cell_view",
-    "save_cell_view": "cell_view",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _HOME:
-        return getattr(import_module(f"scenarios.figures.{_HOME[name]}"), name)
-    raise AttributeError(f"module 'scenarios.figures' has no attribute {name!r}")
-
-
-__all__ = [
-    "PAPER_TABLE3_MM",
-    "PLOT_METHODS",
-    "REGIONS",
-    "load_calibration_csv",
-    "main",
-    "plot_regional_accuracy",
-    "readme_section",
-    "render_cell",
-    "render_overview",
-    "save_cell_view",
-]

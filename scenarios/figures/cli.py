@@ -105,7 +105,7 @@ def _make_regional(args: argparse.Namespace, out: Path) -> Path:
     if res_path.exists():
         trials = json.loads(res_path.read_text())["trials"]
     if not csv_path.exists() or (trials or 0) < args.trials:
-        from scenarios.monte_carlo import run_study
+        from scenarios.monte_carlo.study import run_study
 
         run = run_study("calibration", args.trials, jobs=args.jobs, out_dir=args.mc)
         trials = run.results["trials"]

@@ -21,11 +21,8 @@ an interrupt loses no finished trial. Outputs in ``--out``: ``results.json`` (su
 seed and trials give the same bytes, wall-clock figures only under ``"timing"``),
 ``results.csv`` (one line per trial and group), ``summary.txt`` (the printed tables) and
 ``monte_carlo_<study>.rrd`` (histograms and box plots per method).
+
+Run a study from Python with :func:`scenarios.monte_carlo.study.run_study`. This package's
+``__init__`` imports nothing, so the command's ``--help`` answers before the studies import the
+cell.
 """
-
-from scenarios.harness import lazy_exports
-
-__getattr__ = lazy_exports(
-    __name__,
-    dict.fromkeys(("STUDIES", "StudyRun", "run_study"), "scenarios.monte_carlo.study"),
-)

@@ -16,7 +16,6 @@ and writes, in the output folder:
 
 from __future__ import annotations
 
-import importlib
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,12 +30,8 @@ if TYPE_CHECKING:
 
 __all__ = ["STUDIES", "StudyRun", "StudySpec", "get_study", "run_study"]
 
-#: Study name -> module defining ``SPEC``.
-STUDIES: dict[str, str] = {
-    "registration": "scenarios.monte_carlo.registration_study",
-    "calibration": "scenarios.monte_carlo.calibration_study",
-    "crossover": "scenarios.monte_carlo.crossover_study",
-}
+#: The studies' names (``--study``); :func:`get_study` imports each one's ``SPEC``.
+STUDIES: tuple[str, ...] = ("registration", "calibration", "crossover")
 
 
 @dataclass(frozen=True)
@@ -66,10 +61,24 @@ class StudySpec:
 
 
 def get_study(name: str) -> StudySpec:
-    """The :class:`StudySpec` of study ``name`` (imported on demand)."""
-    if name not in STUDIES:
-        raise ValueError(f"study must be one of {sorted(STUDIES)}, got {name!r}")
-    return importlib.import_module(STUDIES[name]).SPEC
+    """The :class:`StudySpec` of study ``name``.
+
+    The study's module is imported here, not with this one: the studies import the cell (hence
+    mujoco), and ``python -m scenarios.monte_carlo --help`` answers before that.
+    """
+    if name == "registration":
+        from scenarios.monte_carlo import registration_study
+
+        return registration_study.SPEC
+    if name == "calibration":
+        from scenarios.monte_carlo import calibration_study
+
+        return calibration_study.SPEC
+    if name == "crossover":
+        from scenarios.monte_carlo import crossover_study
+
+        return crossover_study.SPEC
+    raise ValueError(f"study must be one of {sorted(STUDIES)}, got {name!r}")
 
 
 @dataclass

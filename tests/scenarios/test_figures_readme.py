@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from scenarios.figures import main, readme_section
-from scenarios.figures.readme import QUICK_WARNING
+from scenarios.figures.cli import main
+from scenarios.figures.readme import QUICK_WARNING, readme_section
 
 MACHINE = {
     "cpu_model": "Test CPU",

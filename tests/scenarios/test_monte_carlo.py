@@ -340,7 +340,7 @@ def _read_csv(path):
 
 @pytest.fixture(scope="module")
 def registration_runs(tmp_path_factory):
-    from scenarios.monte_carlo import run_study
+    from scenarios.monte_carlo.study import run_study
 
     base = tmp_path_factory.mktemp("mc_reg")
     first = run_study(
@@ -497,7 +497,7 @@ def test_cli_rejects_bad_input(tmp_path):
         text=True,
     )
     assert bad.returncode == 2 and "--trials" in bad.stderr
-    from scenarios.monte_carlo import run_study
+    from scenarios.monte_carlo.study import run_study
 
     with pytest.raises(ValueError, match="not understood"):
         run_study("registration", 1, out_dir=tmp_path, options={"bogus": 1}, progress=False)
@@ -507,7 +507,7 @@ def test_cli_rejects_bad_input(tmp_path):
 
 @pytest.fixture(scope="module")
 def calibration_run(tmp_path_factory):
-    from scenarios.monte_carlo import run_study
+    from scenarios.monte_carlo.study import run_study
 
     out = tmp_path_factory.mktemp("mc_cal")
     run = run_study(
@@ -554,7 +554,8 @@ def test_calibration_study_runs_and_is_deterministic(calibration_run):
 def test_readme_section_and_regional_plot_from_the_studies(
     calibration_run, registration_runs, tmp_path
 ):
-    from scenarios import figures
+    from scenarios.figures.readme import readme_section
+    from scenarios.figures.regional import load_calibration_csv, plot_regional_accuracy
 
     cal_dir, _ = calibration_run
     reg_base = registration_runs[0]
@@ -573,16 +574,16 @@ def test_readme_section_and_regional_plot_from_the_studies(
     }
     cal = json.loads((cal_dir / "results.json").read_text())
     reg = json.loads((reg_base / "a" / "results.json").read_text())
-    text = figures.readme_section(bench, reg, cal)
+    text = readme_section(bench, reg, cal)
     assert text.startswith("## What it shows")
     assert "docs/cell_camera_view.png" in text and "docs/regional_accuracy_mc.png" in text
     assert "Test CPU" in text and "delta_2 / delta_1" in text and "0.459" in text
     assert "| Monte Carlo calibration, 2 trials" in text
-    data = figures.load_calibration_csv(cal_dir / "results.csv")
+    data = load_calibration_csv(cal_dir / "results.csv")
     assert ("characteristic_line", "paper") in data and ("uncalibrated", "-") in data
     assert data[("axis_rotation", "paper")]["O_rms_mm"].shape == (2,)
     pytest.importorskip("matplotlib")  # the optional "plots" extra
-    png = figures.plot_regional_accuracy(data, tmp_path / "regional.png", trials=2)
+    png = plot_regional_accuracy(data, tmp_path / "regional.png", trials=2)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -633,7 +634,7 @@ def test_ctrl_c_keeps_finished_trials_and_says_how_to_continue(tmp_path):
 
 
 def test_a_cell_that_cannot_be_measured_is_counted_not_fatal(tmp_path):
-    from scenarios.monte_carlo import run_study
+    from scenarios.monte_carlo.study import run_study
 
     # a rig moved 5 m away sees nothing of the working volume: each trial fails, none stops
     run = run_study(
@@ -655,7 +656,7 @@ def test_a_cell_that_cannot_be_measured_is_counted_not_fatal(tmp_path):
 @pytest.mark.slow
 def test_ml_covariance_matches_the_tracker_noise_over_300_cells(tmp_path):
     """ml's predicted covariance is the tracker's: NEES of the sensor-caused error ~ chi2(6)."""
-    from scenarios.monte_carlo import run_study
+    from scenarios.monte_carlo.study import run_study
 
     run = run_study(
         "registration",

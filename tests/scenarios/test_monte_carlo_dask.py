@@ -37,7 +37,7 @@ def _strip(results: dict) -> dict:
 
 
 def test_dask_backend_gives_the_local_results(tmp_path, scheduler):
-    from scenarios.monte_carlo import run_study
+    from scenarios.monte_carlo.study import run_study
 
     kwargs = {"seed": 8, "jobs": 2, "options": {"repeats": 2}, "progress": False}
     local = run_study("registration", 6, out_dir=tmp_path / "local", recording=False, **kwargs)

@@ -117,7 +117,7 @@ def test_workers_die_with_a_killed_parent(tmp_path, backend):
 
 @linux_only
 def test_double_ctrl_c_on_the_cli_then_resume_gives_the_uninterrupted_results(tmp_path):
-    from scenarios.monte_carlo import run_study
+    from scenarios.monte_carlo.study import run_study
 
     # the calibration study: trials of a second or more, so the second Ctrl-C finds trials
     # running (registration trials of 0.05 s may all be done before it arrives)
