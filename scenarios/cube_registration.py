@@ -13,16 +13,12 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 # Imported, not run: the names users imported from this module (the pipeline, mujoco, rerun).
+from scenarios.cube import SCENARIO
 from scenarios.cube.cli import build_parser, config_from_args
-from scenarios.cube.config import ARROW_MAGNIFY, SCENARIO, CubeConfig
+from scenarios.cube.config import ARROW_MAGNIFY, CubeConfig
 from scenarios.cube.run import CubeRun, run
-from scenarios.pipeline.cube_plan import (
-    CUBE_CORNER_MM,
-    CUBE_EDGE_MM,
-    CUBE_GRID,
-    UnreachableCubeError,
-    cube_points,
-)
+from scenarios.pipeline.cube_plan import UnreachableCubeError, cube_points
+from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
 
 __all__ = [
     "ARROW_MAGNIFY",

@@ -13,20 +13,13 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 # Imported, not run: the names users imported from this module (the pipeline, mujoco, rerun).
-from scenarios.pipeline.calibration import Calibrated, regauge_base
+from scenarios.pipeline.calibration import IDENTIFIERS, SIMULTANEOUS, Calibrated, regauge_base
+from scenarios.regional import SCENARIO
 from scenarios.regional.cli import build_parser, config_from_args
-from scenarios.regional.config import (
-    ALL_METHODS,
-    AXIS_METHOD,
-    IDENTIFIERS,
-    PAPER,
-    PRIMARY,
-    SCENARIO,
-    SIMULTANEOUS,
-    RegionalConfig,
-)
+from scenarios.regional.config import ALL_METHODS, AXIS_METHOD, PAPER, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
-from scenarios.regional.run import compute, run
+from scenarios.regional.run import run
+from scenarios.regional.science import compute
 
 __all__ = [
     "ALL_METHODS",

@@ -12,14 +12,14 @@ import numpy as np
 
 from scenarios.config_base import ScenarioConfig, check_count
 from scenarios.cube import SCENARIO
-from scenarios.pipeline.cube_plan import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID, TARGET_OFFSETS
+from scenarios.pipeline.cube_plan import TARGET_OFFSETS
+from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
 
 __all__ = [
     "ARROW_MAGNIFY",
     "PAPER_METHOD_KEY",
     "PAPER_SENSOR_KEY",
     "RENDER_DOWNSCALE",
-    "SCENARIO",
     "SENSOR_LABEL",
     "CubeConfig",
     "load_paper_tables",

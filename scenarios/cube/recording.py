@@ -15,7 +15,8 @@ from numpy.typing import NDArray
 from calib import transforms as tf
 from calib.registration import METHODS
 from scenarios import recording as srec
-from scenarios.cube.config import ARROW_MAGNIFY, SCENARIO, SENSOR_LABEL, CubeConfig
+from scenarios.cube import SCENARIO
+from scenarios.cube.config import ARROW_MAGNIFY, SENSOR_LABEL, CubeConfig
 from scenarios.cube.transfer import TransferRun
 from scenarios.cube.views import (
     camera_views,
@@ -29,7 +30,7 @@ from scenarios.pipeline.registration import SensorRun
 from scenarios.report import Report
 from sim.cell import Cell
 
-__all__ = ["default_blueprint", "write_recording"]
+__all__ = ["write_recording"]
 
 Array = NDArray[np.float64]
 

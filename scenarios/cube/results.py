@@ -11,7 +11,8 @@ from calib import ik
 from calib.registration import METHODS, Registration
 from models.kr5_arc import q_to_axes
 from scenarios import io as sio
-from scenarios.cube.config import PAPER_SENSOR_KEY, SCENARIO, CubeConfig
+from scenarios.cube import SCENARIO
+from scenarios.cube.config import PAPER_SENSOR_KEY, CubeConfig
 from scenarios.cube.transfer import TransferRun, best_of, paper_transfer
 from scenarios.pipeline.registration import SensorRun
 from scenarios.registration_warnings import collect as collect_warnings

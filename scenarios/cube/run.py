@@ -20,7 +20,8 @@ from numpy.typing import NDArray
 from calib.dataset import Dataset
 from scenarios import harness
 from scenarios import io as sio
-from scenarios.cube.config import SCENARIO, CubeConfig, load_paper_tables
+from scenarios.cube import SCENARIO
+from scenarios.cube.config import CubeConfig, load_paper_tables
 from scenarios.cube.report import build_report
 from scenarios.cube.results import build_results
 from scenarios.cube.transfer import TransferRun, second_station, station_transfer

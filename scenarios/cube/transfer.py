@@ -19,8 +19,9 @@ from numpy.typing import ArrayLike, NDArray
 from calib import transforms as tf
 from calib.registration import METHODS, Registration, register, register_batch
 from scenarios.cube.config import PAPER_METHOD_KEY, CubeConfig
-from scenarios.pipeline.cube_plan import CUBE_CORNER_MM, CUBE_EDGE_MM, UnreachableCubeError
+from scenarios.pipeline.cube_plan import UnreachableCubeError
 from scenarios.pipeline.ml_covariances import transfer_covariances
+from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM
 from scenarios.pipeline.registration import ARCSEC_PER_RAD, rotation_error_rad
 from sim.cell import Cell
 from sim.measurement import Measurement

@@ -41,8 +41,9 @@ def render_cell(camera: int = 0, *, seed: int = 0, scale: float = 0.5) -> dict[s
         ValueError: ``camera`` out of range or ``scale`` not in (0, 1].
         RuntimeError: no OpenGL context (set ``MUJOCO_GL=egl`` before importing mujoco).
     """
-    from scenarios.pipeline.cube_plan import CUBE_GRID, plan_paper_cube
+    from scenarios.pipeline.cube_plan import plan_paper_cube
     from scenarios.pipeline.measure import PHOTO_TARGETS, choose_camera_target
+    from scenarios.pipeline.paper_cube import CUBE_GRID
     from sim.cell import CellConfig, build_cell
 
     if not 0 < scale <= 1:
@@ -163,8 +164,9 @@ def render_overview(
     Raises:
         RuntimeError: no OpenGL context (set ``MUJOCO_GL=egl`` before importing mujoco).
     """
-    from scenarios.pipeline.cube_plan import CUBE_GRID, plan_paper_cube
+    from scenarios.pipeline.cube_plan import plan_paper_cube
     from scenarios.pipeline.measure import PHOTO_TARGETS, choose_camera_target
+    from scenarios.pipeline.paper_cube import CUBE_GRID
     from sim.cell import CellConfig, build_cell
 
     cell = build_cell(CellConfig(), seed)

@@ -1,6 +1,6 @@
 """Monte Carlo study ``calibration``: registration -> identification -> compensation, N cells.
 
-One trial is the regional-accuracy scenario's science (:func:`scenarios.regional.run.compute`,
+One trial is the regional-accuracy scenario's science (:func:`scenarios.regional.science.compute`,
 no files) on a new seeded cell (new robot perturbation, gravity deflection, tracker noise), with
 lean options (fewer test points per region and pose candidates, no recording, no report). The
 trial reads its figures from the typed, SI run that ``compute`` returns and converts them to mm
@@ -42,8 +42,9 @@ from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.recording import Panel
 from scenarios.monte_carlo.stats import describe
 from scenarios.monte_carlo.summary import collect, format_distribution_table
+from scenarios.pipeline.calibration import IDENTIFIERS
 from scenarios.pipeline.registration import registration_error
-from scenarios.regional.config import ALL_METHODS, AXIS_METHOD, IDENTIFIERS, PAPER, RegionalConfig
+from scenarios.regional.config import ALL_METHODS, AXIS_METHOD, PAPER, RegionalConfig
 from scenarios.regional.results import delta_headline
 from sim.cell import CellConfig
 
@@ -100,13 +101,13 @@ def options(**overrides: Any) -> dict[str, Any]:
 def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[str, Any]:
     """Trial ``k``: the regional-accuracy scenario on a new cell (module docstring).
 
-    The figures are read from the typed, SI run that :func:`scenarios.regional.run.compute`
+    The figures are read from the typed, SI run that :func:`scenarios.regional.science.compute`
     returns; they become mm once, where a row is written.
 
     A cell the scenario rejects with a ``ValueError`` (a region without enough feasible poses,
     a sweep the tracker cannot follow) gives no rows and ``"failed"``: the reason.
     """
-    from scenarios.regional.run import compute
+    from scenarios.regional.science import compute
 
     del k
     cell_seed = runner.cell_seed(ss)

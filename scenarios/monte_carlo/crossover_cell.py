@@ -55,13 +55,11 @@ from numpy.typing import NDArray
 from calib import transforms as tf
 from calib.registration import register
 from scenarios.monte_carlo.crossover_plan import (
-    FLOORS,
     SENSORS,
     CubeProgram,
     SeedPlan,
     cell_config,
     cube_program,
-    plan_seed,
 )
 from scenarios.pipeline.axis_method import axis_rotation
 from scenarios.pipeline.calibration import (
@@ -75,18 +73,11 @@ from sim.cell import Cell, build_cell
 
 __all__ = [
     "CUBE_METHODS",
-    "FLOORS",
     "LOST_WARN_FRACTION",
     "MIN_CALIBRATION_POINTS",
     "PAPER_PINV_RCOND",
-    "SENSORS",
     "WAYS",
-    "CubeProgram",
-    "SeedPlan",
     "Sensing",
-    "cell_config",
-    "cube_program",
-    "plan_seed",
     "run_cell",
     "sensing",
 ]

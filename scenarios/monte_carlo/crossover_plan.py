@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from calib import transforms as tf
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.axis_method import sweep_reference
+from scenarios.pipeline.regions import REGIONS
 from sim.cell import Cell, CellConfig, build_cell, stream_generator
 from sim.perturbation import PerturbationConfig
 
@@ -189,7 +190,7 @@ def plan_seed(
             tilt_max_deg=TILT_MAX_DEG,
             roll_max_deg=ROLL_MAX_DEG,
         )
-        for name in (poses_mod.REGIONS if regions is None else regions)
+        for name in (REGIONS if regions is None else regions)
     }
     q_ref = sweep_reference(cell, prog.facing, chosen)
     target = choose_seed_camera_target(chosen.q) if camera else None

@@ -46,22 +46,19 @@ from typing import Any
 import numpy as np
 
 from scenarios.monte_carlo import runner
-from scenarios.monte_carlo.crossover_cell import FLOORS, SENSORS, WAYS, plan_seed, run_cell
+from scenarios.monte_carlo.crossover_cell import WAYS, run_cell
+from scenarios.monte_carlo.crossover_plan import FLOORS, SENSORS, plan_seed
 from scenarios.monte_carlo.crossover_report import PAPER_RATIO, REGION_NAMES, panels, report
 from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.stats import bootstrap_median_ci
 from scenarios.monte_carlo.summary import collect
 
 __all__ = [
-    "PAPER_RATIO",
     "QUICK",
-    "REGION_NAMES",
     "SPEC",
     "analyse",
     "combinations",
     "options",
-    "panels",
-    "report",
     "trial",
 ]
 

@@ -40,14 +40,13 @@ from scenarios.monte_carlo.plot_geometry import (
     bin_edges,
     bins_markdown,
     box_plot_geometry,
-    histogram,
     histogram_bounds,
     histogram_geometry,
     value_axis,
 )
 from scenarios.recording import close_recording, open_recording
 
-__all__ = ["Panel", "box_plot_geometry", "histogram", "write_recording"]
+__all__ = ["Panel", "write_recording"]
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,8 @@ The study's entry point (:data:`SPEC`, :func:`options`); the work is split by jo
   predicted covariance against the empirical spread, the best methods), the printed report and
   the recording's panels; :func:`analyse`, :func:`report`, :func:`panels`.
 
-All of these names are re-exported here.
+Each name is imported from the module that defines it; this one holds the options and the
+study's :class:`~scenarios.monte_carlo.study.StudySpec`.
 """
 
 from __future__ import annotations
@@ -21,17 +22,11 @@ import numpy as np
 
 from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.registration_report import analyse, panels, report
-from scenarios.monte_carlo.registration_trial import SENSORS, trial, working_volume_grid
+from scenarios.monte_carlo.registration_trial import trial
 
 __all__ = [
-    "SENSORS",
     "SPEC",
-    "analyse",
     "options",
-    "panels",
-    "report",
-    "trial",
-    "working_volume_grid",
 ]
 
 ARCSEC_PER_RAD = 180.0 / np.pi * 3600.0

@@ -62,7 +62,7 @@ SENSORS: tuple[str, ...] = ("tracker", "camera_rig")
 # ----------------------------------------------------------------------------- geometry
 def working_volume_grid(levels: int = 5) -> np.ndarray:
     """``(levels^3, 3)`` base-frame points (m) filling the bounding box of the regions O..O5."""
-    from scenarios.pipeline.poses import REGIONS
+    from scenarios.pipeline.regions import REGIONS
 
     centres = np.array([r.centre_m for r in REGIONS.values()])
     radius = max(r.radius_m for r in REGIONS.values())

@@ -59,13 +59,10 @@ from scenarios.monte_carlo.backends import (
 from scenarios.monte_carlo.progress import Progress
 
 __all__ = [
-    "BACKENDS",
     "TRIAL_DIR",
     "ConfigMismatchError",
     "Execution",
     "RunOutcome",
-    "TrialFailedError",
-    "atomic_write_text",
     "cell_seed",
     "config_id",
     "execution",
@@ -73,7 +70,6 @@ __all__ = [
     "run_trials",
     "trial_path",
     "trial_seed_sequence",
-    "usable_cores",
 ]
 
 #: Sub-folder of the output folder holding one JSON file per finished trial.

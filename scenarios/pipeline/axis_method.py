@@ -19,6 +19,7 @@ from calib.axis_registration import (
 from models.kr5_arc import SMR_OFFSET
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.cube_plan import facing_rotation
+from scenarios.pipeline.regions import REGIONS
 from sim.cell import Cell
 
 __all__ = ["AXIS_ORIGINS", "axis_rotation", "sweep_reference"]
@@ -36,7 +37,7 @@ def sweep_reference(cell: Cell, facing: Array, chosen: poses_mod.PoseSet) -> Arr
     span/2 from the beam, inside the acceptance cone. Falls back to the calibration pose
     nearest O's centre if that target is not reachable.
     """
-    centre = poses_mod.REGIONS["O"].centre_m
+    centre = REGIONS["O"].centre_m
     rot = facing_rotation(facing - centre)
     q, ok, _ = poses_mod.feasible_poses(cell.nominal, centre[None], rot[None])
     if ok[0]:

@@ -33,9 +33,6 @@ from sim.camera_layouts import RIG_LAYOUTS
 from sim.cell import Cell
 
 __all__ = [
-    "CUBE_CORNER_MM",
-    "CUBE_EDGE_MM",
-    "CUBE_GRID",
     "PHOTO_NORMALS",
     "TARGET_OFFSETS",
     "CubePlan",

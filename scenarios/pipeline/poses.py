@@ -3,7 +3,7 @@
 The regions and the random targets in them are in :mod:`scenarios.pipeline.regions`, the
 D-optimal planner in :mod:`scenarios.pipeline.planner`; this module makes feasible poses of the
 targets and offers the two public sets, :func:`calibration_poses` and
-:func:`region_test_poses`. Their names are re-exported here.
+:func:`region_test_poses`.
 
 **Feasibility.** Each target is solved by :func:`calib.ik.solve` on the controller's nominal
 model (as a real controller would), inside the joint limits and in the arm configuration of the
@@ -28,26 +28,17 @@ from calib.kinematics import KinematicModel
 from models.kr5_arc import SMR_OFFSET
 from scenarios.pipeline.planner import PlanResult, plan_poses
 from scenarios.pipeline.regions import (
-    REGION_RADIUS_M,
     REGIONS,
     Region,
     draw_targets,
-    sample_ball,
 )
 
 __all__ = [
-    "REGIONS",
-    "REGION_RADIUS_M",
-    "PlanResult",
     "PoseSet",
-    "Region",
     "VisibilityFn",
     "calibration_poses",
-    "draw_targets",
     "feasible_poses",
-    "plan_poses",
     "region_test_poses",
-    "sample_ball",
     "tracker_visibility",
 ]
 

@@ -8,18 +8,15 @@ from typing import Any
 
 from calib.registration import METHODS
 from scenarios.config_base import ScenarioConfig, check_count
-from scenarios.pipeline import poses as poses_mod
-from scenarios.pipeline.calibration import IDENTIFIERS, SIMULTANEOUS
+from scenarios.pipeline.calibration import SIMULTANEOUS
+from scenarios.pipeline.regions import REGIONS
 from scenarios.regional import SCENARIO
 
 __all__ = [
     "ALL_METHODS",
     "AXIS_METHOD",
-    "IDENTIFIERS",
     "PAPER",
     "PRIMARY",
-    "SCENARIO",
-    "SIMULTANEOUS",
     "RegionalConfig",
 ]
 
@@ -52,7 +49,7 @@ class RegionalConfig(ScenarioConfig):
         n_candidates: feasible candidates offered to the pose planner.
         planner: choose the calibration poses by D-optimality (else the first random ones).
         n_test: test poses per region (the paper: 60).
-        regions: the regions evaluated (names of :data:`scenarios.pipeline.poses.REGIONS`).
+        regions: the regions evaluated (names of :data:`scenarios.pipeline.regions.REGIONS`).
         tilt_max_deg: tool tilt from the tracker's line of sight (deg).
         roll_max_deg: tool roll about its axis (deg).
         sweep_points: poses per axis sweep of method [19].
@@ -83,7 +80,7 @@ class RegionalConfig(ScenarioConfig):
     n_candidates: int = 240
     planner: bool = True
     n_test: int = 60
-    regions: tuple[str, ...] = tuple(poses_mod.REGIONS)
+    regions: tuple[str, ...] = tuple(REGIONS)
     tilt_max_deg: float = 20.0
     roll_max_deg: float = 90.0
     sweep_points: int = 9
@@ -113,10 +110,10 @@ class RegionalConfig(ScenarioConfig):
                 f"({self.n_calibration})"
             )
         regions = tuple(self.regions)
-        unknown = [r for r in regions if r not in poses_mod.REGIONS]
+        unknown = [r for r in regions if r not in REGIONS]
         if unknown or not regions:
             raise ValueError(
-                f"regions must be a non-empty subset of {list(poses_mod.REGIONS)}, got {regions}"
+                f"regions must be a non-empty subset of {list(REGIONS)}, got {regions}"
             )
         if "O" not in regions:
             regions = ("O", *regions)

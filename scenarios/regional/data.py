@@ -14,6 +14,7 @@ from calib.identification import Identification
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.calibration import Calibrated
 from scenarios.pipeline.evaluation import Evaluation
+from scenarios.pipeline.planner import PlanResult
 from scenarios.pipeline.registration import SensorRun
 from scenarios.report import Report
 from sim.cell import Cell
@@ -56,7 +57,7 @@ class RegionalRun:
     cube_run: SensorRun
     cube_q: Array
     calibration: poses_mod.PoseSet
-    plan: poses_mod.PlanResult | None
+    plan: PlanResult | None
     candidates: Any
     axis_registration: AxisRegistration
     sweeps: dict[int, AxisSweep]

@@ -10,9 +10,10 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.identifiability import is_angle
-from scenarios.pipeline import poses as poses_mod
+from scenarios.pipeline.regions import REGIONS
 from scenarios.pipeline.registration import ARCSEC_PER_RAD
-from scenarios.regional.config import PAPER, PRIMARY, SCENARIO, RegionalConfig
+from scenarios.regional import SCENARIO
+from scenarios.regional.config import PAPER, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
 
 __all__ = ["blueprint", "write_recording"]
@@ -120,7 +121,7 @@ def _log_regions(
     """The regions: translucent spheres coloured by the primary model's tracker-seen RMS."""
     T_wb = r.cell.T_world_base
     for name, st in stats.items():
-        reg = poses_mod.REGIONS[name]
+        reg = REGIONS[name]
         rec.log(
             f"world/regions/{name}",
             rr.Ellipsoids3D(

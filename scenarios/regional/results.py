@@ -11,18 +11,11 @@ from calib import transforms as tf
 from calib.identification import Identification
 from models.kr5_arc import SMR_OFFSET
 from scenarios import io as sio
-from scenarios.pipeline import poses as poses_mod
+from scenarios.pipeline.calibration import IDENTIFIERS, SIMULTANEOUS
+from scenarios.pipeline.regions import REGIONS
 from scenarios.pipeline.registration import registration_error
-from scenarios.regional.config import (
-    ALL_METHODS,
-    AXIS_METHOD,
-    IDENTIFIERS,
-    PAPER,
-    PRIMARY,
-    SCENARIO,
-    SIMULTANEOUS,
-    RegionalConfig,
-)
+from scenarios.regional import SCENARIO
+from scenarios.regional.config import ALL_METHODS, AXIS_METHOD, PAPER, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
 from scenarios.registration_warnings import collect as collect_warnings
 from sim.cell import Cell
@@ -194,8 +187,8 @@ def _regions_section(r: RegionalRun) -> dict[str, Any]:
         prim = per[PRIMARY].stats()
         un = per["uncalibrated"].stats()
         regions[name] = {
-            "centre_mm": (poses_mod.REGIONS[name].centre_m * 1e3).tolist(),
-            "radius_mm": poses_mod.REGIONS[name].radius_m * 1e3,
+            "centre_mm": (REGIONS[name].centre_m * 1e3).tolist(),
+            "radius_mm": REGIONS[name].radius_m * 1e3,
             "n_points": len(r.tests[name]),
             "rms_mm": prim["rms_mm"],
             "world_rms_mm": prim["world_rms_mm"],
@@ -272,7 +265,7 @@ def _gauge(cell: Cell, truth_fit: Identification) -> dict[str, Any]:
     """``gauge``: the true joint-1 zero offset and d1 error that position data cannot see."""
     dth = float(truth_fit.model.dh[0, 0] - cell.nominal.dh[0, 0])
     dd = float(truth_fit.model.dh[0, 1] - cell.nominal.dh[0, 1])
-    c = poses_mod.REGIONS["O"].centre_m
+    c = REGIONS["O"].centre_m
     moved = tf.apply(tf.homogeneous(tf.rot_z(dth), [0.0, 0.0, dd]), c)
     return {
         "theta1_offset_arcsec": float(np.degrees(dth) * 3600.0),

@@ -1,7 +1,7 @@
-"""The regional scenario's run: the science (:func:`compute`), then the results and files.
+"""The regional scenario's run: the science (``compute``), then the results and files.
 
-:func:`compute` (in :mod:`scenarios.regional.science`, re-exported here) is the science without
-files, which the calibration study calls directly; :func:`run` adds the report, the data files
+:func:`scenarios.regional.science.compute` is the science without files, which the
+calibration study calls directly; :func:`run` adds the report, the data files
 and the recording.
 """
 
@@ -18,14 +18,15 @@ from calib.dataset import Dataset
 from models.kr5_arc import SMR_OFFSET
 from scenarios import harness
 from scenarios.pipeline.calibration import base_frame_dataset
-from scenarios.regional.config import SCENARIO, RegionalConfig
+from scenarios.regional import SCENARIO
+from scenarios.regional.config import RegionalConfig
 from scenarios.regional.data import RegionalRun
 from scenarios.regional.report import build_report
 from scenarios.regional.results import build_results
 from scenarios.regional.science import compute
 from sim.error_budget import cell_error_budget
 
-__all__ = ["compute", "run"]
+__all__ = ["run"]
 
 
 def run(

@@ -23,6 +23,7 @@ from models.kr5_arc import SMR_OFFSET
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.axis_method import axis_rotation, sweep_reference
 from scenarios.pipeline.calibration import (
+    SIMULTANEOUS,
     Calibrated,
     calibrate_registered,
     calibrate_simultaneous,
@@ -30,8 +31,9 @@ from scenarios.pipeline.calibration import (
 from scenarios.pipeline.cube_plan import plan_paper_cube
 from scenarios.pipeline.evaluation import Evaluation, command_sets, evaluate
 from scenarios.pipeline.measure import measure_and_register
+from scenarios.pipeline.planner import PlanResult
 from scenarios.pipeline.registration import SensorRun
-from scenarios.regional.config import AXIS_METHOD, PRIMARY, SIMULTANEOUS, RegionalConfig
+from scenarios.regional.config import AXIS_METHOD, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
 from sim.cell import Cell, build_cell
 from sim.measurement import Measurement
@@ -139,7 +141,7 @@ def _calibration_poses(
     rng: np.random.Generator,
     facing: Array,
     visible: Any,
-) -> tuple[poses_mod.PoseSet, poses_mod.PlanResult | None, Any]:
+) -> tuple[poses_mod.PoseSet, PlanResult | None, Any]:
     """The calibration poses in region O: ``(chosen, the planner's account, candidates)``."""
     return poses_mod.calibration_poses(
         cell.nominal,

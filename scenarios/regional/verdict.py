@@ -7,7 +7,8 @@ from typing import Any
 import numpy as np
 
 from calib.registration import METHODS
-from scenarios.regional.config import AXIS_METHOD, PAPER, PRIMARY, SIMULTANEOUS
+from scenarios.pipeline.calibration import SIMULTANEOUS
+from scenarios.regional.config import AXIS_METHOD, PAPER, PRIMARY
 
 __all__ = ["verdict"]
 

@@ -8,7 +8,7 @@ from typing import Any
 from scenarios.monte_carlo import calibration_study as cs
 from scenarios.monte_carlo.runner import trial_seed_sequence
 from scenarios.regional import results as results_mod
-from scenarios.regional import run as run_mod
+from scenarios.regional import science
 
 
 def _close(a: Any, b: Any) -> bool:
@@ -19,7 +19,7 @@ def _close(a: Any, b: Any) -> bool:
 
 def test_trial_rows_match_the_scenario_results_without_reading_them(monkeypatch):
     captured: dict[str, Any] = {}
-    real_compute = run_mod.compute
+    real_compute = science.compute
 
     def compute(config, **kw):
         captured["config"] = config
@@ -29,7 +29,7 @@ def test_trial_rows_match_the_scenario_results_without_reading_them(monkeypatch)
     def no_results(*a, **kw):
         raise AssertionError("the study must not build the results dictionary")
 
-    monkeypatch.setattr(run_mod, "compute", compute)
+    monkeypatch.setattr(science, "compute", compute)
     monkeypatch.setattr(results_mod, "build_results", no_results)
     out = cs.trial(cs.options(), 0, trial_seed_sequence(0, 0))
     monkeypatch.undo()

@@ -10,6 +10,7 @@ import pytest
 from scipy import stats as sps
 
 from scenarios.figures.crossover import delta_ratio_figure, delta_ratio_lines
+from scenarios.monte_carlo import crossover_report as xr
 from scenarios.monte_carlo import crossover_study as xs
 from scenarios.monte_carlo.crossover_cell import WAYS
 from scenarios.monte_carlo.stats import bootstrap_median_ci
@@ -96,22 +97,23 @@ def test_same_seed_same_numbers_and_consistent_ratio():
 
 def test_camera_cell_is_measured_by_the_rig_in_its_own_frame():
     from scenarios.monte_carlo import crossover_cell as xc
+    from scenarios.monte_carlo import crossover_plan as xp
     from sim.cell import build_cell
 
-    plan = xc.plan_seed(5, n_test=2, regions=("O",), camera=True)
+    plan = xp.plan_seed(5, n_test=2, regions=("O",), camera=True)
     assert plan.camera_target in ("photo_0", "photo_1", "photo_2", "photo_3")
     with pytest.raises(ValueError, match="camera=True"):
         xc.run_cell(
             5,
-            xc.plan_seed(5, n_test=2, regions=("O",)),
+            xp.plan_seed(5, n_test=2, regions=("O",)),
             scale=1.0,
             floor="none",
             spans_deg=[20.0],
             sensor="camera_rig",
         )
-    cell = build_cell(xc.cell_config(1.0, "none"), 5)
+    cell = build_cell(xp.cell_config(1.0, "none"), 5)
     sens = xc.sensing("camera_rig", plan)
-    T_base, _ = xc._cube_bases(cell, xc.cube_program(), 5, sens)
+    T_base, _ = xc._cube_bases(cell, xp.cube_program(), 5, sens)
     # the cube registration recovers the rig's true pose (not the tracker's) to a few mm
     truth = cell.T_base(cell.camera_rig)
     for T in T_base.values():
@@ -149,7 +151,7 @@ def test_quick_study_end_to_end_writes_the_schema(tmp_path):
         assert 0.0 <= c["charline_wins_fraction"] <= 1.0
         assert set(c["world_rms_mm"]) == set(WAYS)
         for way in WAYS:
-            assert set(c["world_rms_mm"][way]) == set(xs.REGION_NAMES)
+            assert set(c["world_rms_mm"][way]) == set(xr.REGION_NAMES)
         assert c["delta_ratio_median_by_method"]["characteristic_line"] == pytest.approx(
             c["delta_ratio_median"]
         )
@@ -172,7 +174,7 @@ def test_quick_study_end_to_end_writes_the_schema(tmp_path):
     assert run.files["recording"].exists()
     lines = delta_ratio_lines(combos)
     assert len(lines) == 8 and all([p[0] for p in v] == [0.5, 2.0] for v in lines.values())
-    assert len(xs.panels(run.outcome.records)) == 8  # sensor x floor x span
+    assert len(xr.panels(run.outcome.records)) == 8  # sensor x floor x span
     try:
         import matplotlib  # noqa: F401  (the optional "plots" extra)
     except ImportError:

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
+from scenarios.monte_carlo import backends, runner
 from scenarios.monte_carlo import progress as mc_progress
-from scenarios.monte_carlo import runner
 from scenarios.monte_carlo.stats import describe, nees, nees_summary, spread_ratio
 
 REPO = Path(__file__).resolve().parents[2]
@@ -243,7 +243,7 @@ def test_unreadable_trial_file_runs_again_and_stale_temp_files_go(tmp_path):
 
 
 def test_failed_trial_names_itself_and_keeps_the_others(tmp_path):
-    with pytest.raises(runner.TrialFailedError, match=r"trial 2 .*seed 4.*boom"):
+    with pytest.raises(backends.TrialFailedError, match=r"trial 2 .*seed 4.*boom"):
         runner.run_trials(
             failing_trial,
             study="toy",
@@ -676,7 +676,7 @@ def test_ml_covariance_matches_the_tracker_noise_over_300_cells(tmp_path):
 
 
 def test_box_plot_geometry_linear_and_log():
-    from scenarios.monte_carlo.recording import box_plot_geometry
+    from scenarios.monte_carlo.plot_geometry import box_plot_geometry
 
     rng = np.random.default_rng(3)
     small = rng.uniform(0.05, 0.2, 400)

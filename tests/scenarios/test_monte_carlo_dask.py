@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from scenarios.monte_carlo import runner
+from scenarios.monte_carlo import backends, runner
 from tests.scenarios.mc_trials import INTERRUPT_ENV, interrupting_trial, set_interrupt_at
 
 pytest.importorskip("distributed")
@@ -124,7 +124,7 @@ def test_short_trials_in_batches_same_results_and_a_failure_keeps_the_finished(t
     assert [r["result"] for r in dask.records] == [r["result"] for r in local.records]
     bad = {"sleep": 0.01, "fail_at": 30}
     out = tmp_path / "f"
-    with pytest.raises(runner.TrialFailedError, match="trial 30"):
+    with pytest.raises(backends.TrialFailedError, match="trial 30"):
         runner.run_trials(
             failing_trial, options=bad, out_dir=out, backend="dask", scheduler=scheduler, **args
         )

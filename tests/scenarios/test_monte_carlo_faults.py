@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from scenarios.monte_carlo import runner
+from scenarios.monte_carlo import backends, runner
 from scenarios.monte_carlo.__main__ import main
 from tests.scenarios.mc_trials import interrupting_trial
 
@@ -165,7 +165,7 @@ def test_double_ctrl_c_on_the_cli_then_resume_gives_the_uninterrupted_results(tm
 
 
 def test_jobs_are_capped_at_the_usable_cores_unless_forced(tmp_path, capsys):
-    cores = runner.usable_cores()
+    cores = backends.usable_cores()
     args = {"study": "toy", "options": {}, "trials": cores + 2, "seed": 0, "progress": False}
     capped = runner.run_trials(interrupting_trial, out_dir=tmp_path / "a", jobs=999, **args)
     assert capped.jobs == cores
@@ -217,8 +217,8 @@ def test_errors_derive_from_the_project_base():
 
     assert issubclass(runner.ConfigMismatchError, CalibError)
     assert issubclass(runner.ConfigMismatchError, ValueError)
-    assert issubclass(runner.TrialFailedError, CalibError)
-    assert issubclass(runner.TrialFailedError, RuntimeError)
+    assert issubclass(backends.TrialFailedError, CalibError)
+    assert issubclass(backends.TrialFailedError, RuntimeError)
     assert issubclass(BackendUnavailableError, CalibError)
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from calib.identifiability import analyse
 from models.kr5_arc import SMR_OFFSET, nominal_model
-from scenarios.pipeline import poses
+from scenarios.pipeline import poses, regions
 
 FACING = np.array([2.5, 0.0, 0.9])
 
@@ -26,32 +26,32 @@ def calib_set():
 
 
 def test_regions_match_paper():
-    assert list(poses.REGIONS) == ["O", "O1", "O2", "O3", "O4", "O5"]
-    np.testing.assert_allclose(poses.REGIONS["O"].centre_m, [0.75, 0.0, 1.0])
-    np.testing.assert_allclose(poses.REGIONS["O5"].centre_m, [0.94, -0.96, 0.45])
-    assert all(r.radius_m == 0.2 for r in poses.REGIONS.values())
+    assert list(regions.REGIONS) == ["O", "O1", "O2", "O3", "O4", "O5"]
+    np.testing.assert_allclose(regions.REGIONS["O"].centre_m, [0.75, 0.0, 1.0])
+    np.testing.assert_allclose(regions.REGIONS["O5"].centre_m, [0.94, -0.96, 0.45])
+    assert all(r.radius_m == 0.2 for r in regions.REGIONS.values())
 
 
 def test_sample_ball_uniform_and_deterministic():
     rng = np.random.default_rng(0)
-    p = poses.sample_ball([1.0, 2.0, 3.0], 0.2, 20000, rng)
+    p = regions.sample_ball([1.0, 2.0, 3.0], 0.2, 20000, rng)
     r = np.linalg.norm(p - [1.0, 2.0, 3.0], axis=1)
     assert r.max() <= 0.2
     # Uniform in the ball: P(r < R/2) = 1/8; mean of r = 3R/4.
     assert np.mean(r < 0.1) == pytest.approx(0.125, abs=0.01)
     assert np.mean(r) == pytest.approx(0.15, abs=0.002)
     np.testing.assert_array_equal(
-        poses.sample_ball([0, 0, 0], 0.2, 5, np.random.default_rng(3)),
-        poses.sample_ball([0, 0, 0], 0.2, 5, np.random.default_rng(3)),
+        regions.sample_ball([0, 0, 0], 0.2, 5, np.random.default_rng(3)),
+        regions.sample_ball([0, 0, 0], 0.2, 5, np.random.default_rng(3)),
     )
     with pytest.raises(ValueError, match="Generator"):
-        poses.sample_ball([0, 0, 0], 0.2, 5, 3)  # type: ignore[arg-type]
+        regions.sample_ball([0, 0, 0], 0.2, 5, 3)  # type: ignore[arg-type]
 
 
 def test_draw_targets_face_the_sensor():
     rng = np.random.default_rng(1)
-    pos, rot = poses.draw_targets(
-        poses.REGIONS["O"], 500, rng, facing_point=FACING, tilt_max_deg=20
+    pos, rot = regions.draw_targets(
+        regions.REGIONS["O"], 500, rng, facing_point=FACING, tilt_max_deg=20
     )
     los = FACING - pos
     los /= np.linalg.norm(los, axis=1, keepdims=True)
@@ -63,14 +63,14 @@ def test_draw_targets_face_the_sensor():
     )
     assert np.all(np.linalg.det(rot) > 0)
     with pytest.raises(ValueError, match="tilt_max_deg"):
-        poses.draw_targets(poses.REGIONS["O"], 3, rng, facing_point=FACING, tilt_max_deg=95)
+        regions.draw_targets(regions.REGIONS["O"], 3, rng, facing_point=FACING, tilt_max_deg=95)
 
 
 def test_calibration_poses_feasible(calib_set):
     chosen, plan, _ = calib_set
     model = nominal_model()
     assert len(chosen) == 60
-    assert poses.REGIONS["O"].contains(chosen.positions).all()
+    assert regions.REGIONS["O"].contains(chosen.positions).all()
     # Reachable: nominal IK puts the SMR on the target; inside joint limits.
     np.testing.assert_allclose(model.point(chosen.q, SMR_OFFSET), chosen.positions, atol=1e-8)
     lo, hi = model.joint_limits.T
@@ -132,7 +132,7 @@ def test_visibility_rejections_counted():
 
 def test_unreachable_region_fails_clearly():
     model = nominal_model()
-    far = poses.Region("far", np.array([3.0, 0.0, 1.0]))
+    far = regions.Region("far", np.array([3.0, 0.0, 1.0]))
     with pytest.raises(ValueError, match="region far: only 0 of 5 feasible poses"):
         poses.region_test_poses(
             model, far, np.random.default_rng(0), facing_point=[5.0, 0, 1.0], n=5, max_draws=40
