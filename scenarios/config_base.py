@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from scenarios.errors import ScenarioInputError
+
 if TYPE_CHECKING:
     from sim.cell import CellConfig
 
@@ -37,7 +39,7 @@ def check_count(name: str, value: Any, minimum: int) -> None:
     """
     if int(value) != value or value < minimum:
         what = "a non-negative integer" if minimum == 0 else f"an integer >= {minimum}"
-        raise ValueError(f"{name} must be {what}, got {value!r}")
+        raise ScenarioInputError(f"{name} must be {what}, got {value!r}")
 
 
 def _default_cell() -> CellConfig:
@@ -79,7 +81,7 @@ class ScenarioConfig:
         check_count("seed", self.seed, 0)
         check_count("repeats", self.repeats, 1)
         if not isinstance(self.cell, CellConfig):
-            raise ValueError(f"cell must be a sim.cell.CellConfig, got {self.cell!r}")
+            raise ScenarioInputError(f"cell must be a sim.cell.CellConfig, got {self.cell!r}")
         self._check()
 
     def _check(self) -> None:

@@ -32,6 +32,7 @@ import numpy as np
 
 from calib.errors import CalibError
 from calib.files import FileWriteError, atomic_path, atomic_write_bytes, atomic_write_text
+from scenarios.errors import ScenarioInputError, ScenarioTypeError
 
 __all__ = [
     "JSON_DIGITS",
@@ -130,7 +131,7 @@ def to_jsonable(obj: Any, *, digits: int = JSON_DIGITS) -> Any:
         return {str(k): to_jsonable(v, digits=digits) for k, v in obj.items()}
     if isinstance(obj, Sequence):
         return [to_jsonable(v, digits=digits) for v in obj]
-    raise TypeError(f"cannot write an object of type {type(obj).__name__} to JSON")
+    raise ScenarioTypeError(f"cannot write an object of type {type(obj).__name__} to JSON")
 
 
 def _emit(obj: Any, indent: int, out: list[str]) -> None:
@@ -280,7 +281,7 @@ def atomic_write_csv(
     writer.writerow(header)
     for row in rows:
         if len(row) != len(header):
-            raise ValueError(
+            raise ScenarioInputError(
                 f"rows: a row has {len(row)} values but the header has {len(header)} columns"
             )
         writer.writerow(

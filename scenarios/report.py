@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
+
 __all__ = ["CONSOLE_WIDTH", "Report", "Table", "format_cell"]
 
 #: What the console report fits in, columns (wide tables stay whole in report.md).
@@ -108,7 +110,7 @@ class Table:
     def add_row(self, *cells: Any) -> None:
         """Append a row; the number of cells must equal the number of headers."""
         if len(cells) != len(self.headers):
-            raise ValueError(
+            raise ScenarioInputError(
                 f"cells: table {self.title!r} has {len(self.headers)} columns, got "
                 f"{len(cells)} cells"
             )

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
+
 __all__ = ["measure_subprocess", "summarise_times", "time_call"]
 
 
@@ -28,7 +30,7 @@ def summarise_times(samples: Sequence[float], *, per: float = 1.0) -> dict[str, 
     """
     a = np.asarray(samples, dtype=np.float64) / float(per)
     if a.size == 0:
-        raise ValueError("samples must hold at least one timing")
+        raise ScenarioInputError("samples must hold at least one timing")
     return {
         "median_s": float(np.median(a)),
         "min_s": float(a.min()),
@@ -59,7 +61,7 @@ def time_call(
         :func:`summarise_times` of the samples, per call (or per item), seconds.
     """
     if repeats < 1 or number < 1 or warmup < 0:
-        raise ValueError(
+        raise ScenarioInputError(
             f"repeats and number must be >= 1 and warmup >= 0, got {repeats}, {number}, {warmup}"
         )
     from scenarios.benchmarks.timing import time_calls

@@ -55,6 +55,7 @@ from scenarios.benchmarks.batch import bench_registration_batch
 from scenarios.benchmarks.kinematics import bench_forward_kinematics
 from scenarios.benchmarks.machine import machine_info
 from scenarios.benchmarks.measure import measure_subprocess
+from scenarios.errors import ScenarioInputError
 
 __all__ = [
     "SCENARIO_MODULES",
@@ -127,7 +128,9 @@ def bench_scenarios(
     out: dict[str, Any] = {}
     for name in names:
         if name not in SCENARIO_MODULES:
-            raise ValueError(f"unknown scenario {name!r}; choose from {sorted(SCENARIO_MODULES)}")
+            raise ScenarioInputError(
+                f"unknown scenario {name!r}; choose from {sorted(SCENARIO_MODULES)}"
+            )
         with tempfile.TemporaryDirectory(dir=workdir) as tmp:
             argv = [sys.executable, "-m", SCENARIO_MODULES[name], "--out", tmp]
             res = measure_subprocess(argv, repeats=1 if quick else 3, warmup=0 if quick else 1)
@@ -160,7 +163,7 @@ def run(
     chosen = list(SECTIONS) if sections is None else list(sections)
     unknown = [s for s in chosen if s not in SECTIONS]
     if unknown:
-        raise ValueError(f"sections {unknown} unknown; choose from {list(SECTIONS)}")
+        raise ScenarioInputError(f"sections {unknown} unknown; choose from {list(SECTIONS)}")
     from scenarios.benchmarks import studies
 
     rng = np.random.default_rng(seed)

@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from scenarios.errors import ScenarioInputError
+
 __all__ = ["time_calls"]
 
 
@@ -35,9 +37,9 @@ def time_calls(
         ValueError: ``warmup`` < 0 or ``repeats`` < 1.
     """
     if warmup < 0:
-        raise ValueError(f"warmup must be >= 0 untimed calls, got {warmup}")
+        raise ScenarioInputError(f"warmup must be >= 0 untimed calls, got {warmup}")
     if repeats < 1:
-        raise ValueError(f"repeats must be >= 1 timed calls, got {repeats}")
+        raise ScenarioInputError(f"repeats must be >= 1 timed calls, got {repeats}")
     out = None
     for _ in range(warmup):
         out = fn()

@@ -12,6 +12,7 @@ import numpy as np
 
 from scenarios.config_base import ScenarioConfig, check_count
 from scenarios.cube import SCENARIO
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.cube_plan import TARGET_OFFSETS
 from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
 
@@ -85,25 +86,31 @@ class CubeConfig(ScenarioConfig):
     def _check(self) -> None:
         grid = tuple(int(g) for g in self.grid)
         if len(grid) != 3 or min(grid) < 2:
-            raise ValueError(
+            raise ScenarioInputError(
                 f"grid must be three levels >= 2 along x, y, z (e.g. (4, 4, 5)), got {self.grid}"
             )
         object.__setattr__(self, "grid", grid)
         if not (np.isfinite(self.edge_mm) and self.edge_mm > 0):
-            raise ValueError(f"edge_mm must be a positive length in mm, got {self.edge_mm!r}")
+            raise ScenarioInputError(
+                f"edge_mm must be a positive length in mm, got {self.edge_mm!r}"
+            )
         corner = np.asarray(self.corner_mm, dtype=np.float64)
         if corner.shape != (3,) or not np.all(np.isfinite(corner)):
-            raise ValueError(f"corner_mm must be three finite numbers (mm), got {self.corner_mm}")
+            raise ScenarioInputError(
+                f"corner_mm must be three finite numbers (mm), got {self.corner_mm}"
+            )
         photo = [n for n in TARGET_OFFSETS if n != "smr"]
         if self.camera_target not in photo + ["auto"]:
             names = [*photo, "auto"]
-            raise ValueError(f"camera_target must be one of {names}, got {self.camera_target!r}")
+            raise ScenarioInputError(
+                f"camera_target must be one of {names}, got {self.camera_target!r}"
+            )
         check_count("monte_carlo", self.monte_carlo, 1)
         check_count("timing_calls", self.timing_calls, 1)
         if self.transfer_points_mm is not None:
             pts = np.asarray(self.transfer_points_mm, dtype=np.float64)
             if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 3:
-                raise ValueError(
+                raise ScenarioInputError(
                     f"transfer_points_mm must be (K >= 3, 3) points in mm, got shape {pts.shape}"
                 )
 

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
 from scenarios.figures.pyplot import pyplot
 
 __all__ = ["frame_free_camera", "render_cell", "render_overview", "save_cell_view"]
@@ -47,11 +48,11 @@ def render_cell(camera: int = 0, *, seed: int = 0, scale: float = 0.5) -> dict[s
     from sim.cell import CellConfig, build_cell
 
     if not 0 < scale <= 1:
-        raise ValueError(f"scale must be in (0, 1], got {scale}")
+        raise ScenarioInputError(f"scale must be in (0, 1], got {scale}")
     cell = build_cell(CellConfig(), seed)
     rig = cell.camera_rig
     if not 0 <= camera < len(rig.camera_names):
-        raise ValueError(f"camera must be in 0..{len(rig.camera_names) - 1}, got {camera}")
+        raise ScenarioInputError(f"camera must be in 0..{len(rig.camera_names) - 1}, got {camera}")
     cube = plan_paper_cube(cell)
     centre = _centre_index(cube.points_base)
     robot = cell.robot

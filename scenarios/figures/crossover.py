@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from scenarios import io as sio
+from scenarios.errors import ScenarioInputError
 from scenarios.figures.pyplot import pyplot
 
 __all__ = ["PAPER_RATIO", "delta_ratio_figure", "delta_ratio_lines", "main"]
@@ -74,7 +75,7 @@ def delta_ratio_figure(results: Mapping[str, Any], path: str | Path) -> Path:
     """
     lines = delta_ratio_lines(results.get("combinations") or [])
     if not lines:
-        raise ValueError(
+        raise ScenarioInputError(
             "results: no combination with a delta ratio median; is this the crossover study's "
             "results.json with finished cells?"
         )

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
 from scenarios.figures.pyplot import pyplot
 from scenarios.regional.config import PAPER
 
@@ -39,7 +40,9 @@ def load_calibration_csv(path: Path) -> dict[tuple[str, str], dict[str, np.ndarr
     with open(path, encoding="utf-8") as fh:
         rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
     if not rows or "method" not in rows[0]:
-        raise ValueError(f"{path}: not a calibration-study results.csv (no 'method' column)")
+        raise ScenarioInputError(
+            f"{path}: not a calibration-study results.csv (no 'method' column)"
+        )
     out: dict[tuple[str, str], dict[str, list[float]]] = {}
     for r in rows:
         per = out.setdefault((r["method"], r["identifier"]), {})

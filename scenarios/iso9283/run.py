@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from calib import iso9283
 from calib import transforms as tf
 from scenarios import harness
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.cube_plan import plan_cube, tool_orientation
 from scenarios.report import Report, Table
 from sim.cell import Cell, CellConfig, build_cell
@@ -63,11 +64,13 @@ class IsoConfig:
         for name in ("seed", "cycles", "repeats"):
             v = getattr(self, name)
             if int(v) != v or v < (0 if name == "seed" else 1):
-                raise ValueError(f"{name} must be a whole number >= 1 (seed >= 0), got {v!r}")
+                raise ScenarioInputError(
+                    f"{name} must be a whole number >= 1 (seed >= 0), got {v!r}"
+                )
         if self.cycles < 2:
-            raise ValueError(f"cycles must be >= 2 (a repeatability), got {self.cycles}")
+            raise ScenarioInputError(f"cycles must be >= 2 (a repeatability), got {self.cycles}")
         if not (np.isfinite(self.edge_mm) and 0 < self.edge_mm <= 1000):
-            raise ValueError(f"edge_mm must be in (0, 1000] mm, got {self.edge_mm!r}")
+            raise ScenarioInputError(f"edge_mm must be in (0, 1000] mm, got {self.edge_mm!r}")
 
 
 @dataclass

@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo import runner
 from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.recording import Panel
@@ -94,7 +95,7 @@ def options(**overrides: Any) -> dict[str, Any]:
     )
     for key in ("planner", "gravity_counterpart", "error_floor"):
         if not isinstance(out[key], bool):
-            raise ValueError(f"{key} must be True or False, got {out[key]!r}")
+            raise ScenarioInputError(f"{key} must be True or False, got {out[key]!r}")
     return out
 
 

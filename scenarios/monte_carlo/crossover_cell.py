@@ -54,6 +54,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration import register
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo.crossover_plan import (
     SENSORS,
     CubeProgram,
@@ -138,9 +139,11 @@ def sensing(sensor: str, plan: SeedPlan) -> Sensing:
     if sensor == "tracker":
         return Sensing("tracker", "smr")
     if sensor != "camera_rig":
-        raise ValueError(f"sensor must be one of {SENSORS}, got {sensor!r}")
+        raise ScenarioInputError(f"sensor must be one of {SENSORS}, got {sensor!r}")
     if plan.camera_target is None:
-        raise ValueError("sensor 'camera_rig': plan the seed with plan_seed(..., camera=True)")
+        raise ScenarioInputError(
+            "sensor 'camera_rig': plan the seed with plan_seed(..., camera=True)"
+        )
     return Sensing("camera_rig", plan.camera_target)
 
 

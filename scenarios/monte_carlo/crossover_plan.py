@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.axis_method import sweep_reference
 from scenarios.pipeline.regions import REGIONS
@@ -60,9 +61,9 @@ def cell_config(scale: float, floor: str, noise: str = "default") -> CellConfig:
         ValueError: a negative scale or an unknown floor.
     """
     if not (np.isfinite(scale) and scale >= 0):
-        raise ValueError(f"error scale must be a finite number >= 0, got {scale!r}")
+        raise ScenarioInputError(f"error scale must be a finite number >= 0, got {scale!r}")
     if floor not in FLOORS:
-        raise ValueError(f"floor must be one of {FLOORS}, got {floor!r}")
+        raise ScenarioInputError(f"floor must be one of {FLOORS}, got {floor!r}")
     p = PerturbationConfig()
     pert = dataclasses.replace(
         p,

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo import runner
 from scenarios.monte_carlo.crossover_cell import WAYS, run_cell
 from scenarios.monte_carlo.crossover_plan import FLOORS, SENSORS, plan_seed
@@ -108,10 +109,10 @@ def options(**overrides: Any) -> dict[str, Any]:
         {"repeats": 1, "n_test": 3, "bootstrap_resamples": 100, "bootstrap_seed": 0},
     )
     if not isinstance(out["quick"], bool):
-        raise ValueError(f"quick must be True or False, got {out['quick']!r}")
+        raise ScenarioInputError(f"quick must be True or False, got {out['quick']!r}")
     for key in ("identifier", "camera_identifier"):
         if out[key] not in ("paper", "default"):
-            raise ValueError(f"{key} must be 'paper' or 'default', got {out[key]!r}")
+            raise ScenarioInputError(f"{key} must be 'paper' or 'default', got {out[key]!r}")
     out["scales"] = _levels("scales", out["scales"], float, lambda v: 0 < v <= 10)
     out["spans_deg"] = _levels("spans_deg", out["spans_deg"], float, lambda v: 5 <= v <= 120)
     out["floors"] = _levels("floors", out["floors"], str, lambda v: v in FLOORS)
@@ -124,7 +125,9 @@ def _levels(name: str, value: Any, kind: type, ok: Any) -> list[Any]:
     try:
         levels = [kind(v) for v in items]
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a list of {kind.__name__}, got {value!r}") from exc
+        raise ScenarioInputError(
+            f"{name} must be a list of {kind.__name__}, got {value!r}"
+        ) from exc
     bad = [v for v in levels if not ok(v)]
     if bad or not levels or len(set(levels)) != len(levels):
         hint = {
@@ -133,7 +136,7 @@ def _levels(name: str, value: Any, kind: type, ok: Any) -> list[Any]:
             "floors": f"names of {FLOORS}",
             "sensors": f"names of {SENSORS}",
         }[name]
-        raise ValueError(f"{name} must be distinct {hint}, got {value!r}")
+        raise ScenarioInputError(f"{name} must be distinct {hint}, got {value!r}")
     return levels
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from scenarios.errors import ScenarioInputError
+
 __all__ = ["merge_options"]
 
 
@@ -31,17 +33,17 @@ def merge_options(
     """
     unknown = set(overrides) - set(defaults)
     if unknown:
-        raise ValueError(
+        raise ScenarioInputError(
             f"options: {sorted(unknown)} not understood; the {study} study takes {sorted(defaults)}"
         )
     out = {**defaults, **overrides}
     from sim.cell import NOISE_PRESETS
 
     if out["noise"] not in NOISE_PRESETS:
-        raise ValueError(f"noise must be one of {NOISE_PRESETS}, got {out['noise']!r}")
+        raise ScenarioInputError(f"noise must be one of {NOISE_PRESETS}, got {out['noise']!r}")
     for key, least in whole_numbers.items():
         v = out[key]
         if int(v) != v or v < least:
-            raise ValueError(f"{key} must be a whole number >= {least}, got {v!r}")
+            raise ScenarioInputError(f"{key} must be a whole number >= {least}, got {v!r}")
         out[key] = int(v)
     return out

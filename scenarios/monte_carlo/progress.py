@@ -18,6 +18,8 @@ import sys
 import time
 from typing import TextIO
 
+from scenarios.errors import ScenarioInputError
+
 __all__ = ["Progress", "format_duration"]
 
 
@@ -61,9 +63,11 @@ class Progress:
         unit: str = "trials",
     ) -> None:
         if total < 0:
-            raise ValueError(f"total must be >= 0, got {total}")
+            raise ScenarioInputError(f"total must be >= 0, got {total}")
         if not 0 <= already_done <= total:
-            raise ValueError(f"already_done must be in [0, total={total}], got {already_done}")
+            raise ScenarioInputError(
+                f"already_done must be in [0, total={total}], got {already_done}"
+            )
         self.total = int(total)
         self.label = label
         self.already_done = int(already_done)

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.registration_report import analyse, panels, report
 from scenarios.monte_carlo.registration_trial import trial
@@ -60,11 +61,11 @@ def options(**overrides: Any) -> dict[str, Any]:
     """
     out = merge_options("registration", _DEFAULTS, overrides, {"repeats": 1, "grid": 2})
     if not isinstance(out["error_floor"], bool):
-        raise ValueError(f"error_floor must be True or False, got {out['error_floor']!r}")
+        raise ScenarioInputError(f"error_floor must be True or False, got {out['error_floor']!r}")
     for key in ("station_shift_mm", "station_yaw_deg", "rig_shift_mm", "rig_yaw_deg"):
         v = float(out[key])
         if not np.isfinite(v) or v < 0:
-            raise ValueError(f"{key} must be a finite number >= 0, got {out[key]!r}")
+            raise ScenarioInputError(f"{key} must be a finite number >= 0, got {out[key]!r}")
         out[key] = v
     return out
 

@@ -46,6 +46,7 @@ import numpy as np
 
 from calib.errors import CalibError
 from scenarios import io as sio
+from scenarios.errors import ScenarioInputError
 from scenarios.io import atomic_write_text
 from scenarios.monte_carlo.backends import (
     BACKENDS,
@@ -85,9 +86,9 @@ class ConfigMismatchError(CalibError, ValueError):
 def trial_seed_sequence(base_seed: int, k: int) -> np.random.SeedSequence:
     """The seed sequence of trial ``k``: ``SeedSequence(base_seed).spawn(k + 1)[k]``."""
     if int(base_seed) < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {base_seed}")
+        raise ScenarioInputError(f"seed must be a non-negative integer, got {base_seed}")
     if int(k) < 0:
-        raise ValueError(f"trial index must be >= 0, got {k}")
+        raise ScenarioInputError(f"trial index must be >= 0, got {k}")
     return np.random.SeedSequence(entropy=int(base_seed), spawn_key=(int(k),))
 
 
@@ -233,9 +234,9 @@ def execution(
 
 def _checked_execution(backend: str, scheduler: str | None, force_jobs: bool) -> Execution:
     if backend not in BACKENDS:
-        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        raise ScenarioInputError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if scheduler and backend != "dask":
-        raise ValueError("a scheduler address (--scheduler) needs --backend dask")
+        raise ScenarioInputError("a scheduler address (--scheduler) needs --backend dask")
     return Execution(backend=backend, scheduler=scheduler or None, force_jobs=bool(force_jobs))
 
 
@@ -339,13 +340,13 @@ def run_trials(
         KeyboardInterrupt: a second Ctrl-C (the workers are ended; finished trials kept).
     """
     if int(trials) < 1:
-        raise ValueError(f"trials must be >= 1, got {trials}")
+        raise ScenarioInputError(f"trials must be >= 1, got {trials}")
     if jobs is None:
         jobs = usable_cores()
     if int(jobs) < 1:
-        raise ValueError(f"jobs must be >= 1 (processes), got {jobs}")
+        raise ScenarioInputError(f"jobs must be >= 1 (processes), got {jobs}")
     if int(seed) < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed}")
+        raise ScenarioInputError(f"seed must be a non-negative integer, got {seed}")
     base = _EXECUTION.get() or Execution()
     ex = _checked_execution(
         base.backend if backend is None else backend,

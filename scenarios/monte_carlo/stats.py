@@ -21,6 +21,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats as sps
 
+from scenarios.errors import ScenarioInputError
+
 __all__ = ["PERCENTILES", "bootstrap_median_ci", "describe", "nees", "nees_summary", "spread_ratio"]
 
 #: The percentiles every distribution is summarised by.
@@ -63,7 +65,7 @@ def nees(errors: ArrayLike, covariances: ArrayLike) -> np.ndarray:
     e = np.asarray(errors, dtype=np.float64)
     p = np.asarray(covariances, dtype=np.float64)
     if e.ndim != 2 or p.shape != e.shape + (e.shape[1],):
-        raise ValueError(
+        raise ScenarioInputError(
             f"errors must be (K, d) and covariances (K, d, d), got {e.shape} and {p.shape}"
         )
     sol = np.linalg.solve(p, e[..., None])[..., 0]
@@ -123,7 +125,7 @@ def spread_ratio(
     e = np.asarray(errors, dtype=np.float64)
     p = np.asarray(covariances, dtype=np.float64)
     if e.ndim != 2 or p.shape != e.shape + (e.shape[1],):
-        raise ValueError(
+        raise ScenarioInputError(
             f"errors must be (K, d) and covariances (K, d, d), got {e.shape} and {p.shape}"
         )
     names = list(names) if names is not None else [str(i) for i in range(e.shape[1])]
@@ -166,9 +168,9 @@ def bootstrap_median_ci(
         ValueError: ``n_resamples`` or ``level`` out of range.
     """
     if int(n_resamples) != n_resamples or n_resamples < 100:
-        raise ValueError(f"n_resamples must be a whole number >= 100, got {n_resamples!r}")
+        raise ScenarioInputError(f"n_resamples must be a whole number >= 100, got {n_resamples!r}")
     if not 0.0 < level < 1.0:
-        raise ValueError(f"level must be in (0, 1), got {level!r}")
+        raise ScenarioInputError(f"level must be in (0, 1), got {level!r}")
     a = np.asarray(values, dtype=np.float64).ravel()
     a = a[np.isfinite(a)]
     if a.size == 0:

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from scenarios import io as sio
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo.runner import RunOutcome, TrialFunction, config_id, run_trials
 
 if TYPE_CHECKING:
@@ -78,7 +79,7 @@ def get_study(name: str) -> StudySpec:
         from scenarios.monte_carlo import crossover_study
 
         return crossover_study.SPEC
-    raise ValueError(f"study must be one of {sorted(STUDIES)}, got {name!r}")
+    raise ScenarioInputError(f"study must be one of {sorted(STUDIES)}, got {name!r}")
 
 
 @dataclass

@@ -17,6 +17,7 @@ from calib.axis_registration import (
     register_by_axis_rotation,
 )
 from models.kr5_arc import SMR_OFFSET
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.cube_plan import facing_rotation
 from scenarios.pipeline.regions import REGIONS
@@ -81,7 +82,7 @@ def axis_rotation(
     from scenarios.pipeline.evaluation import measure_points
 
     if origin not in AXIS_ORIGINS:
-        raise ValueError(f"origin must be one of {AXIS_ORIGINS}, got {origin!r}")
+        raise ScenarioInputError(f"origin must be one of {AXIS_ORIGINS}, got {origin!r}")
     half = np.radians(span_deg) / 2.0
     lo, hi = cell.nominal.joint_limits.T
     sweeps: dict[int, AxisSweep] = {}

@@ -28,6 +28,7 @@ from calib import ik
 from calib import transforms as tf
 from calib.errors import CalibError
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
 from sim.camera_layouts import RIG_LAYOUTS
 from sim.cell import Cell
@@ -115,7 +116,9 @@ def facing_rotation(direction: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> Ar
     z = z / np.linalg.norm(z)
     x = np.cross(np.asarray(up, dtype=np.float64), z)
     if np.linalg.norm(x) < 1e-6:
-        raise ValueError(f"direction {z.tolist()} is parallel to up: choose another up vector")
+        raise ScenarioInputError(
+            f"direction {z.tolist()} is parallel to up: choose another up vector"
+        )
     x /= np.linalg.norm(x)
     return np.stack([x, np.cross(z, x), z], axis=1)
 
@@ -224,7 +227,9 @@ def roll_towards(
     normals = PHOTO_NORMALS if normals is None else normals
     d_flange = np.asarray(orientation, dtype=np.float64).T @ np.asarray(direction, dtype=float)
     if np.hypot(d_flange[0], d_flange[1]) < 1e-6 * np.linalg.norm(d_flange):
-        raise ValueError("direction is along the flange z axis: no roll turns a target to it")
+        raise ScenarioInputError(
+            "direction is along the flange z axis: no roll turns a target to it"
+        )
     want = np.arctan2(d_flange[1], d_flange[0])
     rolls = {
         name: (want - np.arctan2(n[1], n[0]) + np.pi) % (2.0 * np.pi) - np.pi

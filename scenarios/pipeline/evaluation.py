@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.compensation import compensate
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.calibration import Calibrated
 from sim.cell import Cell
@@ -50,10 +51,10 @@ SENSOR_NAMES: dict[str, str | None] = {"tracker": "smr", "camera_rig": None}
 
 def _target(sensor: str, target: str | None) -> str:
     if sensor not in SENSOR_NAMES:
-        raise ValueError(f"sensor must be one of {tuple(SENSOR_NAMES)}, got {sensor!r}")
+        raise ScenarioInputError(f"sensor must be one of {tuple(SENSOR_NAMES)}, got {sensor!r}")
     name = SENSOR_NAMES[sensor] if target is None else target
     if name is None:
-        raise ValueError(f"sensor {sensor!r} needs its target named (e.g. 'photo_2')")
+        raise ScenarioInputError(f"sensor {sensor!r} needs its target named (e.g. 'photo_2')")
     return name
 
 

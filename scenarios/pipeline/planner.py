@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib.identifiability import analyse, full_jacobian, full_parameter_names, is_angle
 from calib.kinematics import KinematicModel
 from models.kr5_arc import SMR_OFFSET
+from scenarios.errors import ScenarioInputError
 
 __all__ = ["PlanResult", "plan_poses"]
 
@@ -111,16 +112,18 @@ def plan_poses(
     """
     q = np.asarray(q_candidates, dtype=np.float64)
     if q.ndim != 2 or q.shape[1] != model.n_joints:
-        raise ValueError(f"q_candidates must be (K, {model.n_joints}) rad, got {q.shape}")
+        raise ScenarioInputError(f"q_candidates must be (K, {model.n_joints}) rad, got {q.shape}")
     k_total = q.shape[0]
     if int(n) != n or not 1 <= n <= k_total:
-        raise ValueError(f"n must be an integer in [1, {k_total}] (the candidates), got {n}")
+        raise ScenarioInputError(
+            f"n must be an integer in [1, {k_total}] (the candidates), got {n}"
+        )
     if n_random < 1:
-        raise ValueError(f"n_random must be >= 1, got {n_random}")
+        raise ScenarioInputError(f"n_random must be >= 1, got {n_random}")
     names, jac = _identifiable_jacobian(model, q, p_flange, parameters, characteristic_length_m)
     p = jac.shape[2]
     if n * 3 < p:
-        raise ValueError(
+        raise ScenarioInputError(
             f"n = {n} poses give {3 * n} equations for {p} identifiable parameters; choose more"
         )
     info_k = np.einsum("kai,kaj->kij", jac, jac)

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib import ik
 from calib.kinematics import KinematicModel
 from models.kr5_arc import SMR_OFFSET
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.planner import PlanResult, plan_poses
 from scenarios.pipeline.regions import (
     REGIONS,
@@ -264,7 +265,7 @@ def calibration_poses(
         ``(chosen, plan, candidates)``.
     """
     if n_candidates < n:
-        raise ValueError(f"n_candidates ({n_candidates}) must be >= n ({n})")
+        raise ScenarioInputError(f"n_candidates ({n_candidates}) must be >= n ({n})")
     fp = np.asarray(facing_point, dtype=np.float64)
     cands = _collect(
         "calibration candidates",

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from scenarios.errors import ScenarioInputError
 
 __all__ = ["REGIONS", "REGION_RADIUS_M", "Region", "draw_targets", "sample_ball"]
 
@@ -76,11 +77,13 @@ def sample_ball(centre: ArrayLike, radius: float, n: int, rng: np.random.Generat
     Direction uniform on the sphere (normalised Gaussian), radius ``r u^(1/3)``.
     """
     if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator (np.random.default_rng(seed))")
+        raise ScenarioInputError(
+            "rng must be a numpy.random.Generator (np.random.default_rng(seed))"
+        )
     if not radius > 0:
-        raise ValueError(f"radius must be > 0 m, got {radius}")
+        raise ScenarioInputError(f"radius must be > 0 m, got {radius}")
     if int(n) != n or n < 0:
-        raise ValueError(f"n must be a non-negative integer, got {n}")
+        raise ScenarioInputError(f"n must be a non-negative integer, got {n}")
     c = np.asarray(centre, dtype=np.float64)
     d = rng.standard_normal((int(n), 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
@@ -145,14 +148,16 @@ def draw_targets(
         ``(positions (n, 3) m, rotations (n, 3, 3))`` in the base frame.
     """
     if not 0.0 <= tilt_max_deg < 90.0:
-        raise ValueError(f"tilt_max_deg must be in [0, 90) deg, got {tilt_max_deg}")
+        raise ScenarioInputError(f"tilt_max_deg must be in [0, 90) deg, got {tilt_max_deg}")
     if not 0.0 <= roll_max_deg <= 180.0:
-        raise ValueError(f"roll_max_deg must be in [0, 180] deg, got {roll_max_deg}")
+        raise ScenarioInputError(f"roll_max_deg must be in [0, 180] deg, got {roll_max_deg}")
     fp = np.asarray(facing_point, dtype=np.float64)
     if fp.shape != (3,) or not np.all(np.isfinite(fp)):
-        raise ValueError(f"facing_point must be a finite (3,) position in m, got {fp.shape}")
+        raise ScenarioInputError(
+            f"facing_point must be a finite (3,) position in m, got {fp.shape}"
+        )
     pos = sample_ball(region.centre_m, region.radius_m, n, rng)
     if np.any(np.linalg.norm(fp - pos, axis=1) < 1e-3):
-        raise ValueError("facing_point lies inside the region: put the sensor outside it")
+        raise ScenarioInputError("facing_point lies inside the region: put the sensor outside it")
     rot = _facing_rotations(pos, fp, rng, np.radians(tilt_max_deg), np.radians(roll_max_deg))
     return pos, rot

@@ -19,6 +19,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import ArrayLike, NDArray
 
+from scenarios.errors import ScenarioInputError
+
 __all__ = [
     "cell_view",
     "hidden_entities",
@@ -41,7 +43,7 @@ def magnitude_colors(values: ArrayLike, vmax: float) -> NDArray[np.uint8]:
         ``(N, 4)`` uint8 colours.
     """
     if not vmax > 0:
-        raise ValueError(f"vmax must be positive (the size shown as full red), got {vmax}")
+        raise ScenarioInputError(f"vmax must be positive (the size shown as full red), got {vmax}")
     t = np.clip(np.asarray(values, dtype=np.float64) / vmax, 0.0, 1.0)
     red = np.clip(2.0 * t, 0.0, 1.0)
     green = np.clip(2.0 * (1.0 - t), 0.0, 1.0)

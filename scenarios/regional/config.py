@@ -8,6 +8,7 @@ from typing import Any
 
 from calib.registration import METHODS
 from scenarios.config_base import ScenarioConfig, check_count
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.calibration import SIMULTANEOUS
 from scenarios.pipeline.regions import REGIONS
 from scenarios.regional import SCENARIO
@@ -98,21 +99,23 @@ class RegionalConfig(ScenarioConfig):
         for name in ("n_test", "sweep_points", "truth_poses"):
             check_count(name, getattr(self, name), 1)
         if self.sweep_points < 4:
-            raise ValueError(f"sweep_points must be >= 4 (a circle fit), got {self.sweep_points}")
+            raise ScenarioInputError(
+                f"sweep_points must be >= 4 (a circle fit), got {self.sweep_points}"
+            )
         if int(self.n_calibration) != self.n_calibration or self.n_calibration < 10:
-            raise ValueError(
+            raise ScenarioInputError(
                 f"n_calibration must be an integer >= 10 (the default identifier has ~23 "
                 f"parameters, 3 equations per pose), got {self.n_calibration!r}"
             )
         if self.n_candidates < self.n_calibration:
-            raise ValueError(
+            raise ScenarioInputError(
                 f"n_candidates ({self.n_candidates}) must be >= n_calibration "
                 f"({self.n_calibration})"
             )
         regions = tuple(self.regions)
         unknown = [r for r in regions if r not in REGIONS]
         if unknown or not regions:
-            raise ValueError(
+            raise ScenarioInputError(
                 f"regions must be a non-empty subset of {list(REGIONS)}, got {regions}"
             )
         if "O" not in regions:
@@ -120,18 +123,22 @@ class RegionalConfig(ScenarioConfig):
         object.__setattr__(self, "regions", regions)
         axes = tuple(int(a) for a in self.sweep_axes)
         if not {1, 2} <= set(axes) or not set(axes) <= {1, 2, 3}:
-            raise ValueError(f"sweep_axes must contain 1 and 2 (and optionally 3), got {axes}")
+            raise ScenarioInputError(
+                f"sweep_axes must contain 1 and 2 (and optionally 3), got {axes}"
+            )
         object.__setattr__(self, "sweep_axes", tuple(sorted(set(axes))))
         if self.sweep_origin not in ("perpendicular", "readings"):
-            raise ValueError(
+            raise ScenarioInputError(
                 f"sweep_origin must be 'perpendicular' or 'readings', got {self.sweep_origin!r}"
             )
         if not 5.0 <= self.sweep_span_deg <= 120.0:
-            raise ValueError(f"sweep_span_deg must be in [5, 120] deg, got {self.sweep_span_deg}")
+            raise ScenarioInputError(
+                f"sweep_span_deg must be in [5, 120] deg, got {self.sweep_span_deg}"
+            )
         if not 0.0 <= self.tilt_max_deg < 30.0:
-            raise ValueError(
+            raise ScenarioInputError(
                 f"tilt_max_deg must be in [0, 30) deg (the SMR's acceptance cone), got "
                 f"{self.tilt_max_deg}"
             )
         if not self.arrow_magnify > 0:
-            raise ValueError(f"arrow_magnify must be > 0, got {self.arrow_magnify}")
+            raise ScenarioInputError(f"arrow_magnify must be > 0, got {self.arrow_magnify}")

@@ -1,0 +1,22 @@
+"""The scenarios' input errors are the project's errors and stay the built-in classes they were."""
+
+from __future__ import annotations
+
+import pytest
+
+from calib.errors import CalibError
+from scenarios.errors import ScenarioInputError, ScenarioTypeError
+
+
+def test_scenario_errors_are_calib_errors_and_their_old_builtin_classes() -> None:
+    assert issubclass(ScenarioInputError, CalibError) and issubclass(ScenarioInputError, ValueError)
+    assert issubclass(ScenarioTypeError, CalibError) and issubclass(ScenarioTypeError, TypeError)
+
+
+def test_a_bad_option_raises_the_input_error_a_value_error_handler_catches() -> None:
+    from scenarios.monte_carlo.study import get_study
+
+    with pytest.raises(ScenarioInputError, match="study must be one of"):
+        get_study("nope")
+    with pytest.raises(ValueError, match="study must be one of"):
+        get_study("nope")
