@@ -35,6 +35,7 @@ import scipy.optimize
 from calib.dataset import Dataset
 from calib.identifiability import full_parameter_names, is_angle
 from calib.identification import identify, parameter_values
+from calib.units import MM_PER_M, UM_PER_M
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET, nominal_model
 from scenarios.benchmarks.timing import time_calls
 
@@ -75,7 +76,7 @@ def _param_error(res: Any, truth: Any, toff: np.ndarray) -> tuple[float, float]:
     err = res.values - parameter_values(truth, toff, res.parameter_names)
     ang = np.array([is_angle(n) for n in res.parameter_names])
     return (
-        float(np.sqrt(np.mean(err[~ang] ** 2)) * 1e6),
+        float(np.sqrt(np.mean(err[~ang] ** 2)) * UM_PER_M),
         float(np.degrees(np.sqrt(np.mean(err[ang] ** 2))) * 1e3),
     )
 
@@ -93,8 +94,8 @@ def side_by_side(problem: dict[str, Any]) -> list[dict[str, Any]]:
         rows.append(
             {
                 "method": method,
-                "held_out_rms_mm": float(np.sqrt(np.mean(np.sum(e**2, 1))) * 1e3),
-                "nominal_held_out_rms_mm": float(nom_rms * 1e3),
+                "held_out_rms_mm": float(np.sqrt(np.mean(np.sum(e**2, 1))) * MM_PER_M),
+                "nominal_held_out_rms_mm": float(nom_rms * MM_PER_M),
                 "param_error_length_rms_um": perr_um,
                 "param_error_angle_rms_mdeg": perr_mdeg,
                 "condition_number": res.condition_number,
@@ -170,9 +171,9 @@ def gravity_floor() -> dict[str, float] | None:
         e = res.predict(qh) - th
         en = robot.nominal.point(qh, SMR_OFFSET) - th
         key = "gravity_on" if gravity else "gravity_off"
-        out[f"{key}_nominal_rms_mm"] = float(np.sqrt(np.mean(np.sum(en**2, 1))) * 1e3)
-        out[f"{key}_identified_rms_mm"] = float(np.sqrt(np.mean(np.sum(e**2, 1))) * 1e3)
-        out[f"{key}_identified_max_mm"] = float(np.max(np.linalg.norm(e, axis=1)) * 1e3)
+        out[f"{key}_nominal_rms_mm"] = float(np.sqrt(np.mean(np.sum(en**2, 1))) * MM_PER_M)
+        out[f"{key}_identified_rms_mm"] = float(np.sqrt(np.mean(np.sum(e**2, 1))) * MM_PER_M)
+        out[f"{key}_identified_max_mm"] = float(np.max(np.linalg.norm(e, axis=1)) * MM_PER_M)
     return out
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from calib.registration import METHODS, register
+from calib.units import MM
 from scenarios.benchmarks.timing import time_calls
 
 __all__ = [
@@ -118,7 +119,7 @@ def datasets(rng: np.random.Generator) -> dict[str, tuple[np.ndarray, np.ndarray
     out = {}
     cube = _cube80()
     out["cube80"] = (cube, cube @ r.T + t + rng.normal(0, 1e-5, cube.shape))
-    out["table4"] = (TABLE4_STATION1_MM * 1e-3, TABLE4_STATION2_MM * 1e-3)
+    out["table4"] = (TABLE4_STATION1_MM * MM, TABLE4_STATION2_MM * MM)
     for n in (5, 80, 1000):
         p = rng.uniform(-1.0, 1.0, (n, 3))
         out[f"random{n}"] = (p, p @ r.T + t + rng.normal(0, 1e-5, p.shape))

@@ -29,6 +29,7 @@ from calib.fusion import fuse, to_frame
 from calib.ik import solve
 from calib.triangulation import triangulate
 from calib.uncertainty import covariance_along_across
+from calib.units import UM_PER_M
 from models.kr5_arc import FIXTURE_TARGETS, SMR_OFFSET
 from sim.camera_rig import CameraRig
 from sim.robot import SimRobot
@@ -42,7 +43,7 @@ CUBE_CENTRE_BASE_M = np.array([1.0, 0.1, 0.9])
 
 def _um(cov: np.ndarray, los: np.ndarray) -> tuple[float, float]:
     a, c = covariance_along_across(cov, los)
-    return float(a) * 1e6, float(c) * 1e6
+    return float(a) * UM_PER_M, float(c) * UM_PER_M
 
 
 def _facing(p: np.ndarray, target: np.ndarray, axis: int) -> np.ndarray:

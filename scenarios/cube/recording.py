@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration import METHODS
+from calib.units import MM_PER_M
 from scenarios import recording as srec
 from scenarios.cube import SCENARIO
 from scenarios.cube.config import ARROW_MAGNIFY, SENSOR_LABEL, CubeConfig
@@ -285,7 +286,7 @@ def _log_residuals_at(
         if j is None:
             continue
         for m in METHODS:
-            e = float(srun.registrations[m].point_errors[j] * 1e3)
+            e = float(srun.registrations[m].point_errors[j] * MM_PER_M)
             rec.log(f"plots/residual/{s}/{m}", rr.Scalars([e]))
 
 
@@ -380,4 +381,4 @@ def _log_transfer(rec: Any, cell: Cell, transfer: TransferRun) -> None:
 
 def _point_errors_mm(run: SensorRun) -> Array:
     """Every method's |delta| per point of one sensor, mm (what the residual plots show)."""
-    return np.concatenate([run.registrations[m].point_errors for m in METHODS]) * 1e3
+    return np.concatenate([run.registrations[m].point_errors for m in METHODS]) * MM_PER_M

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from calib.registration import METHODS
+from calib.units import MM_PER_M
 from scenarios.cube.config import PAPER_SENSOR_KEY, SENSOR_LABEL, CubeConfig
 from scenarios.cube.transfer import TransferRun
 from scenarios.cube.verdict import verdict
@@ -72,8 +73,8 @@ def _averaging_paragraph(name: str, srun: SensorRun) -> str | None:
     if m.cov_random is None or m.cov_systematic is None:
         return None
     idx = srun.index
-    rand = float(np.sqrt(np.mean(np.trace(m.cov_random[idx], axis1=1, axis2=2))) * 1e3)
-    syst = float(np.sqrt(np.mean(np.trace(m.cov_systematic[idx], axis1=1, axis2=2))) * 1e3)
+    rand = float(np.sqrt(np.mean(np.trace(m.cov_random[idx], axis1=1, axis2=2))) * MM_PER_M)
+    syst = float(np.sqrt(np.mean(np.trace(m.cov_systematic[idx], axis1=1, axis2=2))) * MM_PER_M)
     return (
         f"{SENSOR_LABEL[name]}, per point as the instrument reports it (RMS of the 3-D 1-sigma): "
         f"{rand:.4f} mm random, left after averaging {m.n_repeats} readings (it shrinks with "

@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from calib import ik
 from calib.registration import METHODS, Registration
+from calib.units import MM2_PER_M2, MM_PER_M, UM_PER_M, to_deg
 from models.kr5_arc import q_to_axes
 from scenarios import io as sio
 from scenarios.cube import SCENARIO
@@ -27,7 +28,8 @@ def _steps_json(reg: Registration) -> list[dict[str, Any]]:
     steps = reg.details.get("steps", ())
     out = []
     for s in steps:
-        scale = 1e6 if s.index in (1, 2) else 1e3  # C = A' x A carries length^2 in steps 1-2
+        # C = A' x A carries length^2 in steps 1-2
+        scale = MM2_PER_M2 if s.index in (1, 2) else MM_PER_M
         out.append(
             {
                 "step": int(s.index),
@@ -36,10 +38,10 @@ def _steps_json(reg: Registration) -> list[dict[str, Any]]:
                 "b": float(s.axis[1] * scale),
                 "c": float(s.axis[2] * scale),
                 "axis_unit": "mm^2" if s.index in (1, 2) else "mm",
-                "alpha_deg": float(np.degrees(s.alpha)),
-                "beta_deg": float(np.degrees(s.beta)),
-                "theta_deg": float(np.degrees(s.theta)),
-                "center_mm": (np.asarray(s.center) * 1e3).tolist(),
+                "alpha_deg": float(to_deg(s.alpha)),
+                "beta_deg": float(to_deg(s.beta)),
+                "theta_deg": float(to_deg(s.theta)),
+                "center_mm": (np.asarray(s.center) * MM_PER_M).tolist(),
             }
         )
     return out
@@ -56,10 +58,10 @@ def table2_rows(run: SensorRun, method: str = "characteristic_line", n: int = 4)
         rows.append(
             {
                 "point": int(i),
-                "robot_mm": (robot * 1e3).tolist(),
-                "measured_mm": (measured * 1e3).tolist(),
-                "transformed_mm": (transformed * 1e3).tolist(),
-                "delta_mm": ((measured - transformed) * 1e3).tolist(),
+                "robot_mm": (robot * MM_PER_M).tolist(),
+                "measured_mm": (measured * MM_PER_M).tolist(),
+                "transformed_mm": (transformed * MM_PER_M).tolist(),
+                "delta_mm": ((measured - transformed) * MM_PER_M).tolist(),
             }
         )
     return rows
@@ -146,11 +148,11 @@ def _cube_json(
         "edge_mm": float(config.edge_mm),
         "grid": list(config.grid),
         "n_points": len(cube),
-        "points_mm": (cube * 1e3).tolist(),
+        "points_mm": (cube * MM_PER_M).tolist(),
         "tool_z_in_base": orientation[:, 2].tolist(),
-        "ik_max_position_error_um": float(np.max(plan.position_error_m) * 1e6),
+        "ik_max_position_error_um": float(np.max(plan.position_error_m) * UM_PER_M),
         "ik_converged": int(np.sum(plan.converged)),
-        "q_cmd_deg_first": np.degrees(plan.q[0]).tolist(),
+        "q_cmd_deg_first": to_deg(plan.q[0]).tolist(),
         "kuka_axes_deg_first": q_to_axes(plan.q[0]).tolist(),
     }
 
@@ -170,8 +172,8 @@ def _robot_error(
     ).target_positions(plan.q, frame="base")
     robot_err = {}
     for name, srun in sensors.items():
-        d = np.linalg.norm(true_base[srun.target] - srun.nominal, axis=1) * 1e3
-        g = np.linalg.norm(rigid_base[srun.target] - srun.nominal, axis=1) * 1e3
+        d = np.linalg.norm(true_base[srun.target] - srun.nominal, axis=1) * MM_PER_M
+        g = np.linalg.norm(rigid_base[srun.target] - srun.nominal, axis=1) * MM_PER_M
         robot_err[name] = {
             "target": srun.target,
             "rms_mm": float(np.sqrt(np.mean(d**2))),
@@ -186,7 +188,7 @@ def _sensor_json(srun: SensorRun, paper: dict[str, Any], name: str) -> dict[str,
     t2 = paper["table2_first_points"]
     pkey = PAPER_SENSOR_KEY[name]
     T = srun.T_true.copy()
-    T[:3, 3] *= 1e3
+    T[:3, 3] *= MM_PER_M
     return {
         "target": srun.target,
         "frame": srun.measurement.frame,
@@ -222,13 +224,13 @@ def _transfer_json(transfer: TransferRun) -> dict[str, Any]:
     sim_best_res = best_of({m: s["rms_mm"] for m, s in transfer.stats.items()})
     sim_best_true = best_of({m: v["true_tre_rms_mean_mm"] for m, v in transfer.monte_carlo.items()})
     T12 = transfer.T_true.copy()
-    T12[:3, 3] *= 1e3
+    T12[:3, 3] *= MM_PER_M
     return {
-        "points_base_mm": (transfer.points_base * 1e3).tolist(),
-        "station1_mm": (transfer.station1.points * 1e3).tolist(),
-        "station2_mm": (transfer.station2.points * 1e3).tolist(),
+        "points_base_mm": (transfer.points_base * MM_PER_M).tolist(),
+        "station1_mm": (transfer.station1.points * MM_PER_M).tolist(),
+        "station2_mm": (transfer.station2.points * MM_PER_M).tolist(),
         "true_T_station2_station1_mm": T12.tolist(),
-        "station2_head_world_mm": (transfer.tracker2.head_position * 1e3).tolist(),
+        "station2_head_world_mm": (transfer.tracker2.head_position * MM_PER_M).tolist(),
         "methods": transfer.stats,
         "monte_carlo": transfer.monte_carlo,
         "best_by_residual_rms": sim_best_res,

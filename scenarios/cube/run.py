@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.dataset import Dataset
+from calib.units import MM
 from scenarios import harness
 from scenarios import io as sio
 from scenarios.cube import SCENARIO
@@ -153,7 +154,7 @@ def _plan(cell: Cell, config: CubeConfig) -> _Plan:
     t_points = (
         transfer_points(cube.points_base)
         if config.transfer_points_mm is None
-        else np.asarray(config.transfer_points_mm, dtype=np.float64) * 1e-3
+        else np.asarray(config.transfer_points_mm, dtype=np.float64) * MM
     )
     tracker2 = second_station(
         cell, config.station2_yaw_deg, pivot_base=cube.points_base.mean(axis=0)

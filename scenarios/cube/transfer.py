@@ -18,11 +18,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.registration import METHODS, Registration, register, register_batch
+from calib.units import ARCSEC_PER_RAD, MM, MM2_PER_M2, MM_PER_M
 from scenarios.cube.config import PAPER_METHOD_KEY, CubeConfig
 from scenarios.pipeline.cube_plan import UnreachableCubeError
 from scenarios.pipeline.ml_covariances import transfer_covariances
 from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM
-from scenarios.pipeline.registration import ARCSEC_PER_RAD, rotation_error_rad
+from scenarios.pipeline.registration import rotation_error_rad
 from sim.cell import Cell
 from sim.measurement import Measurement
 
@@ -51,10 +52,10 @@ def _transfer_stats(reg: Registration, T_true: Array, truth1: Array) -> dict[str
     tre = np.linalg.norm(reg.apply(truth1) - tf.apply(T_true, truth1), axis=1)
     rot = rotation_error_rad(reg.rotation, T_true[:3, :3])
     return {
-        "per_point_mm": (reg.point_errors * 1e3).tolist(),
-        "rms_mm": float(reg.rms * 1e3),
-        "true_tre_per_point_mm": (tre * 1e3).tolist(),
-        "true_tre_rms_mm": float(np.sqrt(np.mean(tre**2)) * 1e3),
+        "per_point_mm": (reg.point_errors * MM_PER_M).tolist(),
+        "rms_mm": float(reg.rms * MM_PER_M),
+        "true_tre_per_point_mm": (tre * MM_PER_M).tolist(),
+        "true_tre_rms_mm": float(np.sqrt(np.mean(tre**2)) * MM_PER_M),
         "true_rotation_error_arcsec": rot * ARCSEC_PER_RAD,
     }
 
@@ -98,7 +99,7 @@ def second_station(cell: Cell, yaw_deg: float, *, pivot_base: ArrayLike | None =
     from sim.tracker import LaserTracker
 
     if pivot_base is None:
-        pivot_base = np.asarray(CUBE_CORNER_MM) * 1e-3 + 0.5 * CUBE_EDGE_MM * 1e-3
+        pivot_base = np.asarray(CUBE_CORNER_MM) * MM + 0.5 * CUBE_EDGE_MM * MM
     pivot = tf.apply(cell.T_world_base, np.asarray(pivot_base, dtype=np.float64))
     turn = tf.homogeneous(tf.rot_z(np.radians(yaw_deg)))
     t_pivot = tf.translation(pivot)
@@ -146,9 +147,9 @@ def _batch_stats(
     tre_rms = np.sqrt(np.mean(tre**2, axis=1))
     return {
         "trials": int(trials),
-        "residual_rms_mean_mm": float(np.mean(batch.rms) * 1e3),
-        "true_tre_rms_mean_mm": float(np.mean(tre_rms) * 1e3),
-        "true_tre_rms_sem_mm": float(np.std(tre_rms, ddof=1) / np.sqrt(trials) * 1e3)
+        "residual_rms_mean_mm": float(np.mean(batch.rms) * MM_PER_M),
+        "true_tre_rms_mean_mm": float(np.mean(tre_rms) * MM_PER_M),
+        "true_tre_rms_sem_mm": float(np.std(tre_rms, ddof=1) / np.sqrt(trials) * MM_PER_M)
         if trials > 1
         else 0.0,
     }
@@ -235,16 +236,16 @@ def station_transfer(
 def paper_transfer(paper: dict[str, Any]) -> dict[str, Any]:
     """Every method on the paper's own five points (Table 4), beside the paper's figures."""
     t4 = paper["table4_station_transfer"]
-    s1 = np.asarray(t4["station1"], dtype=np.float64) * 1e-3
-    s2 = np.asarray(t4["station2"], dtype=np.float64) * 1e-3
+    s1 = np.asarray(t4["station1"], dtype=np.float64) * MM
+    s2 = np.asarray(t4["station2"], dtype=np.float64) * MM
     methods = {}
     for method in METHODS:
         reg = register(s1, s2, method)
         key = PAPER_METHOD_KEY.get(method)
         methods[method] = {
-            "per_point_mm": (reg.point_errors * 1e3).tolist(),
-            "rms_mm": float(reg.rms * 1e3),
-            "sse_mm2": float(reg.sse * 1e6),
+            "per_point_mm": (reg.point_errors * MM_PER_M).tolist(),
+            "rms_mm": float(reg.rms * MM_PER_M),
+            "sse_mm2": float(reg.sse * MM2_PER_M2),
             "paper_per_point_mm": None if key is None else t4["per_point_error"][key],
             "paper_rms_mm": None if key is None else t4["rms_row"][key],
             "paper_execution_time_s": None if key is None else t4["execution_time_s"][key],

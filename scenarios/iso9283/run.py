@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from calib import iso9283
 from calib import transforms as tf
+from calib.units import MM, MM_PER_M
 from scenarios import harness
 from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.cube_plan import plan_cube, tool_orientation
@@ -114,9 +115,7 @@ def run(config: IsoConfig | None = None, *, stream: TextIO | None = None) -> Iso
     out = harness.prepare_for(config, SCENARIO)
     with harness.discard_on_failure(out):
         cell = build_cell(config.cell, config.seed)
-        points = iso9283.cube_test_points(
-            np.asarray(config.centre_mm) * 1e-3, config.edge_mm * 1e-3
-        )
+        points = iso9283.cube_test_points(np.asarray(config.centre_mm) * MM, config.edge_mm * MM)
         orientation = tool_orientation(cell, points, sensors=(cell.tracker,))
         q = plan_cube(cell, points, orientation).q
         attained = measure_cycles(cell, q, config.cycles, config.repeats)
@@ -145,14 +144,14 @@ def build_results(
     """``results.json``: ``points.<P>.ap_mm`` / ``rp_mm``, and ``ap_mm`` / ``rp_mm`` the worst."""
     per = {
         name: {
-            "commanded_mm": (points[k] * 1e3).tolist(),
-            "ap_mm": float(chars.ap_m[k] * 1e3),
-            "ap_xyz_mm": (chars.ap_xyz_m[k] * 1e3).tolist(),
-            "rp_mm": float(chars.rp_m[k] * 1e3),
+            "commanded_mm": (points[k] * MM_PER_M).tolist(),
+            "ap_mm": float(chars.ap_m[k] * MM_PER_M),
+            "ap_xyz_mm": (chars.ap_xyz_m[k] * MM_PER_M).tolist(),
+            "rp_mm": float(chars.rp_m[k] * MM_PER_M),
         }
         for k, name in enumerate(chars.names)
     }
-    rp = float(np.max(chars.rp_m) * 1e3)
+    rp = float(np.max(chars.rp_m) * MM_PER_M)
     return {
         "scenario": SCENARIO,
         "seed": int(config.seed),
@@ -164,7 +163,7 @@ def build_results(
             "cell": config.cell.summary(),
         },
         "points": per,
-        "ap_mm": float(np.max(chars.ap_m) * 1e3),
+        "ap_mm": float(np.max(chars.ap_m) * MM_PER_M),
         "rp_mm": rp,
         "datasheet_rp_mm": DATASHEET_RP_MM,
         "rp_vs_datasheet": rp / DATASHEET_RP_MM,

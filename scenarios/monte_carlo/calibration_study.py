@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from calib.units import MM_PER_M, to_arcsec
 from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo import runner
 from scenarios.monte_carlo.options import merge_options
@@ -144,13 +145,13 @@ def _config(opts: Mapping[str, Any], cell_seed: int) -> RegionalConfig:
 def _mean_mm(errors_m: NDArray[np.float64]) -> float | None:
     """Mean of the finite errors, m -> mm (``None`` where there are none)."""
     v = errors_m[np.isfinite(errors_m)]
-    return float(np.mean(v) * 1e3) if v.size else None
+    return float(np.mean(v) * MM_PER_M) if v.size else None
 
 
 def _rms_mm(errors_m: NDArray[np.float64]) -> float | None:
     """RMS of the finite errors, m -> mm (``None`` where there are none)."""
     v = errors_m[np.isfinite(errors_m)]
-    return float(np.sqrt(np.mean(v**2)) * 1e3) if v.size else None
+    return float(np.sqrt(np.mean(v**2)) * MM_PER_M) if v.size else None
 
 
 def _region_metrics(ev: Evaluation, region: str) -> dict[str, float | None]:
@@ -181,8 +182,8 @@ def _method_row(data: RegionalRun, method: str, ident: str) -> dict[str, Any]:
         delta_mm / delta_1_mm if delta_1_mm and delta_mm is not None else None
     )
     rot, trans = registration_error(data.T_base[method], data.T_true)
-    metrics["registration_rotation_error_arcsec"] = float(np.degrees(rot) * 3600.0)
-    metrics["registration_translation_error_mm"] = trans * 1e3
+    metrics["registration_rotation_error_arcsec"] = float(to_arcsec(rot))
+    metrics["registration_translation_error_mm"] = trans * MM_PER_M
     return {"labels": {"method": method, "identifier": ident}, "metrics": metrics}
 
 

@@ -30,8 +30,6 @@ __all__ = [
     "options",
 ]
 
-ARCSEC_PER_RAD = 180.0 / np.pi * 3600.0
-
 _DEFAULTS: dict[str, Any] = {
     "noise": "default",
     "repeats": 20,

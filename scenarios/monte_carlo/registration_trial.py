@@ -50,6 +50,7 @@ import numpy as np
 
 from calib import transforms as tf
 from calib.registration import METHODS
+from calib.units import MM, MM_PER_M
 from scenarios.monte_carlo import runner
 from scenarios.monte_carlo.stats import nees
 
@@ -101,12 +102,12 @@ def _station_poses(
     from sim.camera_rig import default_rig_pose
     from sim.tracker import default_tracker_pose
 
-    s = opts["station_shift_mm"] * 1e-3
+    s = opts["station_shift_mm"] * MM
     shift = rng.uniform(-1.0, 1.0, 3) * np.array([s, s, 0.25 * s])
     yaw = np.radians(opts["station_yaw_deg"]) * rng.uniform(-1.0, 1.0)
     t_trk = default_tracker_pose()
     t_trk = tf.translation(shift) @ t_trk @ tf.homogeneous(tf.rot_z(yaw))
-    rs = opts["rig_shift_mm"] * 1e-3
+    rs = opts["rig_shift_mm"] * MM
     rig_shift = rng.uniform(-1.0, 1.0, 3) * rs
     rig_yaw = np.radians(opts["rig_yaw_deg"]) * rng.uniform(-1.0, 1.0)
     pivot = tf.translation(cube_centre_base)  # base = world in the default cell
@@ -175,9 +176,9 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
                 "rotation_error_arcsec": st["true_rotation_error_arcsec"],
                 "translation_error_mm": st["true_translation_error_mm"],
                 "tre_cube_rms_mm": st["true_tre_rms_mm"],
-                "tre_volume_rms_mm": float(np.sqrt(np.mean(tre**2)) * 1e3),
-                "tre_volume_max_mm": float(np.max(tre) * 1e3),
-                "sensor_tre_volume_rms_mm": float(np.sqrt(np.mean(sens**2)) * 1e3),
+                "tre_volume_rms_mm": float(np.sqrt(np.mean(tre**2)) * MM_PER_M),
+                "tre_volume_max_mm": float(np.max(tre) * MM_PER_M),
+                "sensor_tre_volume_rms_mm": float(np.sqrt(np.mean(sens**2)) * MM_PER_M),
             }
             if method == "ml" and reg.covariance is not None:
                 cov = np.asarray(reg.covariance)
@@ -189,7 +190,7 @@ def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[s
                 m["nees_sensor"] = float(nees(e_sens[None], cov[None])[0])
                 tre_cov = reg.tre_covariance(grid)
                 m["predicted_tre_volume_rms_mm"] = float(
-                    np.sqrt(np.mean(np.trace(tre_cov, axis1=1, axis2=2))) * 1e3
+                    np.sqrt(np.mean(np.trace(tre_cov, axis1=1, axis2=2))) * MM_PER_M
                 )
                 ml_extra[name] = {
                     "error_truth": e_truth.tolist(),

@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib import ik
 from calib import transforms as tf
 from calib.errors import CalibError
+from calib.units import MM, MM_PER_M
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q
 from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
@@ -144,9 +145,10 @@ def plan_cube(
             seed=HOME_Q,
         )
     except ik.UnreachableTargetError as exc:
+        at_mm = np.round(exc.position_m * MM_PER_M, 1).tolist()
         raise UnreachableCubeError(
-            f"cube unreachable: point {exc.index} at {np.round(exc.position_m * 1e3, 1).tolist()} "
-            f"mm (base frame) is {exc.distance_m * 1e3:.1f} mm outside the KR 5 arc's reach with "
+            f"cube unreachable: point {exc.index} at {at_mm} mm (base frame) is "
+            f"{exc.distance_m * MM_PER_M:.1f} mm outside the KR 5 arc's reach with "
             f"the fixed tool orientation ({len(exc.indices)} of {len(points_base)} points "
             f"unreachable); move the cube (corner_mm / --cube-corner) or shrink it "
             f"(edge_mm / --cube-edge)"
@@ -295,7 +297,7 @@ def plan_paper_cube(
     Raises:
         UnreachableCubeError: a point is out of reach with the one orientation.
     """
-    points = cube_points(np.asarray(corner_mm, dtype=np.float64) * 1e-3, edge_mm * 1e-3, grid)
+    points = cube_points(np.asarray(corner_mm, dtype=np.float64) * MM, edge_mm * MM, grid)
     orientation = tool_orientation(cell, points, sensors=sensors)
     result = plan_cube(cell, points, orientation)
     return CubePlan(points, orientation, result.q, result)

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.compensation import compensate
+from calib.units import MM_PER_M
 from scenarios.errors import ScenarioInputError
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.calibration import Calibrated
@@ -128,9 +129,9 @@ def _rms_mean_max_mm(errors_m: Array) -> tuple[float | None, float | None, float
     if not v.size:
         return None, None, None
     return (
-        float(np.sqrt(np.mean(v**2)) * 1e3),
-        float(np.mean(v) * 1e3),
-        float(np.max(v) * 1e3),
+        float(np.sqrt(np.mean(v**2)) * MM_PER_M),
+        float(np.mean(v) * MM_PER_M),
+        float(np.max(v) * MM_PER_M),
     )
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.units import MM
 from scenarios.errors import ScenarioInputError
 
 __all__ = ["REGIONS", "REGION_RADIUS_M", "Region", "draw_targets", "sample_ball"]
@@ -64,7 +65,7 @@ def _regions() -> dict[str, Region]:
         "O4": (600.0, -800.0, 860.0),
         "O5": (940.0, -960.0, 450.0),
     }
-    return {k: Region(k, np.array(v) * 1e-3) for k, v in centres_mm.items()}
+    return {k: Region(k, np.array(v) * MM) for k, v in centres_mm.items()}
 
 
 #: The paper's regions (Table 3): calibration region O and test regions O1..O5.

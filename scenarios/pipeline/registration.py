@@ -21,9 +21,9 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration import METHODS, Registration, register
+from calib.units import ARCSEC_PER_RAD, MM_PER_M, to_deg
 
 __all__ = [
-    "ARCSEC_PER_RAD",
     "RegistrationScore",
     "SensorRun",
     "analyse_sensor",
@@ -35,8 +35,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-
-ARCSEC_PER_RAD = 180.0 / np.pi * 3600.0
 
 
 def rotation_error_rad(r_est: Array, r_true: Array) -> float:
@@ -80,18 +78,18 @@ class RegistrationScore:
         err, tre = self.point_errors_m, self.tre_m
         out = {
             "n_points": int(err.size),
-            "rms_mm": float(np.sqrt(np.mean(err**2)) * 1e3),
-            "mean_mm": float(np.mean(err) * 1e3),
-            "max_mm": float(np.max(err) * 1e3),
-            "mean_delta_mm": (self.mean_delta_m * 1e3).tolist(),
-            "true_rotation_error_deg": float(np.degrees(self.rotation_error_rad)),
+            "rms_mm": float(np.sqrt(np.mean(err**2)) * MM_PER_M),
+            "mean_mm": float(np.mean(err) * MM_PER_M),
+            "max_mm": float(np.max(err) * MM_PER_M),
+            "mean_delta_mm": (self.mean_delta_m * MM_PER_M).tolist(),
+            "true_rotation_error_deg": float(to_deg(self.rotation_error_rad)),
             "true_rotation_error_arcsec": self.rotation_error_rad * ARCSEC_PER_RAD,
-            "true_translation_error_mm": self.translation_error_m * 1e3,
-            "true_tre_rms_mm": float(np.sqrt(np.mean(tre**2)) * 1e3),
-            "true_tre_max_mm": float(np.max(tre) * 1e3),
+            "true_translation_error_mm": self.translation_error_m * MM_PER_M,
+            "true_tre_rms_mm": float(np.sqrt(np.mean(tre**2)) * MM_PER_M),
+            "true_tre_max_mm": float(np.max(tre) * MM_PER_M),
         }
         if self.sensor_tre_m is not None:
-            out["sensor_tre_rms_mm"] = float(np.sqrt(np.mean(self.sensor_tre_m**2)) * 1e3)
+            out["sensor_tre_rms_mm"] = float(np.sqrt(np.mean(self.sensor_tre_m**2)) * MM_PER_M)
         return out
 
 

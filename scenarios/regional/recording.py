@@ -10,8 +10,8 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.identifiability import is_angle
+from calib.units import ARCSEC_PER_RAD, MM, MM2_PER_M2, MM_PER_M
 from scenarios.pipeline.regions import REGIONS
-from scenarios.pipeline.registration import ARCSEC_PER_RAD
 from scenarios.regional import SCENARIO
 from scenarios.regional.config import PAPER, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
@@ -166,7 +166,7 @@ def _log_test_errors(
                 origins,
                 (reached_base - tgt) @ R_wb.T,
                 magnify=config.arrow_magnify,
-                vmax=vmax * 1e-3,
+                vmax=vmax * MM,
                 radius=0.0025,
             )
 
@@ -200,7 +200,7 @@ def _log_cost_history(rec: Any, srec: Any, r: RegionalRun) -> None:
         "|---:|---:|---:|",
     ]
     for k in range(n):
-        p = f"{hist['paper'][k] * 1e6:.4g}" if k < len(hist["paper"]) else "-"
+        p = f"{hist['paper'][k] * MM2_PER_M2:.4g}" if k < len(hist["paper"]) else "-"
         d = f"{hist['default'][k]:.4g}" if k < len(hist["default"]) else "-"
         lines.append(f"| {k} | {p} | {d} |")
     lines += ["", "-: that identifier had stopped (converged) before this iteration"]
@@ -226,7 +226,7 @@ def _log_corrections(rec: Any, srec: Any, r: RegionalRun) -> None:
         "|:---|---:|---:|:---|",
     ]
     for name, value in zip(names, found, strict=True):
-        scale, unit = (ARCSEC_PER_RAD, "arcsec") if is_angle(name) else (1e3, "mm")
+        scale, unit = (ARCSEC_PER_RAD, "arcsec") if is_angle(name) else (MM_PER_M, "mm")
         true = truth.get(name)
         lines.append(
             f"| {name} | {value * scale:+.4f} | "

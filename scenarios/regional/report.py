@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from calib.units import MM_PER_M, UM_PER_M
 from scenarios.regional.config import (
     ALL_METHODS,
     PAPER,
@@ -135,7 +136,7 @@ def _identification_table(r: RegionalRun) -> Table:
             c.identifier,
             int(i.n_parameters),
             int(i.rank),
-            i.residual_rms_m * 1e3,
+            i.residual_rms_m * MM_PER_M,
             int(i.iterations),
             bool(i.converged),
         )
@@ -158,9 +159,10 @@ def _model_floor_paragraph(r: RegionalRun) -> str:
         if on
     ]
     rest = ", ".join([*left, "sensor noise"])
+    floor_um = r.truth_fit.residual_rms_m * UM_PER_M
     return (
         f"D-H model floor: the best D-H fit (default identifier) of the true robot's geometry "
-        f"(no gravity, no error floor, no noise) leaves {r.truth_fit.residual_rms_m * 1e6:.3g} "
+        f"(no gravity, no error floor, no noise) leaves {floor_um:.3g} "
         f"um RMS over the workspace ({r.truth_fit.residuals.shape[0]} random poses): the "
         f"geometric errors are all expressible; what calibration cannot absorb here is {rest}."
     )

@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.identification import Identification
+from calib.units import MM_PER_M, UM_PER_M, to_arcsec, to_deg
 from models.kr5_arc import SMR_OFFSET
 from scenarios import io as sio
 from scenarios.pipeline.calibration import IDENTIFIERS, SIMULTANEOUS
@@ -35,7 +36,7 @@ def _sag_mm(cell: Cell, q: Array) -> float:
     """Mean displacement of the reflector caused by gravity sag alone (nominal geometry), mm."""
     q_true = cell.robot.deflected(q)
     d = cell.nominal.point(q_true, SMR_OFFSET) - cell.nominal.point(q, SMR_OFFSET)
-    return float(np.mean(np.linalg.norm(d, axis=1)) * 1e3)
+    return float(np.mean(np.linalg.norm(d, axis=1)) * MM_PER_M)
 
 
 def _ident_summary(ident: Identification) -> dict[str, Any]:
@@ -50,7 +51,7 @@ def _ident_summary(ident: Identification) -> dict[str, Any]:
         "converged": bool(ident.converged),
         "stop_reason": ident.stop_reason,
         "iterations": int(ident.iterations),
-        "residual_rms_mm": ident.residual_rms_m * 1e3,
+        "residual_rms_mm": ident.residual_rms_m * MM_PER_M,
         "reduced_chi2": ident.reduced_chi2,
         "cost_history": np.asarray(ident.cost_history).tolist(),
     }
@@ -81,7 +82,7 @@ def build_results(config: RegionalConfig, r: RegionalRun) -> dict[str, Any]:
     ident_sec = _identification_section(r)
     gauge: dict[str, Any] = {}
     if r.truth_fit is not None:
-        ident_sec["dh_model_floor_mm"] = r.truth_fit.residual_rms_m * 1e3
+        ident_sec["dh_model_floor_mm"] = r.truth_fit.residual_rms_m * MM_PER_M
         gauge = _gauge(cell, r.truth_fit)
     cal = _calibration_section(config, r, uncal)
     axis_sec = _axis_rotation_section(config, r)
@@ -118,8 +119,8 @@ def _registration_errors(r: RegionalRun) -> dict[str, dict[str, float]]:
     for m, tb in r.T_base.items():
         rot, trans = registration_error(tb, r.T_true)
         reg_err[m] = {
-            "true_rotation_error_arcsec": float(np.degrees(rot) * 3600.0),
-            "true_translation_error_mm": trans * 1e3,
+            "true_rotation_error_arcsec": float(to_arcsec(rot)),
+            "true_translation_error_mm": trans * MM_PER_M,
         }
     return reg_err
 
@@ -142,7 +143,9 @@ def _identifier_figures(r: RegionalRun, m: str, uncal: dict[str, Any]) -> dict[s
         s["improvement_vs_uncalibrated_percent"] = _pct(
             uncal["true_mean_error_mm"], s["true_mean_error_mm"]
         )
-        s["identification_residual_rms_mm"] = r.calibrated[key].identification.residual_rms_m * 1e3
+        s["identification_residual_rms_mm"] = (
+            r.calibrated[key].identification.residual_rms_m * MM_PER_M
+        )
         idents[ident_name] = s
     return idents
 
@@ -187,8 +190,8 @@ def _regions_section(r: RegionalRun) -> dict[str, Any]:
         prim = per[PRIMARY].stats()
         un = per["uncalibrated"].stats()
         regions[name] = {
-            "centre_mm": (REGIONS[name].centre_m * 1e3).tolist(),
-            "radius_mm": REGIONS[name].radius_m * 1e3,
+            "centre_mm": (REGIONS[name].centre_m * MM_PER_M).tolist(),
+            "radius_mm": REGIONS[name].radius_m * MM_PER_M,
             "n_points": len(r.tests[name]),
             "rms_mm": prim["rms_mm"],
             "world_rms_mm": prim["world_rms_mm"],
@@ -268,9 +271,9 @@ def _gauge(cell: Cell, truth_fit: Identification) -> dict[str, Any]:
     c = REGIONS["O"].centre_m
     moved = tf.apply(tf.homogeneous(tf.rot_z(dth), [0.0, 0.0, dd]), c)
     return {
-        "theta1_offset_arcsec": float(np.degrees(dth) * 3600.0),
-        "d1_error_mm": dd * 1e3,
-        "error_at_O_mm": float(np.linalg.norm(moved - c) * 1e3),
+        "theta1_offset_arcsec": float(to_arcsec(dth)),
+        "d1_error_mm": dd * MM_PER_M,
+        "error_at_O_mm": float(np.linalg.norm(moved - c) * MM_PER_M),
         "note": "true joint-1 zero offset and d1 error (D-H equivalent of the true robot): "
         "the part of the base frame position data cannot determine",
     }
@@ -289,7 +292,7 @@ def _calibration_section(
         "n_drawn": int(r.candidates.n_drawn),
         "rejected_candidates": dict(sorted(r.candidates.rejected.items())),
         "uncalibrated": uncal,
-        "joint_span_deg": np.degrees(np.ptp(r.calibration.q, axis=0)).tolist(),
+        "joint_span_deg": to_deg(np.ptp(r.calibration.q, axis=0)).tolist(),
     }
     if plan is not None:
         cal["plan"] = {
@@ -318,17 +321,17 @@ def _axis_rotation_section(config: RegionalConfig, r: RegionalRun) -> dict[str, 
         "origin": config.sweep_origin,
         "circles": {
             str(j): {
-                "radius_mm": c.radius * 1e3,
-                "plane_rms_um": c.plane_rms * 1e6,
-                "radial_rms_um": c.radial_rms * 1e6,
-                "normal_std_arcsec": float(np.degrees(c.normal_std_rad) * 3600),
+                "radius_mm": c.radius * MM_PER_M,
+                "plane_rms_um": c.plane_rms * UM_PER_M,
+                "radial_rms_um": c.radial_rms * UM_PER_M,
+                "normal_std_arcsec": float(to_arcsec(c.normal_std_rad)),
                 "n_points": c.n_points,
             }
             for j, c in ax.circles.items()
         },
-        "axes_angle_error_arcsec": float(np.degrees(ax.axes_angle_error_rad) * 3600),
-        "predicted_rotation_std_arcsec": float(np.degrees(ax.rotation_std_rad) * 3600),
-        "predicted_translation_std_mm": ax.translation_std_m * 1e3,
+        "axes_angle_error_arcsec": float(to_arcsec(ax.axes_angle_error_rad)),
+        "predicted_rotation_std_arcsec": float(to_arcsec(ax.rotation_std_rad)),
+        "predicted_translation_std_mm": ax.translation_std_m * MM_PER_M,
     }
 
 

@@ -19,6 +19,7 @@ from calib.axis_registration import AxisRegistration, AxisSweep
 from calib.dataset import Dataset
 from calib.identification import Identification, hayati_model, identify
 from calib.registration import METHODS, register
+from calib.units import MM
 from models.kr5_arc import SMR_OFFSET
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.axis_method import axis_rotation, sweep_reference
@@ -234,7 +235,7 @@ def _region_test_poses(
             visible=visible,
             n=config.n_test,
             exclude=chosen.positions,
-            min_separation_m=config.min_separation_mm * 1e-3,
+            min_separation_m=config.min_separation_mm * MM,
             tilt_max_deg=config.tilt_max_deg,
             roll_max_deg=config.roll_max_deg,
         )
