@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
 from scenarios.figures.pyplot import pyplot
 
 __all__ = ["frame_free_camera", "render_cell", "render_overview", "save_cell_view"]
@@ -41,16 +42,17 @@ def render_cell(camera: int = 0, *, seed: int = 0, scale: float = 0.5) -> dict[s
         ValueError: ``camera`` out of range or ``scale`` not in (0, 1].
         RuntimeError: no OpenGL context (set ``MUJOCO_GL=egl`` before importing mujoco).
     """
-    from scenarios.pipeline.cube_plan import CUBE_GRID, plan_paper_cube
+    from scenarios.pipeline.cube_plan import plan_paper_cube
     from scenarios.pipeline.measure import PHOTO_TARGETS, choose_camera_target
+    from scenarios.pipeline.paper_cube import CUBE_GRID
     from sim.cell import CellConfig, build_cell
 
     if not 0 < scale <= 1:
-        raise ValueError(f"scale must be in (0, 1], got {scale}")
+        raise ScenarioInputError(f"scale must be in (0, 1], got {scale}")
     cell = build_cell(CellConfig(), seed)
     rig = cell.camera_rig
     if not 0 <= camera < len(rig.camera_names):
-        raise ValueError(f"camera must be in 0..{len(rig.camera_names) - 1}, got {camera}")
+        raise ScenarioInputError(f"camera must be in 0..{len(rig.camera_names) - 1}, got {camera}")
     cube = plan_paper_cube(cell)
     centre = _centre_index(cube.points_base)
     robot = cell.robot
@@ -163,8 +165,9 @@ def render_overview(
     Raises:
         RuntimeError: no OpenGL context (set ``MUJOCO_GL=egl`` before importing mujoco).
     """
-    from scenarios.pipeline.cube_plan import CUBE_GRID, plan_paper_cube
+    from scenarios.pipeline.cube_plan import plan_paper_cube
     from scenarios.pipeline.measure import PHOTO_TARGETS, choose_camera_target
+    from scenarios.pipeline.paper_cube import CUBE_GRID
     from sim.cell import CellConfig, build_cell
 
     cell = build_cell(CellConfig(), seed)

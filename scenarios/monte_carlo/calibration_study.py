@@ -1,6 +1,6 @@
 """Monte Carlo study ``calibration``: registration -> identification -> compensation, N cells.
 
-One trial is the regional-accuracy scenario's science (:func:`scenarios.regional.run.compute`,
+One trial is the regional-accuracy scenario's science (:func:`scenarios.regional.science.compute`,
 no files) on a new seeded cell (new robot perturbation, gravity deflection, tracker noise), with
 lean options (fewer test points per region and pose candidates, no recording, no report). The
 trial reads its figures from the typed, SI run that ``compute`` returns and converts them to mm
@@ -37,13 +37,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from calib.units import MM_PER_M, to_arcsec
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo import runner
 from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.recording import Panel
 from scenarios.monte_carlo.stats import describe
 from scenarios.monte_carlo.summary import collect, format_distribution_table
+from scenarios.pipeline.calibration import IDENTIFIERS
 from scenarios.pipeline.registration import registration_error
-from scenarios.regional.config import ALL_METHODS, AXIS_METHOD, IDENTIFIERS, PAPER, RegionalConfig
+from scenarios.regional.config import ALL_METHODS, AXIS_METHOD, PAPER, RegionalConfig
 from scenarios.regional.results import delta_headline
 from sim.cell import CellConfig
 
@@ -93,20 +96,20 @@ def options(**overrides: Any) -> dict[str, Any]:
     )
     for key in ("planner", "gravity_counterpart", "error_floor"):
         if not isinstance(out[key], bool):
-            raise ValueError(f"{key} must be True or False, got {out[key]!r}")
+            raise ScenarioInputError(f"{key} must be True or False, got {out[key]!r}")
     return out
 
 
 def trial(opts: Mapping[str, Any], k: int, ss: np.random.SeedSequence) -> dict[str, Any]:
     """Trial ``k``: the regional-accuracy scenario on a new cell (module docstring).
 
-    The figures are read from the typed, SI run that :func:`scenarios.regional.run.compute`
+    The figures are read from the typed, SI run that :func:`scenarios.regional.science.compute`
     returns; they become mm once, where a row is written.
 
     A cell the scenario rejects with a ``ValueError`` (a region without enough feasible poses,
     a sweep the tracker cannot follow) gives no rows and ``"failed"``: the reason.
     """
-    from scenarios.regional.run import compute
+    from scenarios.regional.science import compute
 
     del k
     cell_seed = runner.cell_seed(ss)
@@ -142,13 +145,13 @@ def _config(opts: Mapping[str, Any], cell_seed: int) -> RegionalConfig:
 def _mean_mm(errors_m: NDArray[np.float64]) -> float | None:
     """Mean of the finite errors, m -> mm (``None`` where there are none)."""
     v = errors_m[np.isfinite(errors_m)]
-    return float(np.mean(v) * 1e3) if v.size else None
+    return float(np.mean(v) * MM_PER_M) if v.size else None
 
 
 def _rms_mm(errors_m: NDArray[np.float64]) -> float | None:
     """RMS of the finite errors, m -> mm (``None`` where there are none)."""
     v = errors_m[np.isfinite(errors_m)]
-    return float(np.sqrt(np.mean(v**2)) * 1e3) if v.size else None
+    return float(np.sqrt(np.mean(v**2)) * MM_PER_M) if v.size else None
 
 
 def _region_metrics(ev: Evaluation, region: str) -> dict[str, float | None]:
@@ -179,8 +182,8 @@ def _method_row(data: RegionalRun, method: str, ident: str) -> dict[str, Any]:
         delta_mm / delta_1_mm if delta_1_mm and delta_mm is not None else None
     )
     rot, trans = registration_error(data.T_base[method], data.T_true)
-    metrics["registration_rotation_error_arcsec"] = float(np.degrees(rot) * 3600.0)
-    metrics["registration_translation_error_mm"] = trans * 1e3
+    metrics["registration_rotation_error_arcsec"] = float(to_arcsec(rot))
+    metrics["registration_translation_error_mm"] = trans * MM_PER_M
     return {"labels": {"method": method, "identifier": ident}, "metrics": metrics}
 
 

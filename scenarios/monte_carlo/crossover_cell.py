@@ -54,14 +54,13 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration import register
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo.crossover_plan import (
-    FLOORS,
     SENSORS,
     CubeProgram,
     SeedPlan,
     cell_config,
     cube_program,
-    plan_seed,
 )
 from scenarios.pipeline.axis_method import axis_rotation
 from scenarios.pipeline.calibration import (
@@ -75,18 +74,11 @@ from sim.cell import Cell, build_cell
 
 __all__ = [
     "CUBE_METHODS",
-    "FLOORS",
     "LOST_WARN_FRACTION",
     "MIN_CALIBRATION_POINTS",
     "PAPER_PINV_RCOND",
-    "SENSORS",
     "WAYS",
-    "CubeProgram",
-    "SeedPlan",
     "Sensing",
-    "cell_config",
-    "cube_program",
-    "plan_seed",
     "run_cell",
     "sensing",
 ]
@@ -147,9 +139,11 @@ def sensing(sensor: str, plan: SeedPlan) -> Sensing:
     if sensor == "tracker":
         return Sensing("tracker", "smr")
     if sensor != "camera_rig":
-        raise ValueError(f"sensor must be one of {SENSORS}, got {sensor!r}")
+        raise ScenarioInputError(f"sensor must be one of {SENSORS}, got {sensor!r}")
     if plan.camera_target is None:
-        raise ValueError("sensor 'camera_rig': plan the seed with plan_seed(..., camera=True)")
+        raise ScenarioInputError(
+            "sensor 'camera_rig': plan the seed with plan_seed(..., camera=True)"
+        )
     return Sensing("camera_rig", plan.camera_target)
 
 

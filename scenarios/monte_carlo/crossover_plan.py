@@ -17,8 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.axis_method import sweep_reference
+from scenarios.pipeline.regions import REGIONS
 from sim.cell import Cell, CellConfig, build_cell, stream_generator
 from sim.robot import PerturbationConfig
 
@@ -59,9 +61,9 @@ def cell_config(scale: float, floor: str, noise: str = "default") -> CellConfig:
         ValueError: a negative scale or an unknown floor.
     """
     if not (np.isfinite(scale) and scale >= 0):
-        raise ValueError(f"error scale must be a finite number >= 0, got {scale!r}")
+        raise ScenarioInputError(f"error scale must be a finite number >= 0, got {scale!r}")
     if floor not in FLOORS:
-        raise ValueError(f"floor must be one of {FLOORS}, got {floor!r}")
+        raise ScenarioInputError(f"floor must be one of {FLOORS}, got {floor!r}")
     p = PerturbationConfig()
     pert = dataclasses.replace(
         p,
@@ -189,7 +191,7 @@ def plan_seed(
             tilt_max_deg=TILT_MAX_DEG,
             roll_max_deg=ROLL_MAX_DEG,
         )
-        for name in (poses_mod.REGIONS if regions is None else regions)
+        for name in (REGIONS if regions is None else regions)
     }
     q_ref = sweep_reference(cell, prog.facing, chosen)
     target = choose_seed_camera_target(chosen.q) if camera else None

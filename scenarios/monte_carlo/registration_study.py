@@ -10,7 +10,8 @@ The study's entry point (:data:`SPEC`, :func:`options`); the work is split by jo
   predicted covariance against the empirical spread, the best methods), the printed report and
   the recording's panels; :func:`analyse`, :func:`report`, :func:`panels`.
 
-All of these names are re-exported here.
+Each name is imported from the module that defines it; this one holds the options and the
+study's :class:`~scenarios.monte_carlo.study.StudySpec`.
 """
 
 from __future__ import annotations
@@ -19,22 +20,15 @@ from typing import Any
 
 import numpy as np
 
+from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.registration_report import analyse, panels, report
-from scenarios.monte_carlo.registration_trial import SENSORS, trial, working_volume_grid
+from scenarios.monte_carlo.registration_trial import trial
 
 __all__ = [
-    "SENSORS",
     "SPEC",
-    "analyse",
     "options",
-    "panels",
-    "report",
-    "trial",
-    "working_volume_grid",
 ]
-
-ARCSEC_PER_RAD = 180.0 / np.pi * 3600.0
 
 _DEFAULTS: dict[str, Any] = {
     "noise": "default",
@@ -65,11 +59,11 @@ def options(**overrides: Any) -> dict[str, Any]:
     """
     out = merge_options("registration", _DEFAULTS, overrides, {"repeats": 1, "grid": 2})
     if not isinstance(out["error_floor"], bool):
-        raise ValueError(f"error_floor must be True or False, got {out['error_floor']!r}")
+        raise ScenarioInputError(f"error_floor must be True or False, got {out['error_floor']!r}")
     for key in ("station_shift_mm", "station_yaw_deg", "rig_shift_mm", "rig_yaw_deg"):
         v = float(out[key])
         if not np.isfinite(v) or v < 0:
-            raise ValueError(f"{key} must be a finite number >= 0, got {out[key]!r}")
+            raise ScenarioInputError(f"{key} must be a finite number >= 0, got {out[key]!r}")
         out[key] = v
     return out
 

@@ -27,15 +27,14 @@ from numpy.typing import ArrayLike, NDArray
 from calib import ik
 from calib import transforms as tf
 from calib.errors import CalibError
+from calib.units import MM, MM_PER_M
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline.paper_cube import CUBE_CORNER_MM, CUBE_EDGE_MM, CUBE_GRID
 from sim.cell import Cell
 from sim.rig_layouts import RIG_LAYOUTS
 
 __all__ = [
-    "CUBE_CORNER_MM",
-    "CUBE_EDGE_MM",
-    "CUBE_GRID",
     "PHOTO_NORMALS",
     "TARGET_OFFSETS",
     "CubePlan",
@@ -118,7 +117,9 @@ def facing_rotation(direction: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> Ar
     z = z / np.linalg.norm(z)
     x = np.cross(np.asarray(up, dtype=np.float64), z)
     if np.linalg.norm(x) < 1e-6:
-        raise ValueError(f"direction {z.tolist()} is parallel to up: choose another up vector")
+        raise ScenarioInputError(
+            f"direction {z.tolist()} is parallel to up: choose another up vector"
+        )
     x /= np.linalg.norm(x)
     return np.stack([x, np.cross(z, x), z], axis=1)
 
@@ -144,9 +145,10 @@ def plan_cube(
             seed=HOME_Q,
         )
     except ik.UnreachableTargetError as exc:
+        at_mm = np.round(exc.position_m * MM_PER_M, 1).tolist()
         raise UnreachableCubeError(
-            f"cube unreachable: point {exc.index} at {np.round(exc.position_m * 1e3, 1).tolist()} "
-            f"mm (base frame) is {exc.distance_m * 1e3:.1f} mm outside the KR 5 arc's reach with "
+            f"cube unreachable: point {exc.index} at {at_mm} mm (base frame) is "
+            f"{exc.distance_m * MM_PER_M:.1f} mm outside the KR 5 arc's reach with "
             f"the fixed tool orientation ({len(exc.indices)} of {len(points_base)} points "
             f"unreachable); move the cube (corner_mm / --cube-corner) or shrink it "
             f"(edge_mm / --cube-edge)"
@@ -227,7 +229,9 @@ def roll_towards(
     normals = PHOTO_NORMALS if normals is None else normals
     d_flange = np.asarray(orientation, dtype=np.float64).T @ np.asarray(direction, dtype=float)
     if np.hypot(d_flange[0], d_flange[1]) < 1e-6 * np.linalg.norm(d_flange):
-        raise ValueError("direction is along the flange z axis: no roll turns a target to it")
+        raise ScenarioInputError(
+            "direction is along the flange z axis: no roll turns a target to it"
+        )
     want = np.arctan2(d_flange[1], d_flange[0])
     rolls = {
         name: (want - np.arctan2(n[1], n[0]) + np.pi) % (2.0 * np.pi) - np.pi
@@ -293,7 +297,7 @@ def plan_paper_cube(
     Raises:
         UnreachableCubeError: a point is out of reach with the one orientation.
     """
-    points = cube_points(np.asarray(corner_mm, dtype=np.float64) * 1e-3, edge_mm * 1e-3, grid)
+    points = cube_points(np.asarray(corner_mm, dtype=np.float64) * MM, edge_mm * MM, grid)
     orientation = tool_orientation(cell, points, sensors=sensors)
     result = plan_cube(cell, points, orientation)
     return CubePlan(points, orientation, result.q, result)

@@ -27,6 +27,8 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.compensation import compensate
+from calib.units import MM_PER_M
+from scenarios.errors import ScenarioInputError
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.calibration import Calibrated
 from sim.cell import Cell
@@ -50,10 +52,10 @@ SENSOR_NAMES: dict[str, str | None] = {"tracker": "smr", "camera_rig": None}
 
 def _target(sensor: str, target: str | None) -> str:
     if sensor not in SENSOR_NAMES:
-        raise ValueError(f"sensor must be one of {tuple(SENSOR_NAMES)}, got {sensor!r}")
+        raise ScenarioInputError(f"sensor must be one of {tuple(SENSOR_NAMES)}, got {sensor!r}")
     name = SENSOR_NAMES[sensor] if target is None else target
     if name is None:
-        raise ValueError(f"sensor {sensor!r} needs its target named (e.g. 'photo_2')")
+        raise ScenarioInputError(f"sensor {sensor!r} needs its target named (e.g. 'photo_2')")
     return name
 
 
@@ -127,9 +129,9 @@ def _rms_mean_max_mm(errors_m: Array) -> tuple[float | None, float | None, float
     if not v.size:
         return None, None, None
     return (
-        float(np.sqrt(np.mean(v**2)) * 1e3),
-        float(np.mean(v) * 1e3),
-        float(np.max(v) * 1e3),
+        float(np.sqrt(np.mean(v**2)) * MM_PER_M),
+        float(np.mean(v) * MM_PER_M),
+        float(np.max(v) * MM_PER_M),
     )
 
 

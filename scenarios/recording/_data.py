@@ -1,7 +1,7 @@
 """Generic data and view layout in a Rerun recording: points, residual arrows, text, series, views.
 
-Part of the recording helpers (conventions in :mod:`scenarios.recording`, which re-exports every
-name here): point clouds (:func:`log_points`), residual arrows coloured by size
+Part of the recording helpers (conventions in :mod:`scenarios.recording`, the public path of
+every name here): point clouds (:func:`log_points`), residual arrows coloured by size
 (:func:`log_arrows`), markdown documents (:func:`log_markdown`), a scalar series' legend
 (:func:`log_series_style`), and the blueprint pieces (:func:`cell_view`,
 :func:`hidden_entities`).
@@ -18,6 +18,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import ArrayLike, NDArray
+
+from scenarios.errors import ScenarioInputError
 
 __all__ = [
     "cell_view",
@@ -41,7 +43,7 @@ def magnitude_colors(values: ArrayLike, vmax: float) -> NDArray[np.uint8]:
         ``(N, 4)`` uint8 colours.
     """
     if not vmax > 0:
-        raise ValueError(f"vmax must be positive (the size shown as full red), got {vmax}")
+        raise ScenarioInputError(f"vmax must be positive (the size shown as full red), got {vmax}")
     t = np.clip(np.asarray(values, dtype=np.float64) / vmax, 0.0, 1.0)
     red = np.clip(2.0 * t, 0.0, 1.0)
     green = np.clip(2.0 * (1.0 - t), 0.0, 1.0)
