@@ -3,7 +3,8 @@
 A module counts as named when the map holds its path from the repository root
 (``calib/ik/_lm.py``), its path inside its floor (``ik/_lm.py``), its dotted name
 (``calib.ik._lm``), or its file name (``_lm.py``) in a paragraph, list item or table row that
-names its package, or under a heading that does (``### Inside calib/ik``); a package when it
+names its package (``calib/ik/``, or ``ik/`` under a heading that names the floor), or under a
+heading that names the package (``### Inside calib/ik``); a package when it
 holds its folder (``calib/ik/``) or dotted name. A module added, moved or renamed without the
 map changing fails here, naming what is missing.
 """
@@ -62,10 +63,14 @@ def _named_in_its_package(chunks: list[tuple[str, str]], path: Path) -> bool:
     package = rel.parent.as_posix()
     package_names = [f"{package}/", ".".join(rel.parent.parts)]
     heading_names = [*package_names, package]
+    floor, inner = rel.parts[0], Path(*rel.parent.parts[1:]).as_posix()
     for heading, chunk in chunks:
         if not _named(chunk, [path.name]):
             continue
         if _named(chunk, package_names) or _named(heading, heading_names):
+            return True
+        # under a heading that names the floor, the package by its path inside it ('ik/')
+        if inner != "." and _named(heading, [floor]) and _named(chunk, [f"{inner}/"]):
             return True
     return False
 

@@ -13,7 +13,7 @@ Files (Menagerie layout):
 * ``kr5_arc.urdf``: the same arm as URDF, written with yourdfpy; link inertias are the ones
   MuJoCo computes from the shapes and masses;
 * ``README.md``: how the files were derived, with the tables they were made from;
-* ``kr5_arc_dh.json``, ``kr5_arc_dh.csv``: the nominal D-H/Hayati table (``calib.robot_table``);
+* ``kr5_arc_dh.json``, ``kr5_arc_dh.csv``: the nominal D-H/Hayati table (``calib.io.robot_table``);
 * ``calib/robots/kr5_arc.json``: the same table shipped inside ``calib`` as package data (the
   command line's ``--model kr5_arc``; ``calib`` imports nothing of ``models``).
 

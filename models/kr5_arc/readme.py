@@ -47,7 +47,7 @@ def _files_section() -> list[str]:
         "| `scene.xml` | includes `kr5_arc.xml`; floor, skybox, light |",
         "| `kr5_arc.urdf` | the same arm in URDF, written with yourdfpy |",
         "| `kr5_arc_dh.json`, `kr5_arc_dh.csv` | the nominal D-H/Hayati table, joint limits "
-        "and SMR offset in mm and degrees (`calib.robot_table` format) |",
+        "and SMR offset in mm and degrees (`calib.io.robot_table` format) |",
         "",
     ]
 
