@@ -11,6 +11,7 @@ import argparse
 
 import numpy as np
 
+from calib.units import MM_PER_M, to_deg, to_mm
 from models.kr5_arc import SMR_OFFSET, axes_to_q
 from sim.robot import Perturbation, PerturbationConfig, SimRobot
 
@@ -47,11 +48,11 @@ def report(seed: int = 0, *, gravity: bool = True, dh_only: bool = False) -> str
         "Nominal standard D-H table (the controller's model):",
         nominal.format_dh_table(),
         "",
-        f"Perturbation drawn with seed {seed} "
-        f"({kind}; std {config.link_translation_std_m * 1e3:g} mm, "
-        f"{np.degrees(config.link_rotation_std_rad):g} deg per link, "
-        f"{np.degrees(config.joint_offset_std_rad):g} deg joint offsets, "
-        f"{config.fixture_std_m * 1e3:g} mm fixture):",
+        f"Perturbation drawn with seed {seed} ({kind}):",
+        f"  std {to_mm(config.link_translation_std_m):g} mm and "
+        f"{to_deg(config.link_rotation_std_rad):g} deg per link, "
+        f"{to_deg(config.joint_offset_std_rad):g} deg joint offsets, "
+        f"{to_mm(config.fixture_std_m):g} mm fixture",
         perturbation.summary_mm_deg(),
         "",
         f"Real vs nominal, base frame, mm (gravity {'on' if gravity else 'off'}; "
@@ -70,10 +71,10 @@ def report(seed: int = 0, *, gravity: bool = True, dh_only: bool = False) -> str
         axes = " ".join(f"{a:>5.0f}" for a in NAMED_POSES_DEG[name])
         out.append(
             f"{name:<14} {axes:<34} "
-            f"{np.linalg.norm(flange[k] - flange_nom[k]) * 1e3:>8.3f} "
-            f"{np.linalg.norm(smr[k] - smr_nom[k]) * 1e3:>8.3f} "
-            f"{np.linalg.norm(smr_rigid[k] - smr_nom[k]) * 1e3:>14.3f} "
-            f"{np.linalg.norm(smr[k] - smr_rigid[k]) * 1e3:>8.3f}"
+            f"{np.linalg.norm(flange[k] - flange_nom[k]) * MM_PER_M:>8.3f} "
+            f"{np.linalg.norm(smr[k] - smr_nom[k]) * MM_PER_M:>8.3f} "
+            f"{np.linalg.norm(smr_rigid[k] - smr_nom[k]) * MM_PER_M:>14.3f} "
+            f"{np.linalg.norm(smr[k] - smr_rigid[k]) * MM_PER_M:>8.3f}"
         )
     return "\n".join(out)
 

@@ -13,8 +13,9 @@ read (mm, um, arc-seconds, ppm).
 
 from __future__ import annotations
 
+import argparse
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -141,8 +142,14 @@ def markdown_table(rows: Iterable[ErrorSource]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main() -> int:
-    """Print the default cell's budget as markdown."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m sim.error_budget``: print the default cell's budget as markdown."""
+    argparse.ArgumentParser(
+        prog="python -m sim.error_budget",
+        description="Print the default virtual cell's error budget as a markdown table (every "
+        "error source, its default size and the basis of that size); "
+        "docs/error_budget.md is this output.",
+    ).parse_args(argv)
     sys.stdout.write("# Error budget of the default virtual cell\n\n")
     sys.stdout.write(markdown_table(cell_error_budget(CellConfig())))
     return 0

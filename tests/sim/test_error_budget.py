@@ -6,6 +6,8 @@ import io
 from contextlib import redirect_stdout
 from pathlib import Path
 
+import pytest
+
 from sim import error_budget
 from sim.cell import CellConfig
 
@@ -35,7 +37,7 @@ def test_switched_off_sources_have_size_zero() -> None:
 def test_the_document_is_the_generated_table() -> None:
     out = io.StringIO()
     with redirect_stdout(out):
-        error_budget.main()
+        error_budget.main([])
     assert DOC.read_text() == out.getvalue(), (
         "docs/error_budget.md is stale: python -m sim.error_budget > docs/error_budget.md"
     )
@@ -49,3 +51,25 @@ def test_base_tilt_row_is_listed_when_on_and_absent_before_the_error_floor() -> 
         assert not any("mounting tilt" in r.source for r in error_budget.cell_error_budget(cfg))
     preload = [r for name, r in rows.items() if "preload" in name]
     assert len(preload) == 1 and preload[0].size == 12.0
+
+
+def test_help_describes_the_command_and_prints_no_table(capsys):
+    with pytest.raises(SystemExit) as stop:
+        error_budget.main(["--help"])
+    assert stop.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: python -m sim.error_budget" in out and "|---|" not in out
+
+
+@pytest.mark.parametrize(("switched", "kept"), [("tracker", "camera"), ("camera", "tracker")])
+def test_a_sensor_with_noise_off_lists_no_error(switched, kept):
+    on = error_budget.cell_error_budget(CellConfig())
+    off = error_budget.cell_error_budget(CellConfig().with_(**{f"{switched}_noise": "off"}))
+    prefix = {"tracker": "laser tracker:", "camera": "camera rig:"}
+
+    def rows(budget, sensor):
+        return [r for r in budget if r.source.startswith(prefix[sensor])]
+
+    assert rows(on, switched) and all(r.size > 0 for r in rows(on, switched))
+    assert all(r.size == 0.0 for r in rows(off, switched)), rows(off, switched)
+    assert rows(off, kept) == rows(on, kept)  # the other sensor's rows are untouched

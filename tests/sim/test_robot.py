@@ -354,3 +354,10 @@ def test_set_configuration_with_known_rest_angles_equals_solving_them(gravity_ro
         gravity_robot.set_configuration(q[0], q_true=q_true)
     with pytest.raises(ValueError, match="q_true must be finite"):
         gravity_robot.set_configuration(q[0], q_true=np.full(6, np.nan))
+
+
+def test_python_m_sim_fits_in_100_columns():
+    from sim.__main__ import report
+
+    lines = report(0).splitlines()
+    assert max(len(line) for line in lines) <= 100, max(lines, key=len)

@@ -193,3 +193,26 @@ def test_bad_input(cell):
     sunk = LaserTracker(T_world_tracker=tf.homogeneous(np.eye(3), [3.0, 0.0, -0.5]))
     with pytest.raises(ValueError, match="below the floor"):
         sunk.measure(robot, np.zeros(6), np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("elevation_deg", [0.0, 45.0, 70.0])
+def test_transverse_noise_is_the_same_in_metres_at_every_elevation(elevation_deg):
+    # The azimuth angle's noise is s_t / (r cos(el)): on a steep line of sight the same metric
+    # noise is a larger angle. Without the 1/cos(el) the horizontal spread shrinks by cos(el)
+    # (0.34 at 70 deg), which a test with near-horizontal sight lines alone cannot see.
+    from sim.tracker import readings
+
+    cfg = TrackerConfig()
+    r, az, el = 2.5, np.radians(30.0), np.radians(elevation_deg)
+    p = r * np.array([[np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]])
+    rng = np.random.default_rng(5)
+    n = 20000
+    x = readings(cfg, None, p, rng, n, noise=True, start_time_s=0.0)[0] - p[0]
+    along = p[0] / r
+    e_az = np.array([-np.sin(az), np.cos(az), 0.0])
+    e_el = np.cross(along, e_az)
+    s_r, s_t = cfg.sigma_range(np.array([r]))[0], cfg.sigma_transverse(np.array([r]))[0]
+    band = 4 / np.sqrt(2 * n)  # 4 sigma of a standard deviation estimated from n samples
+    assert np.std(x @ along) == pytest.approx(s_r, rel=band)
+    assert np.std(x @ e_az) == pytest.approx(s_t, rel=band)
+    assert np.std(x @ e_el) == pytest.approx(s_t, rel=band)
