@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,6 +34,10 @@ from scenarios.pipeline.regions import (
     Region,
     draw_targets,
 )
+
+if TYPE_CHECKING:
+    from sim.robot import SimRobot
+    from sim.tracker import LaserTracker
 
 __all__ = [
     "PoseSet",
@@ -338,7 +343,7 @@ def region_test_poses(
     )
 
 
-def tracker_visibility(robot: object, tracker: object) -> VisibilityFn:
+def tracker_visibility(robot: SimRobot, tracker: LaserTracker) -> VisibilityFn:
     """A :data:`VisibilityFn` asking the tracker itself (line of sight, acceptance, range).
 
     Calls :meth:`sim.tracker.LaserTracker.visibility` (the test its ``measure`` applies; no
@@ -347,7 +352,7 @@ def tracker_visibility(robot: object, tracker: object) -> VisibilityFn:
     """
 
     def visible(q: Array) -> tuple[NDArray[np.bool_], NDArray[np.str_]]:
-        valid, reasons, _ = tracker.visibility(robot, q)  # type: ignore[attr-defined]
+        valid, reasons, _ = tracker.visibility(robot, q)
         return np.asarray(valid, dtype=bool), np.asarray(reasons, dtype=str)
 
     return visible
