@@ -18,6 +18,7 @@ from calib.units import MM_PER_M
 from scenarios import recording as srec
 from scenarios.cube import SCENARIO
 from scenarios.cube.config import ARROW_MAGNIFY, SENSOR_LABEL, CubeConfig
+from scenarios.cube.science import CubeResults
 from scenarios.cube.transfer import TransferRun
 from scenarios.cube.views import (
     camera_views,
@@ -45,7 +46,7 @@ def write_recording(
     sensors: dict[str, SensorRun],
     transfer: TransferRun,
     report: Report,
-    results: dict[str, Any],
+    science: CubeResults,
 ) -> Path:
     """Write the ``.rrd`` recording (module docstring of :mod:`scenarios.recording`).
 
@@ -80,8 +81,8 @@ def write_recording(
         _log_cameras(rec, cell, cams, sensors["camera_rig"], cam_world, len(q_cmd))
         _log_clouds(rec, cell, sensors)
         _log_transfer(rec, cell, transfer)
-        _log_plot_styles(rec, sensors)
-        srec.log_markdown(rec, "report", _recording_markdown(report, results))
+        _log_plot_styles(rec, science)
+        srec.log_markdown(rec, "report", _recording_markdown(report))
         _log_poses(rec, config, cell, cams, q_cmd, truth_world, sensors, body_paths)
     finally:
         srec.close_recording(rec)
@@ -170,12 +171,13 @@ def _log_cameras(
         )
 
 
-def _log_plot_styles(rec: Any, sensors: dict[str, SensorRun]) -> None:
+def _log_plot_styles(rec: Any, science: CubeResults) -> None:
     """Each residual series' style, and the RMS per method as a named table.
 
     Rerun's bar chart carries no category labels, so the RMS per method is a markdown table
     (one row per method, a column per sensor) instead of bars indexed 0..5.
     """
+    sensors = science.sensors
     for s in sensors:
         for m in METHODS:
             srec.log_series_style(rec, f"plots/residual/{s}/{m}", m, method_color(m))
@@ -185,7 +187,7 @@ def _log_plot_styles(rec: Any, sensors: dict[str, SensorRun]) -> None:
         "|:---|" + "---:|" * len(names),
     ]
     for m in METHODS:
-        cells = " | ".join(f"{sensors[s].stats[m]['rms_mm']:.4f}" for s in names)
+        cells = " | ".join(f"{sensors[s].methods[m].rms_m * MM_PER_M:.4f}" for s in names)
         lines.append(f"| {m} | {cells} |")
     lines.append("")
     lines.append("residual RMS of the registration, nominal robot points against the sensor")
@@ -290,7 +292,7 @@ def _log_residuals_at(
             rec.log(f"plots/residual/{s}/{m}", rr.Scalars([e]))
 
 
-def _recording_markdown(report: Report, results: dict[str, Any]) -> str:
+def _recording_markdown(report: Report) -> str:
     """The recording's report: how to read the recording, then the report's markdown."""
     mags = ", ".join(f"{SENSOR_LABEL[s]} x{ARROW_MAGNIFY[s]:g}" for s in SENSORS)
     guide = (

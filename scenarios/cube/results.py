@@ -1,4 +1,8 @@
-"""The cube scenario's ``results.json`` content: SI becomes mm, degrees and arc-seconds here."""
+"""The cube scenario's ``results.json`` content: SI becomes mm, degrees and arc-seconds here.
+
+:func:`build_results` is the one step from the typed :class:`scenarios.cube.science.CubeResults`
+(SI) to the dictionary users read; every factor comes from :mod:`calib.units`.
+"""
 
 from __future__ import annotations
 
@@ -7,81 +11,39 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from calib import ik
-from calib.registration import METHODS, Registration
-from calib.units import MM2_PER_M2, MM_PER_M, UM_PER_M, to_deg
+from calib.units import MM2_PER_M2, MM_PER_M, UM_PER_M, to_arcsec, to_deg
 from models.kr5_arc import q_to_axes
-from scenarios import io as sio
 from scenarios.cube import SCENARIO
-from scenarios.cube.config import PAPER_SENSOR_KEY, CubeConfig
-from scenarios.cube.transfer import TransferRun, best_of, paper_transfer
-from scenarios.pipeline.registration import SensorRun
-from scenarios.registration_warnings import collect as collect_warnings
-from sim.cell import Cell
+from scenarios.cube.config import CubeConfig
+from scenarios.cube.science import (
+    CubeGeometry,
+    CubeResults,
+    LineStep,
+    SensorResults,
+    StationTransfer,
+    Table2Row,
+)
+from scenarios.cube.transfer import PaperTransfer, Ranking, TransferMonteCarlo, TransferScore
 
-__all__ = ["build_results", "table2_rows"]
+__all__ = ["build_results", "mm", "ranking_json"]
 
 Array = NDArray[np.float64]
 
 
-def _steps_json(reg: Registration) -> list[dict[str, Any]]:
-    steps = reg.details.get("steps", ())
-    out = []
-    for s in steps:
-        # C = A' x A carries length^2 in steps 1-2
-        scale = MM2_PER_M2 if s.index in (1, 2) else MM_PER_M
-        out.append(
-            {
-                "step": int(s.index),
-                "line": s.line,
-                "a": float(s.axis[0] * scale),
-                "b": float(s.axis[1] * scale),
-                "c": float(s.axis[2] * scale),
-                "axis_unit": "mm^2" if s.index in (1, 2) else "mm",
-                "alpha_deg": float(to_deg(s.alpha)),
-                "beta_deg": float(to_deg(s.beta)),
-                "theta_deg": float(to_deg(s.theta)),
-                "center_mm": (np.asarray(s.center) * MM_PER_M).tolist(),
-            }
-        )
-    return out
+def mm(points_m: Array) -> list[Any]:
+    """Metres to a JSON list of millimetres (any shape)."""
+    return (np.asarray(points_m) * MM_PER_M).tolist()
 
 
-def table2_rows(run: SensorRun, method: str = "characteristic_line", n: int = 4) -> list[dict]:
-    """The paper's Table 2 excerpt for the first ``n`` measured points (mm)."""
-    reg = run.registrations[method]
-    rows = []
-    for i in run.index[:n]:
-        robot = run.nominal[i]
-        measured = run.measurement.points[i]
-        transformed = reg.apply(robot)
-        rows.append(
-            {
-                "point": int(i),
-                "robot_mm": (robot * MM_PER_M).tolist(),
-                "measured_mm": (measured * MM_PER_M).tolist(),
-                "transformed_mm": (transformed * MM_PER_M).tolist(),
-                "delta_mm": ((measured - transformed) * MM_PER_M).tolist(),
-            }
-        )
-    return rows
+def _transform_mm(T: Array) -> list[list[float]]:
+    """A 4 x 4 transform with its translation in mm."""
+    out = np.array(T, dtype=np.float64)
+    out[:3, 3] *= MM_PER_M
+    return out.tolist()
 
 
-def _ratio(a: float, b: float) -> float | None:
-    return a / b if b > 0 else None
-
-
-def build_results(
-    config: CubeConfig,
-    cell: Cell,
-    cube: Array,
-    orientation: Array,
-    plan: ik.IKResult,
-    sensors: dict[str, SensorRun],
-    transfer: TransferRun,
-    paper: dict[str, Any],
-) -> dict[str, Any]:
-    """The results dictionary (the part of ``results.json`` outside ``"timing"``).
+def build_results(science: CubeResults) -> dict[str, Any]:
+    """The results dictionary (the part of ``results.json`` outside ``"files"``, ``"timing"``).
 
     Schema (lengths mm, angles deg or arcsec as named)::
 
@@ -98,6 +60,7 @@ def build_results(
          "robot_error": {...},
          "registration_warnings": [{"registration", "method", "kind", "warning", "meaning",
              "action"}],
+         "error_budget": [{"source", "size", "unit", "basis"}],
          "files": {...}, "timing": {...}}
 
     ``registration_warnings`` lists every ``Registration.warnings`` line of the cube's
@@ -108,23 +71,37 @@ def build_results(
     ``time_us`` of each method is under ``timing.sensors.<sensor>.methods.<method>.time_us``
     (wall-clock, not reproducible).
     """
+    config = science.config
     return {
         "scenario": SCENARIO,
         "seed": int(config.seed),
-        "versions": sio.versions(),
+        "versions": science.versions,
         "config": _config_json(config),
-        "cube": _cube_json(config, cube, orientation, plan),
-        "robot_error": _robot_error(cell, plan, sensors),
-        "sensors": {name: _sensor_json(srun, paper, name) for name, srun in sensors.items()},
-        "tracker_vs_camera": _tracker_vs_camera(sensors),
-        "station_transfer": {
-            "simulated": _transfer_json(transfer),
-            "paper_data": paper_transfer(paper),
+        "cube": _cube_json(config, science.cube),
+        "robot_error": {
+            name: {
+                "target": e.target,
+                "rms_mm": e.rms_m * MM_PER_M,
+                "max_mm": e.max_m * MM_PER_M,
+                "geometric_only_rms_mm": e.geometric_only_rms_m * MM_PER_M,
+            }
+            for name, e in science.robot_error.items()
         },
-        "registration_warnings": collect_warnings(
-            {name: srun.registrations for name, srun in sensors.items()}
-            | {"station_transfer": transfer.registrations}
-        ),
+        "sensors": {name: _sensor_json(s) for name, s in science.sensors.items()},
+        "tracker_vs_camera": {
+            method: {
+                "rms_ratio": r.rms,
+                "true_tre_ratio": r.true_tre,
+                "sensor_tre_ratio": r.sensor_tre,
+            }
+            for method, r in science.tracker_vs_camera.items()
+        },
+        "station_transfer": {
+            "simulated": _transfer_json(science.station_transfer),
+            "paper_data": _paper_transfer_json(science.paper_transfer),
+        },
+        "registration_warnings": science.registration_warnings,
+        "error_budget": [row.as_dict() for row in science.error_budget],
     }
 
 
@@ -139,100 +116,139 @@ def _config_json(config: CubeConfig) -> dict[str, Any]:
     }
 
 
-def _cube_json(
-    config: CubeConfig, cube: Array, orientation: Array, plan: ik.IKResult
-) -> dict[str, Any]:
-    """The cube: its grid and points (mm), the tool axis and the nominal IK's quality."""
+def _cube_json(config: CubeConfig, cube: CubeGeometry) -> dict[str, Any]:
+    """The cube: its grid (the config's, mm) and points (mm), the tool axis, the nominal IK."""
     return {
         "corner_mm": list(config.corner_mm),
         "edge_mm": float(config.edge_mm),
         "grid": list(config.grid),
-        "n_points": len(cube),
-        "points_mm": (cube * MM_PER_M).tolist(),
-        "tool_z_in_base": orientation[:, 2].tolist(),
-        "ik_max_position_error_um": float(np.max(plan.position_error_m) * UM_PER_M),
-        "ik_converged": int(np.sum(plan.converged)),
-        "q_cmd_deg_first": to_deg(plan.q[0]).tolist(),
-        "kuka_axes_deg_first": q_to_axes(plan.q[0]).tolist(),
+        "n_points": len(cube.points_m),
+        "points_mm": mm(cube.points_m),
+        "tool_z_in_base": cube.tool_z_in_base.tolist(),
+        "ik_max_position_error_um": cube.ik_max_position_error_m * UM_PER_M,
+        "ik_converged": cube.ik_converged,
+        "q_cmd_deg_first": to_deg(cube.q_first_rad).tolist(),
+        "kuka_axes_deg_first": q_to_axes(cube.q_first_rad).tolist(),
     }
 
 
-def _robot_error(
-    cell: Cell, plan: ik.IKResult, sensors: dict[str, SensorRun]
-) -> dict[str, dict[str, Any]]:
-    """Per sensor target the robot's own error over the cube (true - nominal, base frame, mm).
-
-    ``geometric_only_rms_mm`` is the same robot without gravity deflection.
-    """
-    from sim.robot import SimRobot
-
-    true_base = cell.robot.target_positions(plan.q, frame="base")
-    rigid_base = SimRobot(
-        cell.perturbation, gravity=False, base_pose=cell.T_world_base
-    ).target_positions(plan.q, frame="base")
-    robot_err = {}
-    for name, srun in sensors.items():
-        d = np.linalg.norm(true_base[srun.target] - srun.nominal, axis=1) * MM_PER_M
-        g = np.linalg.norm(rigid_base[srun.target] - srun.nominal, axis=1) * MM_PER_M
-        robot_err[name] = {
-            "target": srun.target,
-            "rms_mm": float(np.sqrt(np.mean(d**2))),
-            "max_mm": float(np.max(d)),
-            "geometric_only_rms_mm": float(np.sqrt(np.mean(g**2))),
-        }
-    return robot_err
-
-
-def _sensor_json(srun: SensorRun, paper: dict[str, Any], name: str) -> dict[str, Any]:
-    """One sensor's entry: points measured and missing, each method's statistics, Tables 1-2."""
-    t2 = paper["table2_first_points"]
-    pkey = PAPER_SENSOR_KEY[name]
-    T = srun.T_true.copy()
-    T[:3, 3] *= MM_PER_M
+def _step_json(s: LineStep) -> dict[str, Any]:
+    """One characteristic-line step (Table 1): the axis in mm^2 (steps 1-2) or mm (step 3)."""
+    scale = MM2_PER_M2 if s.axis_is_area else MM_PER_M
     return {
-        "target": srun.target,
-        "frame": srun.measurement.frame,
-        "n_points": len(srun.nominal),
-        "n_measured": int(srun.index.size),
-        "missing": [{"point": i, "reason": r} for i, r in srun.measurement.missing().items()],
-        "methods": srun.stats,
-        "characteristic_line_steps": _steps_json(srun.registrations["characteristic_line"]),
-        "table2": table2_rows(srun),
-        "true_T_sensor_base_mm": T.tolist(),
+        "step": s.index,
+        "line": s.line,
+        "a": float(s.axis[0] * scale),
+        "b": float(s.axis[1] * scale),
+        "c": float(s.axis[2] * scale),
+        "axis_unit": "mm^2" if s.axis_is_area else "mm",
+        "alpha_deg": float(to_deg(s.alpha_rad)),
+        "beta_deg": float(to_deg(s.beta_rad)),
+        "theta_deg": float(to_deg(s.theta_rad)),
+        "center_mm": mm(s.center_m),
+    }
+
+
+def _table2_json(row: Table2Row) -> dict[str, Any]:
+    """One point of the Table 2 excerpt, mm."""
+    return {
+        "point": row.point,
+        "robot_mm": mm(row.robot_m),
+        "measured_mm": mm(row.measured_m),
+        "transformed_mm": mm(row.transformed_m),
+        "delta_mm": mm(row.delta_m),
+    }
+
+
+def _sensor_json(s: SensorResults) -> dict[str, Any]:
+    """One sensor's entry: points measured and missing, each method's statistics, Tables 1-2."""
+    return {
+        "target": s.target,
+        "frame": s.frame,
+        "n_points": s.n_points,
+        "n_measured": s.n_measured,
+        "missing": [{"point": i, "reason": r} for i, r in s.missing.items()],
+        # the pipeline's conversion of its score (RegistrationScore.as_results), mm and degrees
+        "methods": {m: r.score.as_results() for m, r in s.methods.items()},
+        "characteristic_line_steps": [_step_json(st) for st in s.line_steps],
+        "table2": [_table2_json(row) for row in s.table2],
+        "true_T_sensor_base_mm": _transform_mm(s.T_true_sensor_base),
         "paper": {
-            "mean_delta_mm": t2[f"mean_delta_{pkey}_all_80"],
-            "table2_delta_mm": t2[f"{pkey}_delta"],
+            "mean_delta_mm": s.paper_mean_delta_mm,
+            "table2_delta_mm": s.paper_table2_delta_mm,
         },
     }
 
 
-def _tracker_vs_camera(sensors: dict[str, SensorRun]) -> dict[str, dict[str, float | None]]:
-    """Per method the camera rig's residual, true and sensor-caused errors over the tracker's."""
-    ratios = {}
-    for method in METHODS:
-        a, b = sensors["camera_rig"].stats[method], sensors["tracker"].stats[method]
-        ratios[method] = {
-            "rms_ratio": _ratio(a["rms_mm"], b["rms_mm"]),
-            "true_tre_ratio": _ratio(a["true_tre_rms_mm"], b["true_tre_rms_mm"]),
-            "sensor_tre_ratio": _ratio(a["sensor_tre_rms_mm"], b["sensor_tre_rms_mm"]),
-        }
-    return ratios
+def ranking_json(r: Ranking) -> dict[str, Any]:
+    """A ranking of the methods (values mm, margins percent).
 
-
-def _transfer_json(transfer: TransferRun) -> dict[str, Any]:
-    """The simulated station transfer: points, true transform, per-method errors, rankings."""
-    sim_best_res = best_of({m: s["rms_mm"] for m, s in transfer.stats.items()})
-    sim_best_true = best_of({m: v["true_tre_rms_mean_mm"] for m, v in transfer.monte_carlo.items()})
-    T12 = transfer.T_true.copy()
-    T12[:3, 3] *= MM_PER_M
+    The margins are computed from the mm values, as ``results.json`` always had them: between
+    tied least-squares methods the difference is a few ulps, and its last bits depend on the
+    unit.
+    """
+    best, second, worst = (v * MM_PER_M for v in (r.value_m, r.runner_up_value_m, r.worst_value_m))
     return {
-        "points_base_mm": (transfer.points_base * MM_PER_M).tolist(),
-        "station1_mm": (transfer.station1.points * MM_PER_M).tolist(),
-        "station2_mm": (transfer.station2.points * MM_PER_M).tolist(),
-        "true_T_station2_station1_mm": T12.tolist(),
-        "station2_head_world_mm": (transfer.tracker2.head_position * MM_PER_M).tolist(),
-        "methods": transfer.stats,
-        "monte_carlo": transfer.monte_carlo,
-        "best_by_residual_rms": sim_best_res,
-        "best_by_true_tre_monte_carlo": sim_best_true,
+        "method": r.method,
+        "value_mm": best,
+        "runner_up": r.runner_up,
+        "runner_up_value_mm": second,
+        "worst": r.worst,
+        "worst_value_mm": worst,
+        "margin_vs_runner_up_percent": 100.0 * (second - best) / second,
+        "margin_vs_worst_percent": 100.0 * (worst - best) / worst,
+        "ranking": list(r.ranking),
+        "tied_with_best": list(r.tied_with_best),
+    }
+
+
+def _transfer_score_json(s: TransferScore) -> dict[str, Any]:
+    return {
+        "per_point_mm": mm(s.per_point_m),
+        "rms_mm": s.rms_m * MM_PER_M,
+        "true_tre_per_point_mm": mm(s.tre_per_point_m),
+        "true_tre_rms_mm": s.tre_rms_m * MM_PER_M,
+        "true_rotation_error_arcsec": to_arcsec(s.rotation_error_rad),
+    }
+
+
+def _monte_carlo_json(mc: TransferMonteCarlo) -> dict[str, Any]:
+    return {
+        "trials": mc.trials,
+        "residual_rms_mean_mm": mc.residual_rms_mean_m * MM_PER_M,
+        "true_tre_rms_mean_mm": mc.tre_rms_mean_m * MM_PER_M,
+        "true_tre_rms_sem_mm": mc.tre_rms_sem_m * MM_PER_M,
+    }
+
+
+def _transfer_json(t: StationTransfer) -> dict[str, Any]:
+    """The simulated station transfer: points, true transform, per-method errors, rankings."""
+    return {
+        "points_base_mm": mm(t.points_base_m),
+        "station1_mm": mm(t.station1_m),
+        "station2_mm": mm(t.station2_m),
+        "true_T_station2_station1_mm": _transform_mm(t.T_true_station2_station1),
+        "station2_head_world_mm": mm(t.station2_head_world_m),
+        "methods": {m: _transfer_score_json(s) for m, s in t.methods.items()},
+        "monte_carlo": {m: _monte_carlo_json(v) for m, v in t.monte_carlo.items()},
+        "best_by_residual_rms": ranking_json(t.best_by_residual_rms),
+        "best_by_true_tre_monte_carlo": ranking_json(t.best_by_true_tre_monte_carlo),
+    }
+
+
+def _paper_transfer_json(p: PaperTransfer) -> dict[str, Any]:
+    """Every method on the paper's five points beside the paper's own figures."""
+    return {
+        "methods": {
+            m: {
+                "per_point_mm": mm(v.per_point_m),
+                "rms_mm": v.rms_m * MM_PER_M,
+                "sse_mm2": v.sse_m2 * MM2_PER_M2,
+                "paper_per_point_mm": v.paper_per_point_mm,
+                "paper_rms_mm": v.paper_rms_mm,
+                "paper_execution_time_s": v.paper_execution_time_s,
+            }
+            for m, v in p.methods.items()
+        },
+        "best_by_residual_rms": ranking_json(p.best_by_residual_rms),
     }

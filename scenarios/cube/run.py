@@ -23,8 +23,9 @@ from scenarios import harness
 from scenarios import io as sio
 from scenarios.cube import SCENARIO
 from scenarios.cube.config import CubeConfig, load_paper_tables
-from scenarios.cube.report import build_report
+from scenarios.cube.report import US_PER_S, build_report
 from scenarios.cube.results import build_results
+from scenarios.cube.science import CubeResults, cube_results
 from scenarios.cube.transfer import TransferRun, second_station, station_transfer
 from scenarios.pipeline.cube_plan import (
     TARGET_OFFSETS,
@@ -38,7 +39,6 @@ from scenarios.pipeline.measure import measure_and_register
 from scenarios.pipeline.registration import SensorRun
 from scenarios.report import Report
 from sim.cell import Cell, build_cell
-from sim.error_budget import cell_error_budget
 from sim.tracker import LaserTracker
 
 __all__ = ["CubeRun", "run"]
@@ -51,13 +51,15 @@ class CubeRun:
     """What :func:`run` returns.
 
     Attributes:
-        results: the results dictionary written to ``results.json`` (with ``"timing"``).
+        results: the results dictionary written to ``results.json`` (with ``"timing"``), built
+            from ``science``.
         report: the printed report.
         files: the files written, by role.
         cell: the virtual cell (simulator truth included).
         sensors: per-sensor data (:class:`scenarios.pipeline.registration.SensorRun`).
         transfer: the station-transfer data (:class:`scenarios.cube.transfer.TransferRun`).
         q_cmd: ``(N, 6)`` the joint commands of the cube poses (nominal-model IK), rad.
+        science: the typed results in SI units (:class:`scenarios.cube.science.CubeResults`).
     """
 
     results: dict[str, Any]
@@ -67,6 +69,7 @@ class CubeRun:
     sensors: dict[str, SensorRun]
     transfer: TransferRun
     q_cmd: Array
+    science: CubeResults
 
 
 def run(
@@ -111,24 +114,24 @@ def run(
 
         paper = load_paper_tables()
         cube = plan.cube
-        results = build_results(
+        science = cube_results(
             config, cell, cube.points_base, cube.orientation, cube.ik, sensors, transfer, paper
         )
-        results["error_budget"] = [row.as_dict() for row in cell_error_budget(config.cell)]
-        report = build_report(config, cell, results, sensors, transfer, paper)
-        files = _write_files(out, config, cell, cube, sensors, transfer, report, results)
+        results = build_results(science)
+        report = build_report(science)
+        files = _write_files(out, config, cell, cube, sensors, transfer, report, science)
         t_end = clock()
         files = harness.finish(
             out,
             results,
             report,
             files,
-            _timing(config, sensors, transfer, (t_start, t_planned, t_cube, t_transfer, t_end)),
+            _timing(science, (t_start, t_planned, t_cube, t_transfer, t_end)),
             json_path=config.json_path,
             quiet=config.quiet,
             stream=stream,
         )
-        return CubeRun(results, report, files, cell, sensors, transfer, cube.q_cmd)
+        return CubeRun(results, report, files, cell, sensors, transfer, cube.q_cmd, science)
 
 
 @dataclass(frozen=True)
@@ -172,7 +175,7 @@ def _write_files(
     sensors: dict[str, SensorRun],
     transfer: TransferRun,
     report: Report,
-    results: dict[str, Any],
+    science: CubeResults,
 ) -> dict[str, Path]:
     """Each sensor's measured cube as a dataset, and the recording if one was asked for."""
     files: dict[str, Path] = {}
@@ -190,18 +193,15 @@ def _write_files(
             sensors,
             transfer,
             report,
-            results,
+            science,
         )
     return files
 
 
 def _timing(
-    config: CubeConfig,
-    sensors: dict[str, SensorRun],
-    transfer: TransferRun,
-    marks: tuple[float, float, float, float, float],
+    science: CubeResults, marks: tuple[float, float, float, float, float]
 ) -> dict[str, Any]:
-    """The wall-clock figures: time per call of every method, and the run's phases."""
+    """The wall-clock figures: time per call of every method (us), and the run's phases (s)."""
 
     def sig(x: float) -> float:
         return float(f"{x:.4g}")
@@ -209,13 +209,22 @@ def _timing(
     t_start, t_planned, t_cube, t_transfer, t_end = marks
     return {
         "sensors": {
-            name: {"methods": {m: {"time_us": sig(s * 1e6)} for m, s in srun.times_s.items()}}
-            for name, srun in sensors.items()
+            name: {
+                "methods": {
+                    m: {"time_us": sig(r.time_s * US_PER_S)}
+                    for m, r in sres.methods.items()
+                    if r.time_s is not None
+                }
+            }
+            for name, sres in science.sensors.items()
         },
         "station_transfer": {
-            "methods": {m: {"time_us": sig(s * 1e6)} for m, s in transfer.times_s.items()}
+            "methods": {
+                m: {"time_us": sig(s * US_PER_S)}
+                for m, s in science.station_transfer.times_s.items()
+            }
         },
-        "calls_per_median": int(config.timing_calls),
+        "calls_per_median": int(science.config.timing_calls),
         "phases_s": {
             "plan": sig(t_planned - t_start),
             "measure_and_register_cube": sig(t_cube - t_planned),

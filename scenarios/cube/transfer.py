@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.registration import METHODS, Registration, register, register_batch
-from calib.units import ARCSEC_PER_RAD, MM, MM2_PER_M2, MM_PER_M
+from calib.units import MM
 from scenarios.cube.config import PAPER_METHOD_KEY, CubeConfig
 from scenarios.pipeline.cube_plan import UnreachableCubeError
 from scenarios.pipeline.ml_covariances import transfer_covariances
@@ -27,41 +27,151 @@ from scenarios.pipeline.registration import rotation_error_rad
 from sim.cell import Cell
 from sim.measurement import Measurement
 
-__all__ = ["TransferRun", "best_of", "paper_transfer", "second_station", "station_transfer"]
+__all__ = [
+    "PaperTransfer",
+    "PaperTransferMethod",
+    "Ranking",
+    "TransferMonteCarlo",
+    "TransferRun",
+    "TransferScore",
+    "best_of",
+    "paper_transfer",
+    "second_station",
+    "station_transfer",
+]
 
 Array = NDArray[np.float64]
 
 
+@dataclass(frozen=True)
+class TransferScore:
+    """One method's map of station 1 onto station 2 on the reported trial, SI units.
+
+    Attributes:
+        per_point_m: ``(K,)`` ``|station 2 - mapped station 1|`` per common point, m.
+        rms_m: the RMS of ``per_point_m``, m.
+        tre_per_point_m: ``(K,)`` the true error of the mapped true station-1 points against
+            the true ``T_station2_station1``, m.
+        tre_rms_m: the RMS of ``tre_per_point_m``, m.
+        rotation_error_rad: the angle of ``R_est R_true^T``, rad.
+    """
+
+    per_point_m: Array
+    rms_m: float
+    tre_per_point_m: Array
+    tre_rms_m: float
+    rotation_error_rad: float
+
+
+@dataclass(frozen=True)
+class TransferMonteCarlo:
+    """One method over the Monte Carlo draws of fresh tracker noise, SI units.
+
+    Attributes:
+        trials: number of draws.
+        residual_rms_mean_m: mean over the draws of the residual RMS, m.
+        tre_rms_mean_m: mean over the draws of the true TRE RMS over the common points, m.
+        tre_rms_sem_m: the standard error of ``tre_rms_mean_m``, m (0 for one draw).
+    """
+
+    trials: int
+    residual_rms_mean_m: float
+    tre_rms_mean_m: float
+    tre_rms_sem_m: float
+
+
+@dataclass(frozen=True)
+class Ranking:
+    """Methods ranked by one figure, smallest first (:func:`best_of`); values SI (m).
+
+    Attributes:
+        method, runner_up, worst: the best, second and last method.
+        value_m, runner_up_value_m, worst_value_m: their figures, m.
+        ranking: every method, best first.
+        tied_with_best: the methods equal to the best to 8 significant digits (best excluded).
+    """
+
+    method: str
+    value_m: float
+    runner_up: str
+    runner_up_value_m: float
+    worst: str
+    worst_value_m: float
+    ranking: tuple[str, ...]
+    tied_with_best: tuple[str, ...]
+
+    @property
+    def margin_vs_runner_up(self) -> float:
+        """How far the best is below the runner-up: ``(runner_up - best) / runner_up``."""
+        return (self.runner_up_value_m - self.value_m) / self.runner_up_value_m
+
+    @property
+    def margin_vs_worst(self) -> float:
+        """How far the best is below the worst: ``(worst - best) / worst``."""
+        return (self.worst_value_m - self.value_m) / self.worst_value_m
+
+
+@dataclass(frozen=True)
+class PaperTransferMethod:
+    """One method on the paper's own five points (Table 4).
+
+    Attributes:
+        per_point_m: ``(5,)`` our residual per point, m.
+        rms_m: our residual RMS, m.
+        sse_m2: our residual sum of squares, m^2.
+        paper_per_point_mm, paper_rms_mm, paper_execution_time_s: the paper's own figures as
+            printed (mm, s), ``None`` for a method the paper does not have.
+    """
+
+    per_point_m: Array
+    rms_m: float
+    sse_m2: float
+    paper_per_point_mm: list[float] | None
+    paper_rms_mm: float | None
+    paper_execution_time_s: float | None
+
+
+@dataclass(frozen=True)
+class PaperTransfer:
+    """Every method on the paper's five points, ranked by residual RMS."""
+
+    methods: dict[str, PaperTransferMethod]
+    best_by_residual_rms: Ranking
+
+
 @dataclass
 class TransferRun:
-    """The station-transfer experiment (SI units)."""
+    """The station-transfer experiment (SI units).
 
-    points_base: Array  # (K, 3)
-    q: Array  # (K, 6)
+    Frames: ``points_base`` in the robot base frame; ``station1`` / ``station2`` in the
+    tracker's frame at station 1 / 2; ``T_true`` is ``T_station2_station1``.
+    """
+
+    points_base: Array  # (K, 3), m
+    q: Array  # (K, 6), rad
     station1: Any  # Measurement from station 1
     station2: Any  # Measurement from station 2
     T_true: Array  # T_station2_station1
     registrations: dict[str, Registration]
-    stats: dict[str, dict[str, Any]]
-    monte_carlo: dict[str, dict[str, float]]
+    stats: dict[str, TransferScore]
+    monte_carlo: dict[str, TransferMonteCarlo]
     times_s: dict[str, float]
     tracker2: Any
 
 
-def _transfer_stats(reg: Registration, T_true: Array, truth1: Array) -> dict[str, Any]:
+def _transfer_stats(reg: Registration, T_true: Array, truth1: Array) -> TransferScore:
     tre = np.linalg.norm(reg.apply(truth1) - tf.apply(T_true, truth1), axis=1)
-    rot = rotation_error_rad(reg.rotation, T_true[:3, :3])
-    return {
-        "per_point_mm": (reg.point_errors * MM_PER_M).tolist(),
-        "rms_mm": float(reg.rms * MM_PER_M),
-        "true_tre_per_point_mm": (tre * MM_PER_M).tolist(),
-        "true_tre_rms_mm": float(np.sqrt(np.mean(tre**2)) * MM_PER_M),
-        "true_rotation_error_arcsec": rot * ARCSEC_PER_RAD,
-    }
+    return TransferScore(
+        per_point_m=np.asarray(reg.point_errors),
+        rms_m=float(reg.rms),
+        tre_per_point_m=tre,
+        tre_rms_m=float(np.sqrt(np.mean(tre**2))),
+        rotation_error_rad=rotation_error_rad(reg.rotation, T_true[:3, :3]),
+    )
 
 
-def best_of(values: dict[str, float]) -> dict[str, Any]:
-    """Rank methods by value, smallest first.
+def best_of(values: dict[str, float]) -> Ranking:
+    """Rank methods by value (m), smallest first.
 
     Values equal to 8 significant digits tie (then the name decides), so last-bit differences
     between least-squares methods do not decide the ranking.
@@ -73,18 +183,16 @@ def best_of(values: dict[str, float]) -> dict[str, Any]:
     order = sorted(values, key=key)
     ties = [m for m in order if key(m)[0] == key(order[0])[0]]
     best, second, worst = order[0], order[1], order[-1]
-    return {
-        "method": best,
-        "value_mm": values[best],
-        "runner_up": second,
-        "runner_up_value_mm": values[second],
-        "worst": worst,
-        "worst_value_mm": values[worst],
-        "margin_vs_runner_up_percent": 100.0 * (values[second] - values[best]) / values[second],
-        "margin_vs_worst_percent": 100.0 * (values[worst] - values[best]) / values[worst],
-        "ranking": order,
-        "tied_with_best": ties[1:],
-    }
+    return Ranking(
+        method=best,
+        value_m=values[best],
+        runner_up=second,
+        runner_up_value_m=values[second],
+        worst=worst,
+        worst_value_m=values[worst],
+        ranking=tuple(order),
+        tied_with_best=tuple(ties[1:]),
+    )
 
 
 def second_station(cell: Cell, yaw_deg: float, *, pivot_base: ArrayLike | None = None) -> Any:
@@ -119,8 +227,8 @@ def _batch_stats(
     ml_covs: dict[str, Any],
     truth1: Array,
     T_true: Array,
-) -> dict[str, Any]:
-    """The Monte Carlo of one method: every trial's readings registered at once (mm figures).
+) -> TransferMonteCarlo:
+    """The Monte Carlo of one method: every trial's readings registered at once (SI).
 
     Args:
         method: the registration method.
@@ -145,14 +253,12 @@ def _batch_stats(
     mapped = np.einsum("bij,kj->bki", batch.rotations, truth1) + batch.translations[:, None]
     tre = np.linalg.norm(mapped - tf.apply(T_true, truth1)[None], axis=2)
     tre_rms = np.sqrt(np.mean(tre**2, axis=1))
-    return {
-        "trials": int(trials),
-        "residual_rms_mean_mm": float(np.mean(batch.rms) * MM_PER_M),
-        "true_tre_rms_mean_mm": float(np.mean(tre_rms) * MM_PER_M),
-        "true_tre_rms_sem_mm": float(np.std(tre_rms, ddof=1) / np.sqrt(trials) * MM_PER_M)
-        if trials > 1
-        else 0.0,
-    }
+    return TransferMonteCarlo(
+        trials=int(trials),
+        residual_rms_mean_m=float(np.mean(batch.rms)),
+        tre_rms_mean_m=float(np.mean(tre_rms)),
+        tre_rms_sem_m=float(np.std(tre_rms, ddof=1) / np.sqrt(trials)) if trials > 1 else 0.0,
+    )
 
 
 def _first_readings(m: Measurement, points: Array, cov: Array, repeats: int) -> Measurement:
@@ -233,7 +339,7 @@ def station_transfer(
     )
 
 
-def paper_transfer(paper: dict[str, Any]) -> dict[str, Any]:
+def paper_transfer(paper: dict[str, Any]) -> PaperTransfer:
     """Every method on the paper's own five points (Table 4), beside the paper's figures."""
     t4 = paper["table4_station_transfer"]
     s1 = np.asarray(t4["station1"], dtype=np.float64) * MM
@@ -242,13 +348,13 @@ def paper_transfer(paper: dict[str, Any]) -> dict[str, Any]:
     for method in METHODS:
         reg = register(s1, s2, method)
         key = PAPER_METHOD_KEY.get(method)
-        methods[method] = {
-            "per_point_mm": (reg.point_errors * MM_PER_M).tolist(),
-            "rms_mm": float(reg.rms * MM_PER_M),
-            "sse_mm2": float(reg.sse * MM2_PER_M2),
-            "paper_per_point_mm": None if key is None else t4["per_point_error"][key],
-            "paper_rms_mm": None if key is None else t4["rms_row"][key],
-            "paper_execution_time_s": None if key is None else t4["execution_time_s"][key],
-        }
-    rms = {m: v["rms_mm"] for m, v in methods.items()}
-    return {"methods": methods, "best_by_residual_rms": best_of(rms)}
+        methods[method] = PaperTransferMethod(
+            per_point_m=np.asarray(reg.point_errors),
+            rms_m=float(reg.rms),
+            sse_m2=float(reg.sse),
+            paper_per_point_mm=None if key is None else t4["per_point_error"][key],
+            paper_rms_mm=None if key is None else t4["rms_row"][key],
+            paper_execution_time_s=None if key is None else t4["execution_time_s"][key],
+        )
+    rms = {m: v.rms_m for m, v in methods.items()}
+    return PaperTransfer(methods, best_of(rms))

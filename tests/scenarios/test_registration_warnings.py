@@ -66,7 +66,8 @@ def test_report_prints_each_warning_with_meaning_and_action_within_the_console()
 
 
 def test_cube_results_and_report_carry_the_warnings(small_run):
-    from scenarios.cube.config import load_paper_tables
+    import dataclasses
+
     from scenarios.cube.report import build_report
 
     res = small_run.results
@@ -74,19 +75,16 @@ def test_cube_results_and_report_carry_the_warnings(small_run):
         {s: r.registrations for s, r in small_run.sensors.items()}
         | {"station_transfer": small_run.transfer.registrations}
     )
-    injected = dict(
-        res, registration_warnings=collect({"tracker": {"ml": _mirrored_registration()}})
+    injected = dataclasses.replace(
+        small_run.science,
+        registration_warnings=collect({"tracker": {"ml": _mirrored_registration()}}),
     )
     from tests.scenarios.conftest import small_cube_config
 
-    rep = build_report(
-        small_cube_config(small_run.files["results"].parent),
-        small_run.cell,
-        injected,
-        small_run.sensors,
-        small_run.transfer,
-        load_paper_tables(),
+    injected = dataclasses.replace(
+        injected, config=small_cube_config(small_run.files["results"].parent)
     )
+    rep = build_report(injected)
     text = rep.text()
     assert "WARNING (tracker, ml): mirrored data" in text
     assert "Means: a mirror image fits" in " ".join(text.split())
