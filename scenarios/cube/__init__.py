@@ -60,9 +60,13 @@ no half-written file.
 The package
 -----------
 ``config`` (:class:`CubeConfig`), ``run`` (the orchestration over :mod:`scenarios.pipeline`),
-``transfer`` (the station transfer), ``results`` (the schema, in mm), ``report`` (console and
-``report.md``), ``recording`` (Rerun), ``cli`` (the flags) and ``__main__``. Importing the package
-is cheap; its modules import mujoco and rerun only when used.
+``transfer`` (the station transfer), ``science`` (the run's results as typed, frozen objects in
+SI units: :class:`scenarios.cube.science.CubeResults`, ``run(...).science``), ``results`` (the
+one conversion of those objects into the ``results.json`` schema, in mm), ``report`` (console
+and ``report.md``), ``verdict``, ``recording`` (Rerun; its layout in ``views``), ``cli`` (the
+flags) and ``__main__``. The report, the verdict and the recording read the typed objects and
+convert units with :mod:`calib.units` where they format a number. Importing the package is
+cheap; its modules import mujoco and rerun only when used.
 """
 
 SCENARIO = "cube_registration"

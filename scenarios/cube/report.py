@@ -10,6 +10,7 @@ import numpy as np
 from calib.registration import METHODS
 from calib.units import MM2_PER_M2, MM_PER_M, UM_PER_M, to_arcsec, to_deg, to_mm
 from scenarios.cube.config import PAPER_SENSOR_KEY, SENSOR_LABEL, CubeConfig
+from scenarios.cube.results import MS_PER_S, US_PER_S
 from scenarios.cube.science import CubeResults, SensorResults, StationTransfer
 from scenarios.cube.transfer import PaperTransfer
 from scenarios.cube.verdict import verdict
@@ -20,10 +21,6 @@ from scenarios.report import Report, Table
 __all__ = ["build_report"]
 
 _F4 = ".4f"
-#: Microseconds and milliseconds per second (the report's times; calib.units has lengths and
-#: angles only).
-US_PER_S = 1e6
-MS_PER_S = 1e3
 
 
 def _xyz(v: Sequence[float], fmt: str = ".3f") -> str:

@@ -237,6 +237,61 @@ def test_paper_table4_no_method_beats_svd_least_squares(small_run) -> None:
     assert pd["svd"]["paper_rms_mm"] == 0.027
 
 
+def test_typed_results_are_si_and_agree_with_the_results_dict(small_run) -> None:
+    """The typed results (m, rad) convert to the dictionary's figures (mm, um, deg, arcsec)."""
+    import dataclasses
+
+    from calib.units import MM_PER_M, UM_PER_M, to_arcsec, to_deg
+    from scenarios.cube.science import CubeResults
+
+    sci, res = small_run.science, small_run.results
+    assert isinstance(sci, CubeResults)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sci.n_cube_registrations = 0  # type: ignore[misc]
+    svd = sci.sensors["tracker"].methods["svd"]
+    svd_dict = res["sensors"]["tracker"]["methods"]["svd"]
+    assert svd.rms_m * MM_PER_M == svd_dict["rms_mm"]
+    assert 1e-6 < svd.rms_m < 1e-2  # metres: micrometres to millimetres of residual
+    assert svd.tre_rms_m * MM_PER_M == svd_dict["true_tre_rms_mm"]
+    assert to_arcsec(svd.rotation_error_rad) == svd_dict["true_rotation_error_arcsec"]
+    assert to_deg(svd.rotation_error_rad) == svd_dict["true_rotation_error_deg"]
+    assert (svd.mean_delta_m * MM_PER_M).tolist() == svd_dict["mean_delta_mm"]
+    assert svd.T_sensor_base.shape == (4, 4)
+    assert svd.time_s is not None and svd.time_s > 0
+    # every method's figures are the pipeline's own conversion of its score
+    for name, sres in sci.sensors.items():
+        for m in METHODS:
+            assert res["sensors"][name]["methods"][m] == sres.methods[m].score.as_results()
+    robot = sci.robot_error["tracker"]
+    assert robot.rms_m * MM_PER_M == pytest.approx(
+        res["robot_error"]["tracker"]["rms_mm"], rel=1e-12
+    )
+    assert sci.cube.ik_max_position_error_m * UM_PER_M == pytest.approx(
+        res["cube"]["ik_max_position_error_um"], rel=1e-12
+    )
+    row = sci.sensors["camera_rig"].table2[0]
+    assert (row.delta_m * MM_PER_M).tolist() == res["sensors"]["camera_rig"]["table2"][0][
+        "delta_mm"
+    ]
+    st, st_dict = sci.station_transfer, res["station_transfer"]["simulated"]
+    assert st.methods["svd"].rms_m * MM_PER_M == st_dict["methods"]["svd"]["rms_mm"]
+    assert (
+        st.monte_carlo["svd"].tre_rms_mean_m * MM_PER_M
+        == (st_dict["monte_carlo"]["svd"]["true_tre_rms_mean_mm"])
+    )
+    best = st.best_by_true_tre_monte_carlo
+    best_dict = st_dict["best_by_true_tre_monte_carlo"]
+    assert (best.method, best.value_m * MM_PER_M) == (best_dict["method"], best_dict["value_mm"])
+    assert 100 * best.margin_vs_worst == pytest.approx(
+        best_dict["margin_vs_worst_percent"], rel=1e-9
+    )
+    ratio = sci.tracker_vs_camera["svd"]
+    assert ratio.rms == pytest.approx(res["tracker_vs_camera"]["svd"]["rms_ratio"], rel=1e-12)
+    # the dictionary is built from the typed results, outside the run's files and timing
+    again = {k: v for k, v in res.items() if k not in ("files", "timing")}
+    assert sci.to_results_dict() == again
+
+
 # ----------------------------------------------------------------------------- failing fast
 
 
