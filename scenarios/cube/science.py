@@ -449,7 +449,9 @@ def _line_steps(reg: Registration) -> tuple[LineStep, ...]:
     )
 
 
-def _table2(run: SensorRun, method: str = "characteristic_line", n: int = 4) -> tuple[Table2Row]:
+def _table2(
+    run: SensorRun, method: str = "characteristic_line", n: int = 4
+) -> tuple[Table2Row, ...]:
     """The paper's Table 2 excerpt for the first ``n`` measured points."""
     reg = run.registrations[method]
     rows = []
