@@ -19,10 +19,12 @@ __all__ = [
     "MM",
     "MM2_PER_M2",
     "MM_PER_M",
+    "MS_PER_S",
     "PPM",
     "UM",
     "UM_PER_M",
     "URAD",
+    "US_PER_S",
     "to_arcsec",
     "to_deg",
     "to_mm",
@@ -39,6 +41,10 @@ MM2_PER_M2 = 1e6
 DEG_PER_RAD = 180.0 / math.pi
 #: Arc-seconds per radian (206264.8...).
 ARCSEC_PER_RAD = 180.0 / math.pi * 3600.0
+#: Milliseconds per second.
+MS_PER_S = 1e3
+#: Microseconds per second.
+US_PER_S = 1e6
 
 #: One millimetre in metres.
 MM = 1e-3

@@ -8,9 +8,8 @@ from typing import Any
 import numpy as np
 
 from calib.registration import METHODS
-from calib.units import MM2_PER_M2, MM_PER_M, UM_PER_M, to_arcsec, to_deg, to_mm
+from calib.units import MM2_PER_M2, MM_PER_M, MS_PER_S, UM_PER_M, US_PER_S, to_arcsec, to_deg, to_mm
 from scenarios.cube.config import PAPER_SENSOR_KEY, SENSOR_LABEL, CubeConfig
-from scenarios.cube.results import MS_PER_S, US_PER_S
 from scenarios.cube.science import CubeResults, SensorResults, StationTransfer
 from scenarios.cube.transfer import PaperTransfer
 from scenarios.cube.verdict import verdict

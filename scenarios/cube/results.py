@@ -25,14 +25,9 @@ from scenarios.cube.science import (
 )
 from scenarios.cube.transfer import PaperTransfer, Ranking, TransferMonteCarlo, TransferScore
 
-__all__ = ["MS_PER_S", "US_PER_S", "build_results", "mm", "ranking_json"]
+__all__ = ["build_results", "mm", "ranking_json"]
 
 Array = NDArray[np.float64]
-
-#: Microseconds and milliseconds per second, for the times users read (``time_us`` in the
-#: timing, the report's time columns); :mod:`calib.units` holds lengths and angles only.
-US_PER_S = 1e6
-MS_PER_S = 1e3
 
 
 def mm(points_m: Array) -> list[Any]:

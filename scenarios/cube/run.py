@@ -18,13 +18,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.io.dataset import Dataset
-from calib.units import MM
+from calib.units import MM, US_PER_S
 from scenarios import harness
 from scenarios import io as sio
 from scenarios.cube import SCENARIO
 from scenarios.cube.config import CubeConfig, load_paper_tables
 from scenarios.cube.report import build_report
-from scenarios.cube.results import US_PER_S, build_results
+from scenarios.cube.results import build_results
 from scenarios.cube.science import CubeResults, cube_results
 from scenarios.cube.transfer import TransferRun, second_station, station_transfer
 from scenarios.pipeline.cube_plan import (
