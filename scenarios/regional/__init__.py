@@ -68,9 +68,13 @@ line), ``identified_model.json`` (characteristic line + default identifier) and
 
 The package
 -----------
-``config`` (:class:`RegionalConfig`), ``run`` (:func:`compute` over :mod:`scenarios.pipeline`,
-then the files), ``data`` (what a run computed), ``results`` (the schema, in mm), ``report``,
-``recording`` (Rerun), ``cli`` and ``__main__``. Importing the package is cheap.
+``config`` (:class:`RegionalConfig`), ``science`` (:func:`compute` over
+:mod:`scenarios.pipeline`, no files), ``run`` (the science, then the files), ``data`` (what a run
+computed, SI), ``outcome`` (the run's results as typed, frozen objects in SI,
+:class:`~scenarios.regional.outcome.RegionalResults`, ``run(config).outcome``), ``results`` (the
+one conversion of those to the ``results.json`` dictionary in mm, ``run(config).results``),
+``report`` and ``verdict`` (the printed report, from the typed results), ``recording`` (Rerun),
+``cli`` and ``__main__``. Importing the package is cheap.
 """
 
 SCENARIO = "regional_accuracy"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +19,9 @@ from scenarios.pipeline.registration import SensorRun
 from scenarios.report import Report
 from sim.cell import Cell
 from sim.measurement import Measurement
+
+if TYPE_CHECKING:
+    from scenarios.regional.outcome import RegionalResults
 
 __all__ = ["RegionalRun"]
 
@@ -45,8 +48,11 @@ class RegionalRun:
         uncalibrated: the calibration measurements against the nominal commands.
         tests: region -> its test poses; ``regions``: region -> model key -> evaluation.
         truth_fit: the D-H equivalent of the true robot (noise- and gravity-free fit).
-        no_gravity: region -> key -> tracker RMS (mm) of the gravity-free counterpart, or None.
-        results: the ``results.json`` content (with ``"timing"``) once written.
+        no_gravity: region -> key -> tracker RMS (m) of the gravity-free counterpart, or None.
+        outcome: the run's results, typed, SI (:class:`scenarios.regional.outcome.RegionalResults`),
+            once summarised.
+        results: the ``results.json`` content (mm; with ``"timing"``) once written, made from
+            ``outcome``.
         report: the printed report once built.
         files: the files written, by role.
     """
@@ -68,7 +74,8 @@ class RegionalRun:
     tests: dict[str, poses_mod.PoseSet]
     regions: dict[str, dict[str, Evaluation]]
     truth_fit: Identification | None
-    no_gravity: dict[str, dict[str, float]] | None = None
+    no_gravity: dict[str, dict[str, float | None]] | None = None
+    outcome: RegionalResults | None = None
     results: dict[str, Any] = field(default_factory=dict)
     report: Report | None = None
     files: dict[str, Path] = field(default_factory=dict)

@@ -10,11 +10,11 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.identifiability import is_angle
-from calib.units import ARCSEC_PER_RAD, MM, MM2_PER_M2, MM_PER_M
-from scenarios.pipeline.regions import REGIONS
+from calib.units import ARCSEC_PER_RAD, MM, MM2_PER_M2, MM_PER_M, to_mm
 from scenarios.regional import SCENARIO
 from scenarios.regional.config import PAPER, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
+from scenarios.regional.outcome import RegionalResults, summarise
 
 __all__ = ["blueprint", "write_recording"]
 
@@ -22,7 +22,12 @@ Array = NDArray[np.float64]
 
 
 def write_recording(path: Path, config: RegionalConfig, r: RegionalRun) -> Path:
-    """The ``.rrd`` with its default blueprint (see :func:`blueprint`)."""
+    """The ``.rrd`` with its default blueprint (see :func:`blueprint`).
+
+    The figures come from the run's typed results (``r.outcome``, SI), the arrows and poses
+    from the run's arrays; numbers become mm and arc-seconds through :mod:`calib.units` where
+    they are written.
+    """
     import rerun as rr
 
     from scenarios import recording as srec
@@ -83,10 +88,11 @@ def _rms_color(value: float, vmax: float) -> list[int]:
 
 def _log_recording(rec: Any, rr: Any, srec: Any, config: RegionalConfig, r: RegionalRun) -> None:
     """Everything the recording holds, group by group (see :func:`blueprint` for the layout)."""
+    res = summarise(config, r) if r.outcome is None else r.outcome
     paths = _log_static_scene(rec, rr, srec, r)
-    stats = {name: per[PRIMARY].stats() for name, per in r.regions.items()}
-    vmax = max(max(s["rms_mm"] for s in stats.values()), 1e-6)
-    _log_regions(rec, rr, r, stats, vmax)
+    # the colour scale: the largest region RMS as the tracker sees it (at least a nanometre)
+    vmax_m = max(max(g.primary.sensor.rms_m for g in res.regions.values()), 1e-6 * MM)
+    _log_regions(rec, rr, r, res, vmax_m)
     srec.log_points(
         rec,
         "world/calibration/targets",
@@ -94,9 +100,9 @@ def _log_recording(rec: Any, rr: Any, srec: Any, config: RegionalConfig, r: Regi
         color=srec.PALETTE["nominal"],
         radius=0.005,
     )
-    _log_test_errors(rec, srec, config, r, vmax)
-    _log_region_table(rec, srec, r)
-    _log_cost_history(rec, srec, r)
+    _log_test_errors(rec, srec, config, r, vmax_m)
+    _log_region_table(rec, srec, res)
+    _log_cost_history(rec, srec, res)
     _log_corrections(rec, srec, r)
     srec.log_markdown(rec, "report", r.report.markdown())
     _log_pose_timeline(rec, rr, srec, r, paths)
@@ -115,19 +121,17 @@ def _log_static_scene(rec: Any, rr: Any, srec: Any, r: RegionalRun) -> dict[int,
     return srec.log_robot_shapes(rec, cell.robot.model, cell.robot.robot_body_ids)
 
 
-def _log_regions(
-    rec: Any, rr: Any, r: RegionalRun, stats: dict[str, dict[str, Any]], vmax: float
-) -> None:
+def _log_regions(rec: Any, rr: Any, r: RegionalRun, res: RegionalResults, vmax_m: float) -> None:
     """The regions: translucent spheres coloured by the primary model's tracker-seen RMS."""
     T_wb = r.cell.T_world_base
-    for name, st in stats.items():
-        reg = REGIONS[name]
+    for name, reg in res.regions.items():
+        rms_m = reg.primary.sensor.rms_m
         rec.log(
             f"world/regions/{name}",
             rr.Ellipsoids3D(
                 centers=[tf.apply(T_wb, reg.centre_m)],
                 half_sizes=[[reg.radius_m] * 3],
-                colors=[_rms_color(st["rms_mm"], vmax)],
+                colors=[_rms_color(rms_m, vmax_m)],
                 fill_mode="solid",
             ),
             static=True,
@@ -139,7 +143,7 @@ def _log_regions(
                 [tf.apply(T_wb, reg.centre_m + [0.0, 0.0, 1.15 * reg.radius_m])],
                 radii=0.004,
                 colors=[[255, 255, 255]],
-                labels=[f"{name} {st['rms_mm']:.3f} mm"],
+                labels=[f"{name} {to_mm(rms_m):.3f} mm"],
                 show_labels=True,
             ),
             static=True,
@@ -147,7 +151,7 @@ def _log_regions(
 
 
 def _log_test_errors(
-    rec: Any, srec: Any, config: RegionalConfig, r: RegionalRun, vmax: float
+    rec: Any, srec: Any, config: RegionalConfig, r: RegionalRun, vmax_m: float
 ) -> None:
     """Test points and their errors, magnified: as the tracker sees them and the truth."""
     T_wb = r.cell.T_world_base
@@ -166,42 +170,40 @@ def _log_test_errors(
                 origins,
                 (reached_base - tgt) @ R_wb.T,
                 magnify=config.arrow_magnify,
-                vmax=vmax * MM,
+                vmax=vmax_m,
                 radius=0.0025,
             )
 
 
-def _log_region_table(rec: Any, srec: Any, r: RegionalRun) -> None:
+def _log_region_table(rec: Any, srec: Any, res: RegionalResults) -> None:
     """RMS per region as a named table: tracker-seen and world frame, beside the paper."""
     lines = [
         "| region | tracker / mm | world / mm | paper / mm |",
         "|:---|---:|---:|---:|",
     ]
-    for name, per in r.regions.items():
-        st = per[PRIMARY].stats()
+    for name, reg in res.regions.items():
+        prim = reg.primary
         paper = PAPER["table3_rms_mm"].get(name)
         lines.append(
-            f"| {name} | {st['rms_mm']:.4f} | {st['world_rms_mm']:.4f} | "
+            f"| {name} | {to_mm(prim.sensor.rms_m):.4f} | {to_mm(prim.world.rms_m):.4f} | "
             f"{'-' if paper is None else f'{paper:.3f}'} |"
         )
     lines += ["", f"{PRIMARY}: characteristic-line registration, the paper's identifier"]
     srec.log_markdown(rec, "plots/region_rms", "\n".join(lines))
 
 
-def _log_cost_history(rec: Any, srec: Any, r: RegionalRun) -> None:
+def _log_cost_history(rec: Any, srec: Any, res: RegionalResults) -> None:
     """Cost per iteration of both identifiers, as a table (a decade apart each, often)."""
-    hist = {
-        name: np.asarray(r.calibrated[f"characteristic_line/{name}"].identification.cost_history)
-        for name in ("paper", "default")
-    }
-    n = max(len(h) for h in hist.values())
+    paper = res.identification.paper.cost_history  # sum of squares, m^2
+    default = res.identification.default.cost_history  # chi^2 / 2
+    n = max(len(paper), len(default))
     lines = [
         "| iteration | paper: sum of squares / mm^2 | default: chi^2 / 2 |",
         "|---:|---:|---:|",
     ]
     for k in range(n):
-        p = f"{hist['paper'][k] * MM2_PER_M2:.4g}" if k < len(hist["paper"]) else "-"
-        d = f"{hist['default'][k]:.4g}" if k < len(hist["default"]) else "-"
+        p = f"{paper[k] * MM2_PER_M2:.4g}" if k < len(paper) else "-"
+        d = f"{default[k]:.4g}" if k < len(default) else "-"
         lines.append(f"| {k} | {p} | {d} |")
     lines += ["", "-: that identifier had stopped (converged) before this iteration"]
     srec.log_markdown(rec, "plots/cost", "\n".join(lines))

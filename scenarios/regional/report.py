@@ -2,16 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any
-
-from calib.units import MM_PER_M, UM_PER_M
-from scenarios.regional.config import (
-    ALL_METHODS,
-    PAPER,
-    PRIMARY,
-    RegionalConfig,
-)
+from calib.units import to_arcsec, to_deg, to_mm, to_um
+from scenarios.regional.config import PAPER, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
+from scenarios.regional.outcome import Accuracy, RegionalResults, mm_or_none
 from scenarios.regional.verdict import verdict
 from scenarios.registration_warnings import add_to_report as add_warnings
 from scenarios.report import Report, Table
@@ -23,8 +17,12 @@ def _f(x: float | None, fmt: str = ".3f") -> str:
     return "-" if x is None else format(x, fmt)
 
 
-def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) -> Report:
-    """The printed report (text and markdown)."""
+def build_report(config: RegionalConfig, r: RegionalRun, res: RegionalResults) -> Report:
+    """The printed report (text and markdown), from the run and its typed results (SI).
+
+    Figures become mm, um, degrees and arc-seconds through :mod:`calib.units` where they are
+    formatted.
+    """
     rep = Report("Regional accuracy: calibration in region O, accuracy in O..O5 (Liu et al. 2016)")
     rep.paragraph(_cell_paragraph(config, r))
     rep.heading("Calibration poses (region O)")
@@ -37,14 +35,14 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) ->
     rep.paragraph(r.axis_registration.report())
     add_warnings(
         rep,
-        res["registration_warnings"],
+        res.registration_warnings,
         f"the {len(r.cube_run.registrations)} cube registrations (method [19]'s axis fit has "
         "its own figures above)",
     )
 
     rep.heading("Identification (60 poses, each registration)")
     rep.table(_identification_table(r))
-    rep.paragraph("Identifiability: " + res["identification"]["statement"])
+    rep.paragraph("Identifiability: " + res.identification.statement)
     if r.truth_fit is not None:
         rep.paragraph(_model_floor_paragraph(r))
 
@@ -53,7 +51,7 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) ->
     rep.paragraph(_headline_paragraph(res))
 
     rep.heading("Regions (the paper's Table 3)")
-    rep.table(_regions_table(config, r, res))
+    rep.table(_regions_table(config, res))
     for table in _region_method_tables(r, res):
         rep.table(table)
     rep.heading("What the simulation shows")
@@ -67,49 +65,49 @@ def _onoff(v: bool) -> str:
 
 def _cell_paragraph(config: RegionalConfig, r: RegionalRun) -> str:
     """The opening line: seed, the robot's error sources, tracker noise, repeats."""
-    cs = r.cell.config.summary()
+    cs = r.cell.config
     return (
-        f"seed {config.seed}; robot errors: links {_onoff(cs['link_errors'])}, joint offsets "
-        f"{_onoff(cs['joint_offsets'])}, fixture {_onoff(cs['fixture_error'])}"
-        f"{' (D-H expressible only)' if cs['perturbation']['dh_expressible_only'] else ''}, "
-        f"gravity deflection {_onoff(cs['gravity'])}, repeatability "
-        f"{_onoff(cs['repeatability'])}, lost motion {_onoff(cs['lost_motion'])}, transmission "
-        f"error {_onoff(cs['transmission_error'])}, thermal drift {_onoff(cs['thermal_drift'])}, "
-        f"base tilt {_onoff(cs['base_tilt'])}; tracker noise "
-        f"'{cs['tracker_noise']}', systematics {_onoff(cs['tracker_systematics'])}, "
+        f"seed {config.seed}; robot errors: links {_onoff(cs.link_errors)}, joint offsets "
+        f"{_onoff(cs.joint_offsets)}, fixture {_onoff(cs.fixture_error)}"
+        f"{' (D-H expressible only)' if cs.perturbation.dh_expressible_only else ''}, "
+        f"gravity deflection {_onoff(cs.gravity)}, repeatability "
+        f"{_onoff(cs.repeatability)}, lost motion {_onoff(cs.lost_motion)}, transmission "
+        f"error {_onoff(cs.transmission_error)}, thermal drift {_onoff(cs.thermal_drift)}, "
+        f"base tilt {_onoff(cs.base_tilt)}; tracker noise "
+        f"'{cs.tracker_noise}', systematics {_onoff(cs.tracker_systematics)}, "
         f"{config.repeats} readings per point."
     )
 
 
-def _poses_paragraph(config: RegionalConfig, res: dict[str, Any]) -> str:
+def _poses_paragraph(config: RegionalConfig, res: RegionalResults) -> str:
     """How the calibration poses were drawn and chosen, their joint spans and rejections."""
-    cal = res["calibration"]
+    cal = res.calibration
     return (
-        f"{cal['n_poses']} poses in a 200 mm ball around (750, 0, 1000) mm, tool facing the "
+        f"{cal.n_poses} poses in a 200 mm ball around (750, 0, 1000) mm, tool facing the "
         f"tracker with tilt <= {config.tilt_max_deg:g} deg and roll +-{config.roll_max_deg:g} "
         f"deg; joint spans (deg): "
-        + ", ".join(f"q{i + 1} {v:.0f}" for i, v in enumerate(cal["joint_span_deg"]))
+        + ", ".join(f"q{i + 1} {v:.0f}" for i, v in enumerate(to_deg(cal.joint_span_rad).tolist()))
         + f". Chosen {'by the D-optimal planner' if config.planner else 'at random'} from "
-        f"{cal['n_candidates']} feasible candidates ({cal['n_drawn']} drawn; rejected: "
-        + (", ".join(f"{k} {v}" for k, v in cal["rejected_candidates"].items()) or "none")
+        f"{cal.n_candidates} feasible candidates ({cal.n_drawn} drawn; rejected: "
+        + (", ".join(f"{k} {v}" for k, v in cal.rejected_candidates.items()) or "none")
         + ")."
     )
 
 
-def _registration_table(config: RegionalConfig, res: dict[str, Any]) -> Table:
+def _registration_table(config: RegionalConfig, res: RegionalResults) -> Table:
     """The true error of each base-frame registration."""
     t = Table(
         "True error of each registration (simulator truth)",
         ["method", "cube residual RMS / mm", "rotation / arcsec", "translation / mm"],
         formats={1: ".4f", 2: ".2f", 3: ".4f"},
     )
-    for m in ALL_METHODS:
-        e = res["methods"][m]["registration"]
+    for m, method in res.methods.items():
+        e = method.registration
         t.add_row(
             m,
-            e.get("cube_residual_rms_mm"),
-            e["true_rotation_error_arcsec"],
-            e["true_translation_error_mm"],
+            mm_or_none(e.cube_residual_rms_m),
+            float(to_arcsec(e.rotation_rad)),
+            to_mm(e.translation_m),
         )
     t.notes.append(
         "cube methods: 80 cube points, nominal positions against the tracker; axis_rotation: "
@@ -136,7 +134,7 @@ def _identification_table(r: RegionalRun) -> Table:
             c.identifier,
             int(i.n_parameters),
             int(i.rank),
-            i.residual_rms_m * MM_PER_M,
+            to_mm(i.residual_rms_m),
             int(i.iterations),
             bool(i.converged),
         )
@@ -159,7 +157,7 @@ def _model_floor_paragraph(r: RegionalRun) -> str:
         if on
     ]
     rest = ", ".join([*left, "sensor noise"])
-    floor_um = r.truth_fit.residual_rms_m * UM_PER_M
+    floor_um = to_um(r.truth_fit.residual_rms_m)
     return (
         f"D-H model floor: the best D-H fit (default identifier) of the true robot's geometry "
         f"(no gravity, no error floor, no noise) leaves {floor_um:.3g} "
@@ -168,7 +166,7 @@ def _model_floor_paragraph(r: RegionalRun) -> str:
     )
 
 
-def _headline_table(res: dict[str, Any]) -> Table:
+def _headline_table(res: RegionalResults) -> Table:
     """Mean error at the 60 compensated calibration targets, beside the paper's delta_1, 2."""
     t = Table(
         "Mean position error after calibration, 60 compensated calibration targets",
@@ -191,24 +189,24 @@ def _headline_table(res: dict[str, Any]) -> Table:
         PAPER["improvement_percent"],
         None,
     )
-    un = res["calibration"]["uncalibrated"]
+    un = res.uncalibrated
     t.add_row(
         "uncalibrated (nominal)",
         "-",
-        un["mean_error_mm"],
-        un["true_mean_error_mm"],
+        mm_or_none(un.sensor.mean_m),
+        mm_or_none(un.true.mean_m),
         None,
         None,
     )
-    for m in ALL_METHODS:
-        for ident_name, s in res["methods"][m]["identifiers"].items():
+    for m, method in res.methods.items():
+        for ident_name, s in method.identifiers.items():
             t.add_row(
                 m,
                 ident_name,
-                s["mean_error_mm"],
-                s["true_mean_error_mm"],
-                s["improvement_vs_axis_rotation_percent"],
-                s["true_improvement_vs_axis_rotation_percent"],
+                mm_or_none(s.compensation.sensor.mean_m),
+                mm_or_none(s.compensation.true.mean_m),
+                s.improvement_vs_axis_rotation_percent,
+                s.true_improvement_vs_axis_rotation_percent,
             )
     t.notes.append(
         "improvement = (delta_axis_rotation - delta) / delta_axis_rotation, same identifier; "
@@ -218,22 +216,23 @@ def _headline_table(res: dict[str, Any]) -> Table:
     return t
 
 
-def _headline_paragraph(res: dict[str, Any]) -> str:
+def _headline_paragraph(res: RegionalResults) -> str:
     """delta_1, delta_2 and the improvement, as the tracker sees them and in truth."""
-    hd = res["headline"]
+    hd = res.headline
     return (
-        f"delta_1 (method [19]) = {_f(hd['delta_1_mm'], '.4f')} mm, delta_2 (characteristic line) "
-        f"= {_f(hd['delta_2_mm'], '.4f')} mm: {_f(hd['improvement_percent'], '+.1f')} % "
+        f"delta_1 (method [19]) = {_f(mm_or_none(hd.delta_1_m), '.4f')} mm, delta_2 "
+        f"(characteristic line) = {_f(mm_or_none(hd.delta_2_m), '.4f')} mm: "
+        f"{_f(hd.improvement_percent, '+.1f')} % "
         f"(paper: {PAPER['delta_1_mm']} -> {PAPER['delta_2_mm']} mm, "
         f"{PAPER['improvement_percent']} %). By the simulator's truth: "
-        f"{_f(hd['true_delta_1_mm'], '.4f')} -> {_f(hd['true_delta_2_mm'], '.4f')} mm, "
-        f"{_f(hd['true_improvement_percent'], '+.1f')} %."
+        f"{_f(mm_or_none(hd.true_delta_1_m), '.4f')} -> "
+        f"{_f(mm_or_none(hd.true_delta_2_m), '.4f')} mm, "
+        f"{_f(hd.true_improvement_percent, '+.1f')} %."
     )
 
 
-def _regions_table(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) -> Table:
+def _regions_table(config: RegionalConfig, res: RegionalResults) -> Table:
     """The paper's Table 3: RMS per region for the paper's pipeline, with the truth and sag."""
-    ng = r.no_gravity is not None
     t = Table(
         f"Position error RMS per region, {config.n_test} test points each: characteristic-line "
         "registration and the paper's identifier, as in Table 3",
@@ -249,20 +248,21 @@ def _regions_table(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) 
         ],
         formats={1: ".3f", 2: ".4f", 3: ".4f", 4: ".4f", 5: ".4f", 6: ".4f", 7: ".3f"},
     )
-    for name, g in res["regions"].items():
+    for name, g in res.regions.items():
+        ng = g.no_gravity_rms_m
         t.add_row(
             name,
-            g["paper_rms_mm"],
-            g["rms_mm"],
-            g["world_rms_mm"],
-            g["true_rms_mm"],
-            g["uncalibrated_rms_mm"],
-            g["no_gravity_rms_mm"][PRIMARY] if ng else None,
-            g["gravity_sag_mean_mm"],
+            PAPER["table3_rms_mm"][name],
+            mm_or_none(g.primary.sensor.rms_m),
+            mm_or_none(g.primary.world.rms_m),
+            mm_or_none(g.primary.true.rms_m),
+            mm_or_none(g.uncalibrated.sensor.rms_m),
+            None if ng is None else mm_or_none(ng[PRIMARY]),
+            to_mm(g.gravity_sag_mean_m),
         )
     centres = "; ".join(
-        f"{name} ({g['centre_mm'][0]:.0f}, {g['centre_mm'][1]:.0f}, {g['centre_mm'][2]:.0f})"
-        for name, g in res["regions"].items()
+        "{} ({:.0f}, {:.0f}, {:.0f})".format(name, *to_mm(g.centre_m).tolist())
+        for name, g in res.regions.items()
     )
     t.notes.append(
         "tracker: measured and carried into the base frame by the registration (the paper's "
@@ -276,23 +276,27 @@ def _regions_table(config: RegionalConfig, r: RegionalRun, res: dict[str, Any]) 
     return t
 
 
-def _region_method_tables(r: RegionalRun, res: dict[str, Any]) -> list[Table]:
+def _sensor_rms_mm(a: Accuracy) -> float | None:
+    return mm_or_none(a.sensor.rms_m)
+
+
+def _true_rms_mm(a: Accuracy) -> float | None:
+    return mm_or_none(a.true.rms_m)
+
+
+def _region_method_tables(r: RegionalRun, res: RegionalResults) -> list[Table]:
     """RMS per region for every calibrated model: as the tracker sees it, then the truth."""
     tables = []
-    for kind, label in (("rms_mm", "as the tracker sees it"), ("true_rms_mm", "true")):
+    for figure, label in ((_sensor_rms_mm, "as the tracker sees it"), (_true_rms_mm, "true")):
         t2 = Table(
             f"RMS per region and method, {label} (mm)",
-            ["method", "identifier", *res["regions"].keys()],
-            formats={i + 2: ".4f" for i in range(len(res["regions"]))},
+            ["method", "identifier", *res.regions.keys()],
+            formats={i + 2: ".4f" for i in range(len(res.regions))},
         )
-        t2.add_row(
-            "uncalibrated",
-            "-",
-            *[g["models"]["uncalibrated"][kind] for g in res["regions"].values()],
-        )
+        t2.add_row("uncalibrated", "-", *[figure(g.uncalibrated) for g in res.regions.values()])
         for key, c in r.calibrated.items():
             t2.add_row(
-                c.method, c.identifier, *[g["models"][key][kind] for g in res["regions"].values()]
+                c.method, c.identifier, *[figure(g.models[key]) for g in res.regions.values()]
             )
         tables.append(t2)
     return tables

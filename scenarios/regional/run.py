@@ -21,10 +21,10 @@ from scenarios.pipeline.calibration import base_frame_dataset
 from scenarios.regional import SCENARIO
 from scenarios.regional.config import RegionalConfig
 from scenarios.regional.data import RegionalRun
+from scenarios.regional.outcome import summarise
 from scenarios.regional.report import build_report
-from scenarios.regional.results import build_results
+from scenarios.regional.results import results_dict
 from scenarios.regional.science import compute
-from sim.error_budget import cell_error_budget
 
 __all__ = ["run"]
 
@@ -53,9 +53,9 @@ def run(
     out = harness.prepare_for(config, SCENARIO)
     with harness.discard_on_failure(out):
         data, phases = compute(config, clock=clock)
-        data.results = build_results(config, data)
-        data.results["error_budget"] = [row.as_dict() for row in cell_error_budget(config.cell)]
-        data.report = build_report(config, data, data.results)
+        data.outcome = summarise(config, data)
+        data.results = results_dict(data.outcome)
+        data.report = build_report(config, data, data.outcome)
 
         t = clock()
         files = _write_data_files(out.out_dir, config, data)

@@ -36,6 +36,7 @@ from scenarios.pipeline.planner import PlanResult
 from scenarios.pipeline.registration import SensorRun
 from scenarios.regional.config import AXIS_METHOD, PRIMARY, RegionalConfig
 from scenarios.regional.data import RegionalRun
+from scenarios.regional.outcome import ErrorStats
 from sim.cell import Cell, build_cell
 from sim.measurement import Measurement
 
@@ -290,13 +291,14 @@ def _gravity_free_counterpart(
     chosen: poses_mod.PoseSet,
     tests: dict[str, poses_mod.PoseSet],
     noise_states: dict[str, Any],
-) -> dict[str, dict[str, float]]:
+) -> dict[str, dict[str, float | None]]:
     """Tracker RMS per region of the paper's pipeline and the simultaneous estimate, no gravity.
 
     Same seed (so the same robot errors), same cube, calibration and test poses, and the same
     tracker noise draws for the cube and the calibration measurements (the generator states
     of the main run are replayed); only the gravity deflection is off. Returns
-    ``{region: {PRIMARY: mm, "simultaneous/default": mm}}``.
+    ``{region: {PRIMARY: m, "simultaneous/default": m}}`` (``None`` where nothing was
+    measured).
     """
     cell = build_cell(config.cell.with_(gravity=False), config.seed)
     nominal = cell.nominal
@@ -323,12 +325,12 @@ def _gravity_free_counterpart(
     )
     simultaneous = calibrate_simultaneous(nominal, chosen.q, m.points, m.cov)
     cals = {PRIMARY: paper[PRIMARY], simultaneous.key: simultaneous}
-    out: dict[str, dict[str, float]] = {}
+    out: dict[str, dict[str, float | None]] = {}
     commands = {key: command_sets(cal, tests) for key, cal in cals.items()}
     for name, ps in tests.items():
         out[name] = {}
         for key, cal in cals.items():
             q, fails = commands[key][name]
             ev = evaluate(cell, q, ps.positions, cal.T_base_tracker, config.repeats, fails)
-            out[name][key] = ev.stats()["rms_mm"]
+            out[name][key] = ErrorStats.of(ev.err_sensor).rms_m
     return out

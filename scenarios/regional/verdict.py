@@ -1,22 +1,29 @@
-"""The regional report's closing paragraph: what this run shows, from its own numbers only."""
+"""The regional report's closing paragraph: what this run shows, from its own numbers only.
+
+The figures are read from the run's typed results (SI, :mod:`scenarios.regional.outcome`) and
+become mm and arc-seconds through :mod:`calib.units` where they are formatted or compared with
+the paper's mm.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
 from calib.registration import METHODS
+from calib.units import MM, UM, to_arcsec, to_mm, to_um
 from scenarios.pipeline.calibration import SIMULTANEOUS
 from scenarios.regional.config import AXIS_METHOD, PAPER, PRIMARY
+from scenarios.regional.outcome import RegionalResults, RegionResult, RegistrationError
 
 __all__ = ["verdict"]
 
 
-def verdict(res: dict[str, Any]) -> str:
+def verdict(res: RegionalResults) -> str:
     """The paragraph saying what this run shows, built from its own numbers only."""
-    un = res["calibration"]["uncalibrated"]
-    if un["true_mean_error_mm"] < 1e-3:
+    un_true_mean_m = res.uncalibrated.true.mean_m
+    if un_true_mean_m < UM:
         return _verdict_no_error(res)
     parts = [
         _verdict_headline(res),
@@ -25,13 +32,13 @@ def verdict(res: dict[str, Any]) -> str:
         _verdict_simultaneous(res),
     ]
     parts += _verdict_regions(res)
-    if res["axis_rotation"].get("origin", "perpendicular") == "perpendicular":
+    if res.config.sweep_origin == "perpendicular":
         parts.append(
             "Why this differs from the paper: the paper does not say how its method [19] "
             "sweeps were measured; here [19]'s origin comes from the axes' common "
             "perpendicular, so nothing but d1 and the joint-1 zero of the robot enters [19]'s "
             "transform. A cube registration on the other hand inherits the uncalibrated "
-            f"robot's error, which in this cell ({un['true_mean_error_mm']:.2f} mm mean) may "
+            f"robot's error, which in this cell ({to_mm(un_true_mean_m):.2f} mm mean) may "
             "well be larger than the paper's robot had."
         )
     else:
@@ -44,46 +51,37 @@ def verdict(res: dict[str, Any]) -> str:
     return " ".join(parts)
 
 
-def _verdict_world(res: dict[str, Any]) -> str:
+def _verdict_world(res: RegionalResults) -> str:
     """The error in the frame the user works in, region O, for the main ways."""
-    meth = res["methods"]
+    meth = res.methods
     keys = [m for m in ("characteristic_line", "svd", AXIS_METHOD, SIMULTANEOUS) if m in meth]
-    figures = ", ".join(
-        f"{k} {meth[k]['regions']['O']['world_rms_mm']:.4f} mm"
-        for k in keys
-        if "regions" in meth[k]
-    )
+    figures = ", ".join(f"{k} {to_mm(meth[k].regions['O'].world.rms_m):.4f} mm" for k in keys)
     return (
         "In the frame the user works in (true target position in the tracker frame against "
         f"the commanded one), RMS in region O: {figures}."
     )
 
 
-def _verdict_no_error(res: dict[str, Any]) -> str:
+def _verdict_no_error(res: RegionalResults) -> str:
     """The verdict of a robot without error: nothing to compare."""
-    meth = res["methods"]
-    un = res["calibration"]["uncalibrated"]
     worst = max(
-        (
-            e["identifiers"][i]["true_mean_error_mm"]
-            for e in meth.values()
-            for i in e["identifiers"]
-        ),
+        (s.compensation.true.mean_m for e in res.methods.values() for s in e.identifiers.values()),
         default=0.0,
     )
     return (
         f"The robot has no geometric error and no sag here (uncalibrated true mean error "
-        f"{un['true_mean_error_mm'] * 1e3:.3g} um): every registration and identifier "
-        f"reaches the targets to {worst * 1e3:.3g} um or better, so there is nothing to "
+        f"{to_um(res.uncalibrated.true.mean_m):.3g} um): every registration and identifier "
+        f"reaches the targets to {to_um(worst):.3g} um or better, so there is nothing to "
         "compare; switch the error sources on to see the methods differ."
     )
 
 
-def _verdict_headline(res: dict[str, Any]) -> str:
+def _verdict_headline(res: RegionalResults) -> str:
     """delta_1 against delta_2, which method wins, as the tracker sees it and in truth."""
-    hd = res["headline"]
-    d1, d2, imp = hd["delta_1_mm"], hd["delta_2_mm"], hd["improvement_percent"]
-    t1, t2, timp = hd["true_delta_1_mm"], hd["true_delta_2_mm"], hd["true_improvement_percent"]
+    hd = res.headline
+    d1, d2, imp = to_mm(hd.delta_1_m), to_mm(hd.delta_2_m), hd.improvement_percent
+    t1, t2 = to_mm(hd.true_delta_1_m), to_mm(hd.true_delta_2_m)
+    timp = hd.true_improvement_percent
     imp = 0.0 if imp is None else imp
     timp = 0.0 if timp is None else timp
     winner = "the characteristic line" if imp > 0 else "method [19]"
@@ -96,44 +94,41 @@ def _verdict_headline(res: dict[str, Any]) -> str:
     )
 
 
-def _verdict_why(res: dict[str, Any]) -> str:
+def _verdict_why(res: RegionalResults) -> str:
     """Why: the cube registrations absorb the robot's error, method [19] does not."""
-    meth = res["methods"]
+    meth = res.methods
     cube_methods = [m for m in METHODS if m in meth]
-    un = res["calibration"]["uncalibrated"]
-    rot = [meth[m]["registration"]["true_rotation_error_arcsec"] for m in cube_methods]
-    tra = [meth[m]["registration"]["true_translation_error_mm"] for m in cube_methods]
-    ax = meth[AXIS_METHOD]["registration"]
-    d2s = [meth[m]["identifiers"]["paper"]["mean_error_mm"] for m in cube_methods]
-    g = res.get("gauge", {})
+    rot = [to_arcsec(meth[m].registration.rotation_rad) for m in cube_methods]
+    tra = [to_mm(meth[m].registration.translation_m) for m in cube_methods]
+    d2s = [to_mm(meth[m].identifiers["paper"].compensation.sensor.mean_m) for m in cube_methods]
+    g = res.gauge
     return (
         f"Why: every cube registration is fitted to the nominal positions of the uncalibrated "
         f"robot (its true mean error at the calibration poses is "
-        f"{un['true_mean_error_mm']:.3f} mm), so it takes up the rigid-body part of the "
-        f"robot's own error: true registration errors {min(rot):.0f} to {max(rot):.0f} arcsec "
-        f"and {min(tra):.3f} to {max(tra):.3f} mm. The 27 parameters with the base held can "
-        "mimic that tilt and offset only locally, which leaves the corrected positions at "
+        f"{to_mm(res.uncalibrated.true.mean_m):.3f} mm), so it takes up the rigid-body part of "
+        f"the robot's own error: true registration errors {min(rot):.0f} to {max(rot):.0f} "
+        f"arcsec and {min(tra):.3f} to {max(tra):.3f} mm. The 27 parameters with the base held "
+        "can mimic that tilt and offset only locally, which leaves the corrected positions at "
         f"{min(d2s):.4f} to {max(d2s):.4f} mm (tracker) for the six cube methods: which "
         "point-set method is used matters little, where its points come from matters a lot. "
-        + _axis_method_text(res, ax)
+        + _axis_method_text(res, meth[AXIS_METHOD].registration)
         + (
             f" Those two stay in the true base frame, unobservable from positions: the true "
-            f"joint-1 zero offset is {g['theta1_offset_arcsec']:.1f} arcsec and d1 is off by "
-            f"{g['d1_error_mm']:.3f} mm, {g['error_at_O_mm']:.3f} mm at the centre of O, which "
-            "is most of method [19]'s and the simultaneous estimate's true error."
-            if g
+            f"joint-1 zero offset is {to_arcsec(g.theta1_offset_rad):.1f} arcsec and d1 is off "
+            f"by {to_mm(g.d1_error_m):.3f} mm, {to_mm(g.error_at_O_m):.3f} mm at the centre of "
+            "O, which is most of method [19]'s and the simultaneous estimate's true error."
+            if g is not None
             else ""
         )
     )
 
 
-def _axis_method_text(res: dict[str, Any], ax: dict[str, Any]) -> str:
+def _axis_method_text(res: RegionalResults, ax: RegistrationError) -> str:
     """What method [19] takes from the robot, for the way its origin is found."""
     head = (
-        f"Method [19] ({ax['true_rotation_error_arcsec']:.0f} arcsec, "
-        f"{ax['true_translation_error_mm']:.3f} mm)"
+        f"Method [19] ({to_arcsec(ax.rotation_rad):.0f} arcsec, {to_mm(ax.translation_m):.3f} mm)"
     )
-    if res["axis_rotation"].get("origin", "perpendicular") == "perpendicular":
+    if res.config.sweep_origin == "perpendicular":
         return (
             f"{head} uses the robot's measured axes; what it takes from the data sheet, d1 and "
             "the zero of joint 1, is a rotation about and a shift along axis 1 that theta1 and "
@@ -147,19 +142,19 @@ def _axis_method_text(res: dict[str, Any], ax: dict[str, Any]) -> str:
     )
 
 
-def _verdict_simultaneous(res: dict[str, Any]) -> str:
+def _verdict_simultaneous(res: RegionalResults) -> str:
     """The simultaneous base-and-kinematics estimate's mean error."""
-    sim = res["methods"][SIMULTANEOUS]
+    sim = res.methods[SIMULTANEOUS].head.compensation
     return (
         f"The simultaneous base-and-kinematics estimate needs no registration at all and "
-        f"reaches {sim['mean_error_mm']:.4f} mm (tracker), {sim['true_mean_error_mm']:.4f} mm "
-        "(truth)."
+        f"reaches {to_mm(sim.sensor.mean_m):.4f} mm (tracker), "
+        f"{to_mm(sim.true.mean_m):.4f} mm (truth)."
     )
 
 
-def _verdict_regions(res: dict[str, Any]) -> list[str]:
+def _verdict_regions(res: RegionalResults) -> list[str]:
     """The growth of the error away from O, with and without gravity (none without regions)."""
-    regs = res["regions"]
+    regs = res.regions
     names = [k for k in regs if k != "O"]
     if not names:
         return []
@@ -177,26 +172,29 @@ def _verdict_regions(res: dict[str, Any]) -> list[str]:
 
 
 def _region_growth(
-    regs: dict[str, Any], names: list[str], key: str, label: str
+    regs: Mapping[str, RegionResult], names: list[str], key: str, label: str
 ) -> tuple[str, dict[str, float | None]]:
     """One model's RMS in O and outside, and the share of the growth that gravity causes.
+
+    The figures are taken in mm before any arithmetic, so the text is what it always was.
 
     Returns:
         ``(text, share)``: ``share`` is ``{label: fraction of the growth away from O that
         disappears without gravity}`` (``None`` when the error does not grow), empty when this
         run has no no-gravity twin.
     """
-    o = regs["O"]["models"][key]["rms_mm"]
-    out = [regs[k]["models"][key]["rms_mm"] for k in names]
+    o = to_mm(regs["O"].models[key].sensor.rms_m)
+    out = [to_mm(regs[k].models[key].sensor.rms_m) for k in names]
     grow = float(np.mean(out) - o)
     text = (
         f"Regions, {label} (tracker): {o:.4f} mm RMS in O, {min(out):.4f} to "
         f"{max(out):.4f} mm outside (mean {np.mean(out):.4f} mm, {grow:+.4f} mm)"
     )
     share: dict[str, float | None] = {}
-    if regs["O"].get("no_gravity_rms_mm"):
-        o0 = regs["O"]["no_gravity_rms_mm"][key]
-        out0 = [regs[k]["no_gravity_rms_mm"][key] for k in names]
+    o_ng = regs["O"].no_gravity_rms_m
+    if o_ng:
+        o0 = to_mm(o_ng[key])
+        out0 = [to_mm(regs[k].no_gravity_rms_m[key]) for k in names]
         grow0 = float(np.mean(out0) - o0)
         share[label] = (grow - grow0) / grow if grow > 0 else None
         text += (
@@ -206,10 +204,10 @@ def _region_growth(
     return text, share
 
 
-def _gravity_text(regs: dict[str, Any], shares: dict[str, float | None]) -> str:
+def _gravity_text(regs: Mapping[str, RegionResult], shares: dict[str, float | None]) -> str:
     """The paper's growth beside this run's, and how much of it gravity sag explains."""
-    sag = [regs[k]["gravity_sag_mean_mm"] for k in regs]
-    if max(sag) < 1e-6:
+    sag = [to_mm(g.gravity_sag_mean_m) for g in regs.values()]
+    if max(g.gravity_sag_mean_m for g in regs.values()) < 1e-6 * MM:  # a nanometre: no sag
         text = (
             "The paper: 0.200 mm in O, 0.271 to 0.360 mm outside (+0.123 mm). Gravity "
             "deflection is off in this run: the growth away from O is a model fitted in a "
