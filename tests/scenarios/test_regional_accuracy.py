@@ -15,8 +15,11 @@ from calib import transforms as tf
 from calib.io import model_file as model_io
 from calib.io.dataset import load_csv
 from calib.registration import METHODS
+from calib.units import MM_PER_M, to_arcsec, to_deg, to_mm
 from scenarios import regional_accuracy as ra
 from scenarios.io import OutputFolderError
+from scenarios.regional.outcome import RegionalResults
+from scenarios.regional.results import results_dict
 from sim.cell import CellConfig
 from tests.scenarios.rrd import column_rows
 
@@ -161,6 +164,81 @@ def test_small_run_recording(small_run: ra.RegionalRun) -> None:
     assert all(f"| {n} |" in corrections for n in ident_d.parameter_names)
     doc = column_rows(path, "report", "TextDocument:text")[0][1]
     assert "Table 3" in str(doc)
+
+
+def test_typed_results_agree_with_the_dictionary(small_run: ra.RegionalRun) -> None:
+    """The typed results (SI) and ``results.json``'s dictionary (mm, arcsec, deg) agree."""
+    out, res = small_run.outcome, small_run.results
+    assert isinstance(out, RegionalResults)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        out.headline.delta_1_m = 0.0  # type: ignore[misc]
+    exact = {"rel": 1e-15, "abs": 0.0}
+    hd = out.headline
+    for key, value_m in (
+        ("delta_1_mm", hd.delta_1_m),
+        ("delta_2_mm", hd.delta_2_m),
+        ("true_delta_1_mm", hd.true_delta_1_m),
+        ("true_delta_2_mm", hd.true_delta_2_m),
+    ):
+        assert res["headline"][key] == pytest.approx(value_m * MM_PER_M, **exact), key
+    assert res["headline"]["improvement_percent"] == hd.improvement_percent
+    assert 1e-6 < hd.delta_2_m < 1e-2  # metres: between a micrometre and a centimetre
+    for name, g in out.regions.items():
+        d = res["regions"][name]
+        assert d["rms_mm"] == pytest.approx(g.primary.sensor.rms_m * MM_PER_M, **exact)
+        assert d["world_rms_mm"] == pytest.approx(g.primary.world.rms_m * MM_PER_M, **exact)
+        assert d["true_rms_mm"] == pytest.approx(g.primary.true.rms_m * MM_PER_M, **exact)
+        assert d["centre_mm"] == pytest.approx(to_mm(g.centre_m), **exact)
+        assert d["gravity_sag_mean_mm"] == pytest.approx(to_mm(g.gravity_sag_mean_m), **exact)
+        ng = g.no_gravity_rms_m
+        assert ng is not None and ng[ra.PRIMARY] < 1e-2  # metres
+        assert d["no_gravity_rms_mm"][ra.PRIMARY] == pytest.approx(to_mm(ng[ra.PRIMARY]), **exact)
+        ev = small_run.regions[name][ra.PRIMARY]
+        assert g.primary.sensor.rms_m == pytest.approx(np.sqrt(np.mean(ev.err_sensor**2)))
+        # every model's figures: the dictionary holds exactly what the evaluation's stats say
+        for key, model_ev in small_run.regions[name].items():
+            assert d["models"][key] == model_ev.stats(), (name, key)
+    for m, e in out.methods.items():
+        d = res["methods"][m]
+        reg = d["registration"]
+        assert reg["true_rotation_error_arcsec"] == pytest.approx(
+            to_arcsec(e.registration.rotation_rad), **exact
+        )
+        assert reg["true_translation_error_mm"] == pytest.approx(
+            e.registration.translation_m * MM_PER_M, **exact
+        )
+        assert ("cube_residual_rms_mm" in reg) == (m in METHODS)
+        assert d["identifier"] == e.head_identifier
+        assert d["mean_error_mm"] == pytest.approx(
+            e.head.compensation.sensor.mean_m * MM_PER_M, **exact
+        )
+        for ident, s in e.identifiers.items():
+            assert d["identifiers"][ident] == {
+                **small_run.compensation[f"{m}/{ident}"].stats(),
+                "improvement_vs_axis_rotation_percent": s.improvement_vs_axis_rotation_percent,
+                "true_improvement_vs_axis_rotation_percent": (
+                    s.true_improvement_vs_axis_rotation_percent
+                ),
+                "improvement_vs_uncalibrated_percent": s.improvement_vs_uncalibrated_percent,
+                "identification_residual_rms_mm": s.identification_residual_rms_m * MM_PER_M,
+            }
+    ident = out.identification
+    assert res["identification"]["paper"]["residual_rms_mm"] == pytest.approx(
+        ident.paper.residual_rms_m * MM_PER_M, **exact
+    )
+    assert res["identification"]["statement"] == ident.statement
+    assert res["calibration"]["joint_span_deg"] == pytest.approx(
+        to_deg(out.calibration.joint_span_rad), **exact
+    )
+    assert res["calibration"]["uncalibrated"] == small_run.uncalibrated.stats()
+    assert out.gauge is not None
+    assert res["gauge"]["theta1_offset_arcsec"] == pytest.approx(
+        to_arcsec(out.gauge.theta1_offset_rad), **exact
+    )
+    assert res["gauge"]["error_at_O_mm"] == pytest.approx(to_mm(out.gauge.error_at_O_m), **exact)
+    # the conversion is the whole of the dictionary: rebuilt from the typed results, it is equal
+    rebuilt = results_dict(out)
+    assert {k: v for k, v in res.items() if k not in ("files", "timing")} == rebuilt
 
 
 def test_same_seed_same_bytes(tmp_path: Path, small_run: ra.RegionalRun) -> None:
