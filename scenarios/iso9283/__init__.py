@@ -14,5 +14,16 @@ is carried into the base frame with the simulator's true ``T_base_tracker``, so 
 robot's own error (geometry, gravity, thermal drift) and the tracker's, but no registration
 error; ``RP`` does not depend on the frame.
 
-The package: ``run`` (configuration, the test, results and report) and ``__main__``.
+Outputs (in ``--out``, default ``out/iso9283/``): ``results.json`` (canonical JSON, wall-clock
+figures only under ``"timing"``), ``report.md`` and the Rerun recording ``iso9283.rrd``
+(:mod:`scenarios.iso9283.recording`), all moved into place when the run completes
+(:mod:`scenarios.harness`).
+
+The package: ``config`` (:class:`IsoConfig <scenarios.iso9283.config.IsoConfig>` and the
+test's constants), ``run`` (the test), ``results`` (``results.json`` in mm), ``report`` (the
+printed report and ``report.md``), ``recording`` (Rerun) over ``plots`` (the labelled bar
+charts' geometry), ``cli`` (the flags) and ``__main__``. Importing the package is cheap; its
+modules import mujoco and rerun only when used.
 """
+
+SCENARIO = "iso9283"

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from scenarios.iso9283.run import DATASHEET_RP_MM, IsoConfig, run
+from scenarios.iso9283.config import DATASHEET_RP_MM, IsoConfig
+from scenarios.iso9283.run import run
 
 SEEDS = range(10)
 
