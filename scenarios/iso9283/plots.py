@@ -19,7 +19,7 @@ __all__ = ["HEIGHT", "PITCH", "BarChart", "bar_chart"]
 
 HEIGHT = 100.0  # drawing units spanned by the value axis
 PITCH = 24.0  # drawing units between bars
-BAR_HALF_WIDTH = 7.0
+BAR_HALF_WIDTH = 6.0
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ def bar_chart(
         names: the bars' names (``"P1"`` ...).
         values: the bars' values, in ``unit``.
         title: the value axis' title (``"AP / mm"``).
-        unit: the values' unit, written after each value label.
+        unit: the values' unit (the axis title names it; the value labels are bare numbers).
         value_format: the format of the value labels.
         reference: a value drawn as a horizontal line across the chart (``None``: none).
         reference_label: that line's label.
@@ -97,20 +97,26 @@ def bar_chart(
     xs = [PITCH * (k + 1) for k in range(len(v))]
     right = PITCH * (len(v) + 1)
     left = PITCH * 0.25
-    bars = [[(x, 0.0), (x, y(val))] for x, val in zip(xs, v, strict=True)]
+    # a strip's round caps reach BAR_HALF_WIDTH past its ends: end the strips that much short,
+    # so the bar's top is at its value and its foot on the baseline
+    r = min(BAR_HALF_WIDTH, HEIGHT * 0.02)
+    bars = [
+        [(x, -min(r, -0.5 * y(val))), (x, y(val) + min(r, -0.5 * y(val)))]
+        for x, val in zip(xs, v, strict=True)
+    ]
     chart = BarChart(
         bars=bars,
         names=list(names),
         name_pos=[(x, 7.0) for x in xs],
-        values=[f"{val:{value_format}} {unit}" for val in v],
-        value_pos=[(x, y(val) - 6.0) for x, val in zip(xs, v, strict=True)],
+        values=[f"{val:{value_format}}" for val in v],
+        value_pos=[(x, y(val) - 8.0) for x, val in zip(xs, v, strict=True)],
         axis=[[(left, 0.0), (left, -HEIGHT)], [(left, 0.0), (right, 0.0)]],
         ticks=[f"{t:g}" for t in ticks],
         tick_pos=[(left - 8.0, y(t)) for t in ticks],
         tick_marks=[[(left - 2.0, y(t)), (left, y(t))] for t in ticks],
         title=title,
-        title_pos=(left, -HEIGHT - 10.0),
-        bounds=((left - 22.0, right + 30.0), (-HEIGHT - 18.0, 16.0)),
+        title_pos=(0.5 * (left + right), -HEIGHT - 12.0),
+        bounds=((left - 22.0, right + 56.0), (-HEIGHT - 20.0, 20.0)),
     )
     if reference is None:
         return chart
@@ -119,6 +125,6 @@ def bar_chart(
             **chart.__dict__,
             "reference": [[(left, y(reference)), (right, y(reference))]],
             "reference_label": reference_label,
-            "reference_pos": (right + 14.0, y(reference)),
+            "reference_pos": (right + 30.0, y(reference)),
         }
     )

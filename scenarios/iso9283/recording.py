@@ -34,7 +34,7 @@ from calib.units import MM_PER_M
 from scenarios import recording as srec
 from scenarios.iso9283 import SCENARIO
 from scenarios.iso9283.config import AP_MAGNIFY, DATASHEET_RP_MM, SPREAD_MAGNIFY, IsoConfig
-from scenarios.iso9283.plots import BarChart, bar_chart
+from scenarios.iso9283.plots import BAR_HALF_WIDTH, BarChart, bar_chart
 from scenarios.report import Report
 from sim.cell import Cell
 
@@ -52,6 +52,12 @@ COLORS: dict[str, tuple[int, int, int]] = {
     "cube": (110, 110, 120),
     "datasheet": (230, 60, 60),
 }
+
+
+#: The entities of a point that only the close-up view shows (their labels would crowd the cell).
+DETAIL = ("ap", "barycentre", "measured", "rp_sphere", "figures")
+#: How far from its commanded position a point's figures are written (away from its data), m.
+LABEL_OFFSET_M = 0.11
 
 
 def write_recording(
@@ -130,9 +136,11 @@ def blueprint(cell: Cell, cmd_w: Array, chars: iso9283.PoseCharacteristics) -> r
     base = cell.T_world_base[:3, 3]
     look = (base + centre + head) / 3.0
     span = float(np.linalg.norm(head - base))
-    eye = look + np.array([0.15, -1.0, 0.55]) * span * 0.95
+    eye = look + np.array([0.1, -1.0, 0.45]) * span * 0.62
     normal = cell.T_world_base[:3, :3] @ np.array([0.5, -1.0, 1.0])
-    close_eye = centre + normal / np.linalg.norm(normal) * 0.75
+    shift = AP_MAGNIFY * np.mean(tf.apply(cell.T_world_base, chars.barycentre_m) - cmd_w, axis=0)
+    close_look = centre + 0.5 * shift  # the middle of the arrows
+    close_eye = close_look + normal / np.linalg.norm(normal) * 0.68
     ap, rp = _ap_chart(chars), _rp_chart(chars)
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -141,12 +149,17 @@ def blueprint(cell: Cell, cmd_w: Array, chars: iso9283.PoseCharacteristics) -> r
                     "Cell, world frame (m): robot at P1..P5 (timeline 'point'), tracker beam",
                     eye=tuple(eye),
                     look_at=tuple(look),
+                    # the close-up below shows the points' data; here only where they are
+                    contents=[
+                        "+ /world/**",
+                        *(f"- /world/iso/{n}/{part}" for n in chars.names for part in DETAIL),
+                    ],
                 ),
                 srec.cell_view(
                     f"ISO 9283 points: AP arrows x{AP_MAGNIFY:g}, clouds and RP spheres "
                     f"x{SPREAD_MAGNIFY:g} (world frame, m)",
                     eye=tuple(close_eye),
-                    look_at=tuple(centre),
+                    look_at=tuple(close_look),
                     contents=["+ /world/iso/**"],
                 ),
             ),
@@ -261,7 +274,7 @@ def _log_points(
                 [cmd_w[k]],
                 colors=[COLORS["commanded"]],
                 radii=[0.005],
-                labels=[f"{name} commanded"],
+                labels=[name],
                 show_labels=True,
             ),
             static=True,
@@ -274,7 +287,7 @@ def _log_points(
                 colors=[COLORS["ap"]],
                 radii=[0.0015],
                 labels=[f"{name} AP {ap_mm:.3f} mm (arrow x{AP_MAGNIFY:g})"],
-                show_labels=True,
+                show_labels=False,
             ),
             static=True,
         )
@@ -289,6 +302,9 @@ def _log_points(
             ),
             static=True,
         )
+        # the corner points' figures outward from P1, P1's away from its arrow
+        away = cmd_w[k] - cmd_w[0] if k else cmd_w[0] - shown
+        _log_figures(rec, f"{root}/figures", name, cmd_w[k], away, ap_mm, rp_mm)
         spread = (attained_w[:, k] - bary_w[k]) * SPREAD_MAGNIFY
         rec.log(
             f"{root}/measured",
@@ -310,14 +326,44 @@ def _log_points(
             rr.Ellipsoids3D(
                 centers=[shown],
                 half_sizes=[[chars.rp_m[k] * SPREAD_MAGNIFY] * 3],
-                colors=[(*COLORS["rp"], 110)],
-                fill_mode="majorwireframe",
+                colors=[(*COLORS["rp"], 90)],
+                fill_mode=rr.components.FillMode.TransparentFillMajorWireframe,
                 line_radii=[0.0004],
                 labels=[f"{name} RP {rp_mm:.4f} mm (radius x{SPREAD_MAGNIFY:g})"],
-                show_labels=True,
+                show_labels=False,
             ),
             static=True,
         )
+
+
+def _log_figures(
+    rec: Any, path: str, name: str, at: Array, away: Array, ap_mm: float, rp_mm: float
+) -> None:
+    """A point's name, AP and RP as one label, set off from its data.
+
+    Args:
+        rec: the recording.
+        path: the label's entity.
+        name: the point's name.
+        at: the commanded position, world, m.
+        away: a direction away from the point's arrow and cloud.
+        ap_mm: the point's AP, mm.
+        rp_mm: the point's RP, mm.
+    """
+    rec.log(
+        path,
+        rr.Points3D(
+            [at + LABEL_OFFSET_M * away / np.linalg.norm(away)],
+            colors=[(225, 225, 230)],
+            radii=[0.0001],
+            labels=[
+                f"{name}: AP {ap_mm:.3f} mm (yellow arrow x{AP_MAGNIFY:g})\n"
+                f"RP {rp_mm:.4f} mm (violet sphere x{SPREAD_MAGNIFY:g})"
+            ],
+            show_labels=True,
+        ),
+        static=True,
+    )
 
 
 def _log_chart(rec: Any, path: str, chart: BarChart, color: tuple[int, int, int]) -> None:
@@ -328,8 +374,8 @@ def _log_chart(rec: Any, path: str, chart: BarChart, color: tuple[int, int, int]
         rr.LineStrips2D(
             chart.bars,
             colors=[color],
-            radii=[7.0],
-            labels=[f"{n} {v}" for n, v in zip(chart.names, chart.values, strict=True)],
+            radii=[BAR_HALF_WIDTH],
+            labels=[f"{n} {v} mm" for n, v in zip(chart.names, chart.values, strict=True)],
             show_labels=False,
         ),
         static=True,
