@@ -149,23 +149,49 @@ def _parse(path: Path) -> tuple[list[str], list[_Joint]]:
     return links, joints
 
 
+def _parents(joints: list[_Joint], path: Path) -> dict[str, _Joint]:
+    """Each link's parent joint; a link with two (a joint closing a loop) is refused."""
+    by_child: dict[str, _Joint] = {}
+    for j in joints:
+        if j.child in by_child:
+            first = by_child[j.child]
+            raise UrdfImportError(
+                f"{path}: link {j.child!r} has two parent joints, {first.name!r} (from link "
+                f"{first.parent!r}) and {j.name!r} (from link {j.parent!r}): a URDF is a tree, "
+                "a closed loop cannot be imported; remove one of the joints"
+            )
+        by_child[j.child] = j
+    return by_child
+
+
+def _cycle_error(path: Path, loop: list[str]) -> UrdfImportError:
+    """The joints close a cycle; ``loop`` lists its links parent to child, first == last."""
+    return UrdfImportError(
+        f"{path}: the joints form a cycle through links {' -> '.join(loop)}: a URDF is a tree, "
+        "a closed loop cannot be imported"
+    )
+
+
 def _path_to_tip(
     links: list[str], joints: list[_Joint], base: str | None, tip: str | None, path: Path
 ) -> list[_Joint]:
-    by_child = {j.child: j for j in joints}
     children: dict[str, list[_Joint]] = {name: [] for name in links}
     for j in joints:
         for link in (j.parent, j.child):
             if link not in children:
                 raise UrdfImportError(f"{path}: joint {j.name!r} names an unknown link {link!r}")
         children[j.parent].append(j)
+    by_child = _parents(joints, path)
     roots = [name for name in links if name not in by_child]
     if base is None:
         if len(roots) != 1:
             raise UrdfImportError(f"{path}: the URDF has {len(roots)} root links {roots}")
         base = roots[0]
+    for name, role in ((base, "base"), (tip, "tip")):
+        if name is not None and name not in children:
+            raise UrdfImportError(f"{path}: {role} link {name!r} is not in the URDF")
     if tip is None:
-        node = base
+        node, walk, seen = base, [base], {base}
         while children[node]:
             if len(children[node]) > 1:
                 names = [j.child for j in children[node]]
@@ -174,17 +200,22 @@ def _path_to_tip(
                     f"pass tip= the link to stop at"
                 )
             node = children[node][0].child
+            if node in seen:
+                raise _cycle_error(path, [*walk[walk.index(node) :], node])
+            walk.append(node)
+            seen.add(node)
         tip = node
-    for name, role in ((base, "base"), (tip, "tip")):
-        if name not in children:
-            raise UrdfImportError(f"{path}: {role} link {name!r} is not in the URDF")
     chain = []
-    node = tip
+    node, walk, seen = tip, [tip], {tip}
     while node != base:
         if node not in by_child:
             raise UrdfImportError(f"{path}: link {tip!r} does not hang below link {base!r}")
         chain.append(by_child[node])
         node = by_child[node].parent
+        if node in seen:  # walk runs child to parent: the loop reversed is parent to child
+            raise _cycle_error(path, [*walk[walk.index(node) :], node][::-1])
+        walk.append(node)
+        seen.add(node)
     return chain[::-1]
 
 
@@ -202,9 +233,10 @@ def read_chain(
         :class:`UrdfChain` in the base link's frame (m, rad).
 
     Raises:
-        UrdfImportError: unreadable file, branched chain without ``tip_link``, a prismatic,
-            floating, planar or continuous joint or one without limits on the chain, or not
-            exactly six revolute joints.
+        UrdfImportError: unreadable file, a link with two parent joints (a closed loop) or a
+            cycle of joints (the message names the links), branched chain without
+            ``tip_link``, a prismatic, floating, planar or continuous joint or one without
+            limits on the chain, or not exactly six revolute joints.
     """
     p = Path(path)
     links, joints = _parse(p)

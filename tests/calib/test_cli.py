@@ -362,3 +362,18 @@ def test_command_line_help_is_fast_and_exit_status(tmp_path):
     assert (
         bad.returncode == 2 and bad.stderr.startswith("error: ") and "Traceback" not in bad.stderr
     )
+
+
+def test_identify_urdf_with_a_closed_loop_exits_2_naming_the_link(tracker_case, tmp_path, capsys):
+    from tests.calib.test_urdf_import import UR_JOINTS, _deadline, _write
+
+    loop = ("loop", "fixed", "wrist_1_link", "upper_arm", "0 0 0", "0 0 0", None)
+    urdf = _write(tmp_path, [*UR_JOINTS, loop], "f.urdf")
+    argv = ["identify", tracker_case["dir"] / "data.csv", "--model", urdf, "--tip-link"]
+    argv += ["tool0", "--base-link", "base_link", "--out", tmp_path / "o"]
+    with _deadline(10.0):
+        code, _, err = _run(argv, capsys)
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"error: {urdf}: link 'upper_arm' has two parent joints, ")
+    assert "'shoulder_lift'" in err and "'loop'" in err
+    assert not (tmp_path / "o" / "results.json").exists()

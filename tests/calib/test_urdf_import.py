@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import math
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -160,3 +163,52 @@ def test_revolute_joint_without_limits_is_refused(tmp_path) -> None:
     path.write_text(text)
     with pytest.raises(UrdfImportError, match="'shoulder_pan' has no <limit"):
         model_from_urdf(path)
+
+
+@contextlib.contextmanager
+def _deadline(seconds: float):
+    """Turn an endless loop into a test failure (SIGALRM interrupts pure-Python loops)."""
+
+    def expired(signum, frame):
+        raise TimeoutError(f"no answer within {seconds} s: an endless loop?")
+
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def test_a_link_with_two_parent_joints_is_refused_naming_both(tmp_path) -> None:
+    # a fixed joint closing a loop: upper_arm hangs from shoulder_lift and from the loop joint
+    loop = ("loop", "fixed", "wrist_1_link", "upper_arm", "0 0 0", "0 0 0", None)
+    path = _write(tmp_path, [*UR_JOINTS, loop])
+    with _deadline(10.0), pytest.raises(UrdfImportError) as info:
+        model_from_urdf(path, tip_link="tool0", base_link="base_link")
+    assert str(info.value).startswith(
+        f"{path}: link 'upper_arm' has two parent joints, 'shoulder_lift' (from link "
+        "'shoulder') and 'loop' (from link 'wrist_1_link')"
+    )
+
+
+@pytest.mark.parametrize(
+    ("base", "tip"), [("base_link", "x"), ("x", None)], ids=["tip-to-base", "base-to-leaf"]
+)
+def test_a_cycle_of_single_parent_links_is_named_not_walked_for_ever(tmp_path, base, tip) -> None:
+    # x -> y -> z -> x: every link of the cycle has one parent, so only the walk can see it
+    cycle = [
+        ("xy", "fixed", "x", "y", "0 0 0", "0 0 0", None),
+        ("yz", "fixed", "y", "z", "0 0 0", "0 0 0", None),
+        ("zx", "fixed", "z", "x", "0 0 0", "0 0 0", None),
+    ]
+    path = _write(tmp_path, [*UR_JOINTS, *cycle])
+    with _deadline(10.0), pytest.raises(UrdfImportError) as info:
+        read_chain(path, base_link=base, tip_link=tip)
+    assert str(info.value).startswith(f"{path}: the joints form a cycle through links ")
+    loop = str(info.value).split("through links ")[1].split(":")[0].split(" -> ")
+    assert loop[0] == loop[-1] and len(loop) == 4
+    # parent to child: each consecutive pair is one of the cycle's joints
+    pairs = set(itertools.pairwise(loop))
+    assert pairs == {("x", "y"), ("y", "z"), ("z", "x")}
