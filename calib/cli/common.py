@@ -20,7 +20,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.cli.errors import InputError
-from calib.io.files import atomic_write_text
 from calib.io.robot_table import RobotTableError, load_table
 from calib.io.urdf import UrdfImportError, model_from_urdf
 from calib.kinematics import KinematicModel
@@ -29,12 +28,12 @@ from calib.units import MM_PER_M, to_deg
 __all__ = [
     "LoadedModel",
     "check_out_dir",
+    "json_text",
     "jsonable",
     "load_model",
     "pose_text",
     "shipped_robots",
     "transform_mm",
-    "write_json",
 ]
 
 Array = NDArray[np.float64]
@@ -131,9 +130,9 @@ def jsonable(value: Any) -> Any:
     return value
 
 
-def write_json(path: Path, doc: dict[str, Any]) -> Path:
-    """Write ``doc`` as indented JSON, atomically."""
-    return atomic_write_text(path, json.dumps(jsonable(doc), indent=1, allow_nan=False) + "\n")
+def json_text(doc: dict[str, Any]) -> str:
+    """``doc`` as indented JSON text (:func:`jsonable`), with a final newline."""
+    return json.dumps(jsonable(doc), indent=1, allow_nan=False) + "\n"
 
 
 def transform_mm(transform: ArrayLike) -> list[list[float]]:

@@ -7,11 +7,11 @@ import textwrap
 from pathlib import Path
 from typing import Any
 
-from calib.cli.common import write_json
+from calib.cli.common import json_text
 from calib.io import model_file as model_io
 from calib.io import robot_table
 from calib.io.dataset import Dataset
-from calib.io.files import atomic_write_text
+from calib.io.files import atomic_write_files
 from calib.kinematics import KinematicModel
 
 __all__ = ["print_summary", "report_text", "wrap_lines", "write_files"]
@@ -26,25 +26,29 @@ def write_files(
     model_base: KinematicModel,
     results: dict[str, Any],
 ) -> None:
-    """Write every file of the run into ``out``, atomically, ``results.json`` last."""
+    """Write every file of the run into ``out`` as one set, ``results.json`` last.
+
+    :func:`calib.io.files.atomic_write_files`: on a failure while writing (a full disk) the
+    folder keeps the previous run's files, all of them.
+    """
     frame = results["frame"]
     provenance = {"command": "python -m calib identify", "model": results["model"]}
     if f"T_{frame}_base_mm" in results:
         provenance[f"T_{frame}_base_mm"] = results[f"T_{frame}_base_mm"]
-    model_io.save_json(
-        ident,
-        out / names["model_json"],
-        dataset=data,
-        dataset_path=args.data,
-        provenance=provenance,
-    )
     offset = ident.target_offset
-    robot_table.save_table(out / names["table_json"], model_base, target_offset=offset)
-    robot_table.save_table(out / names["table_csv"], model_base, target_offset=offset)
-    atomic_write_text(out / names["urdf"], model_io.to_urdf(model_base, offset))
-    atomic_write_text(out / names["mjcf"], model_io.to_mjcf(model_base, offset))
-    atomic_write_text(out / names["report"], report_text(results, ident, model_base, names))
-    write_json(out / names["results"], results)
+    texts = {
+        "model_json": model_io.json_text(
+            ident, dataset=data, dataset_path=args.data, provenance=provenance
+        ),
+        "table_json": robot_table.table_text(model_base, target_offset=offset, fmt="json"),
+        "table_csv": robot_table.table_text(model_base, target_offset=offset, fmt="csv"),
+        "urdf": model_io.to_urdf(model_base, offset),
+        "mjcf": model_io.to_mjcf(model_base, offset),
+        "report": report_text(results, ident, model_base, names),
+        "results": json_text(results),
+    }
+    order = [k for k in names if k != "results"] + ["results"]
+    atomic_write_files(out, {names[k]: texts[k] for k in order})
 
 
 def _holdout_lines(h: dict[str, Any]) -> list[str]:

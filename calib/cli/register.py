@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from calib import transforms as tf
-from calib.cli.common import check_out_dir, transform_mm, write_json
+from calib.cli.common import check_out_dir, json_text, transform_mm
 from calib.cli.errors import InputError, RunError
 from calib.cli.identify_report import wrap_lines
-from calib.io.files import atomic_write_text
+from calib.io.files import atomic_write_files
 from calib.io.points import PointSet, PointsFileError, load_points
 from calib.registration import register
 from calib.units import DEG_PER_RAD, MM_PER_M, to_deg
@@ -171,8 +171,8 @@ def run_register(args: argparse.Namespace) -> int:
     doc["source"], doc["target"] = str(args.source), str(args.target)
     lines = _lines(doc, args)
     if out is not None:
-        atomic_write_text(out / "report.md", _report(doc, lines))
-        write_json(out / "results.json", doc)
+        # one set, results.json last: a failure keeps the previous run's pair (calib.io.files)
+        atomic_write_files(out, {"report.md": _report(doc, lines), "results.json": json_text(doc)})
         lines.append(f"  wrote report.md and results.json to {out}")
     print(wrap_lines(lines))
     return 0

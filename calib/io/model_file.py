@@ -48,6 +48,7 @@ __all__ = [
     "dataset_provenance",
     "dh_table_csv",
     "dh_table_text",
+    "json_text",
     "load_json",
     "model_from_dict",
     "model_to_dict",
@@ -275,6 +276,24 @@ def save_json(
         dataset_path: the dataset's CSV file, hashed into the provenance.
         provenance: anything else (sensor, seed, scenario, ...); must be JSON-serialisable.
     """
+    text = json_text(
+        identification, dataset=dataset, dataset_path=dataset_path, provenance=provenance
+    )
+    return atomic_write_text(path, text)
+
+
+def json_text(
+    identification: Any,
+    *,
+    dataset: Any | None = None,
+    dataset_path: str | os.PathLike[str] | None = None,
+    provenance: Mapping[str, Any] | None = None,
+) -> str:
+    """The text :func:`save_json` writes (arguments as there), for writing in a set of files.
+
+    Raises:
+        ModelFileError: ``provenance`` is not JSON-serialisable.
+    """
     ident = identification
     prov = dict(provenance or {})
     if dataset is not None:
@@ -312,7 +331,7 @@ def save_json(
         text = json.dumps(doc, indent=1, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise ModelFileError(f"provenance is not JSON-serialisable: {exc}") from exc
-    return atomic_write_text(path, text + "\n")
+    return text + "\n"
 
 
 def load_json(path: str | os.PathLike[str]) -> IdentifiedModel:

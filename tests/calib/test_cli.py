@@ -377,3 +377,53 @@ def test_identify_urdf_with_a_closed_loop_exits_2_naming_the_link(tracker_case, 
     assert err.startswith(f"error: {urdf}: link 'upper_arm' has two parent joints, ")
     assert "'shoulder_lift'" in err and "'loop'" in err
     assert not (tmp_path / "o" / "results.json").exists()
+
+
+# --------------------------------------------------------------------------- files as a set
+def _full_disk_on_fsync(monkeypatch, n):
+    """``os.fsync`` raises ENOSPC from its ``n``-th call on (a disk that filled up)."""
+    import errno
+    import os
+
+    from calib.io import files
+
+    real, calls = files.os.fsync, [0]
+
+    def fsync(fd):
+        calls[0] += 1
+        if calls[0] >= n:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+
+    monkeypatch.setattr(files.os, "fsync", fsync)
+
+
+def _folder(path):
+    return {p.name: p.read_bytes() for p in sorted(path.iterdir())}
+
+
+def test_register_full_disk_keeps_the_previous_pair(point_pair, capsys, monkeypatch):
+    d, _ = point_pair
+    out = d / "r"
+    code, _, err = _run(["register", d / "src.csv", d / "dst.csv", "--out", out], capsys)
+    assert code == 0, err
+    before = _folder(out)
+    _full_disk_on_fsync(monkeypatch, 2)  # report.md is staged, results.json is not
+    argv = ["register", d / "src.csv", d / "dst.csv", "--method", "ml", "--out", out]
+    code, _, err = _run(argv, capsys)
+    assert _folder(out) == before  # the old report and the old results, nothing beside them
+    assert code == 1 and err.count("\n") == 1 and "No space left on device" in err, err
+    assert "results.json" in err and "no file of the set was changed" in err
+
+
+def test_identify_full_disk_keeps_the_previous_files(tracker_case, tmp_path, capsys, monkeypatch):
+    d = tracker_case["dir"]
+    out = tmp_path / "o"
+    argv = ["identify", d / "data.csv", "--model", "kr5_arc", "--out", out]
+    code, _, err = _run(argv, capsys)
+    assert code == 0, err
+    before = _folder(out)
+    _full_disk_on_fsync(monkeypatch, 3)  # two files staged, robot_table.csv is not
+    code, _, err = _run([*argv, "--robust", "huber"], capsys)
+    assert _folder(out) == before
+    assert code == 1 and "No space left on device" in err and "robot_table.csv" in err, err

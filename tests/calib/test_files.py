@@ -11,7 +11,13 @@ import pytest
 
 from calib.errors import CalibError
 from calib.io import files
-from calib.io.files import FileWriteError, atomic_path, atomic_write_bytes, atomic_write_text
+from calib.io.files import (
+    FileWriteError,
+    atomic_path,
+    atomic_write_bytes,
+    atomic_write_files,
+    atomic_write_text,
+)
 
 
 def _mode(path: Path) -> int:
@@ -85,3 +91,75 @@ def test_scenarios_io_re_exports_the_same_writers() -> None:
     assert sio.atomic_path is atomic_path
     assert sio.atomic_write_text is atomic_write_text
     assert sio.atomic_write_bytes is atomic_write_bytes
+
+
+# --------------------------------------------------------------------------- sets of files
+def _fail_on_call(monkeypatch, name: str, n: int) -> list[int]:
+    """Make ``files.os.<name>`` raise ENOSPC on its ``n``-th call (1-based); count the calls."""
+    real = getattr(files.os, name)
+    calls = [0]
+
+    def flaky(*args):
+        calls[0] += 1
+        if calls[0] == n:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(*args)
+
+    monkeypatch.setattr(files.os, name, flaky)
+    return calls
+
+
+OLD_SET = {"a.txt": "old a", "b.txt": "old b", "results.json": "old index"}
+NEW_SET = {"a.txt": "new a", "b.txt": "new b", "results.json": "new index"}
+
+
+def test_a_set_is_written_whole_with_the_index_last(tmp_path: Path, monkeypatch) -> None:
+    atomic_write_files(tmp_path, OLD_SET)
+    order = []
+    real = files.os.replace
+    monkeypatch.setattr(files.os, "replace", lambda a, b: (order.append(Path(b).name), real(a, b)))
+    paths = atomic_write_files(tmp_path, NEW_SET)
+    assert paths == [tmp_path / n for n in NEW_SET]
+    assert {p.name: p.read_text() for p in paths} == NEW_SET
+    assert order == ["a.txt", "b.txt", "results.json"]
+    assert sorted(os.listdir(tmp_path)) == sorted(NEW_SET)
+
+
+@pytest.mark.parametrize("failing", [1, 2, 3])
+def test_a_full_disk_while_staging_keeps_every_old_file(tmp_path: Path, monkeypatch, failing):
+    atomic_write_files(tmp_path, OLD_SET)
+    _fail_on_call(monkeypatch, "fsync", failing)
+    with pytest.raises(FileWriteError) as info:
+        atomic_write_files(tmp_path, NEW_SET)
+    name = list(NEW_SET)[failing - 1]
+    assert str(info.value) == (
+        f"cannot write {str(tmp_path / name)!r}: No space left on device; "
+        "no file of the set was changed"
+    )
+    assert {n: (tmp_path / n).read_text() for n in OLD_SET} == OLD_SET
+    assert sorted(os.listdir(tmp_path)) == sorted(OLD_SET)  # no temporary file left
+
+
+def test_a_failed_rename_leaves_no_index_beside_mixed_files(tmp_path: Path, monkeypatch) -> None:
+    atomic_write_files(tmp_path, OLD_SET)
+    _fail_on_call(monkeypatch, "replace", 2)  # a.txt is new, b.txt fails
+    with pytest.raises(FileWriteError, match=r"incomplete: its index 'results\.json' was removed"):
+        atomic_write_files(tmp_path, NEW_SET)
+    assert sorted(os.listdir(tmp_path)) == ["a.txt", "b.txt"]
+    assert (tmp_path / "a.txt").read_text() == "new a"
+    assert (tmp_path / "b.txt").read_text() == "old b"
+
+
+def test_a_set_gets_the_usual_permissions(tmp_path: Path) -> None:
+    old = os.umask(0o027)
+    try:
+        paths = atomic_write_files(tmp_path, NEW_SET)
+    finally:
+        os.umask(old)
+    assert [_mode(p) for p in paths] == [0o640] * 3
+
+
+def test_a_set_refuses_names_with_a_folder(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="plain file name"):
+        atomic_write_files(tmp_path, {"sub/a.txt": "x"})
+    assert os.listdir(tmp_path) == []
