@@ -1,7 +1,9 @@
 """``python -m calib identify``: kinematic identification of measured data, files into ``--out``.
 
-The steps: check ``--out``; read the dataset, the holdout and the model (any problem is bad
-input, exit 2); identify (:func:`calib.identification.identify`); predict the holdout; write the
+The steps: check ``--out``; read the dataset, the holdout and the model, and check that the
+data can start an identification (at least three distinct poses; in a sensor frame, measured
+points and nominal predictions that neither coincide nor lie on one line); any problem is bad
+input, exit 2; identify (:func:`calib.identification.identify`); predict the holdout; write the
 files; print a short report.
 
 The base frame. A dataset in frame ``base`` holds the model's base. A dataset in a sensor frame
@@ -89,6 +91,45 @@ def _check_q(model: KinematicModel, data: Dataset, path: str) -> None:
         )
 
 
+#: Fewest distinct poses ``identify`` starts from: the start value of a sensor-frame base is a
+#: rigid registration, which needs three non-collinear points (a real calibration needs many
+#: more; the identification itself says how many its parameters need).
+MIN_DISTINCT_POSES = 3
+#: Measured points spreading less than this (RMS about their centroid, m) coincide.
+_MIN_SPREAD_M = 1e-6
+#: Points whose width across their best line is below this fraction of their length are
+#: collinear (the registration's own tolerance, ``calib.registration``: 1e-12 on squares).
+_COLLINEAR_RATIO = 1e-6
+
+
+def _check_poses(model: KinematicModel, offset: Array, data: Dataset, path: str) -> None:
+    """Refuse, before any work, data no identification can start from (``MIN_DISTINCT_POSES``)."""
+    n = data.n_poses
+    distinct = int(np.unique(data.q, axis=0).shape[0])
+    if distinct < MIN_DISTINCT_POSES:
+        what = f"{n} pose{'s' if n != 1 else ''}"
+        if distinct != n:
+            what += f", {distinct} distinct (the others repeat the same joint angles)"
+        raise InputError(
+            f"{path}: {what}: an identification needs at least {MIN_DISTINCT_POSES} distinct "
+            "poses to start from, and many more (well spread over the joint ranges) to identify "
+            "a robot"
+        )
+    if data.frame == "base":
+        return
+    predicted = model.point(data.q, offset)
+    for points, name in ((data.points, "measured points"), (predicted, "nominal predictions")):
+        sv = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        spread = float(np.sqrt(np.sum(sv**2) / n))
+        if spread < _MIN_SPREAD_M or sv[1] <= _COLLINEAR_RATIO * sv[0]:
+            shape = "coincide" if spread < _MIN_SPREAD_M else "lie on one line"
+            raise InputError(
+                f"{path}: the {name} {shape}: the sensor frame {data.frame!r} cannot be located "
+                "from them (the start value is a rigid registration, which needs three "
+                "non-collinear points); add poses that move the target off that line"
+            )
+
+
 def _read_inputs(args: argparse.Namespace) -> _Inputs:
     data = _read_dataset(args.data, "")
     holdout = None if args.holdout is None else _read_dataset(args.holdout, "--holdout ")
@@ -112,7 +153,9 @@ def _read_inputs(args: argparse.Namespace) -> _Inputs:
             f"--method paper holds the base, but {args.data} is in frame {data.frame!r}: use "
             "--method default (estimates the base) or register the data into the base frame"
         )
-    return _Inputs(data, holdout, nominal, np.asarray(offset, dtype=np.float64))
+    offset = np.asarray(offset, dtype=np.float64)
+    _check_poses(nominal.model, offset, data, args.data)
+    return _Inputs(data, holdout, nominal, offset)
 
 
 def split_base(model: KinematicModel, nominal: KinematicModel) -> tuple[Array, KinematicModel]:
@@ -161,9 +204,14 @@ def _identify(inp: _Inputs, args: argparse.Namespace) -> Any:
     if args.robust:
         options["robust"] = args.robust
     if data.frame != "base":
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # a start value: its residual is the robot's error
-            start = register(model.point(data.q, inp.target_offset), data.points, "svd")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a start value: its residual is the robot's error
+                start = register(model.point(data.q, inp.target_offset), data.points, "svd")
+        except ValueError as exc:  # _check_poses refuses the inputs known to end here
+            raise RunError(
+                f"the start value of the base (a rigid registration) failed: {exc}"
+            ) from None
         model = model.with_(base=start.transform @ model.base)
         options["estimate_base"] = True
     try:

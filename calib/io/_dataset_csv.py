@@ -38,6 +38,18 @@ _AREA_SCALE = {"mm2": 1e-6, "m2": 1.0}
 _ANG_SCALE = {"deg": np.pi / 180.0, "rad": 1.0}
 
 
+#: Largest magnitude a cell may have, SI: a position or target offset of 1 km (1e6 mm), a
+#: joint angle of four turns (1440 deg), a covariance entry of (1 km)^2. A robot cell is a few
+#: metres across and a joint turns at most a few times, so a larger value is a corrupt cell or a
+#: unit slip (and 1e308 would overflow the fit's sums of squares to inf).
+MAX_LENGTH_M = 1e3
+MAX_JOINT_ANGLE_RAD = 4 * 2 * np.pi
+MAX_AREA_M2 = MAX_LENGTH_M**2
+
+_BOUNDS = {"q": (MAX_JOINT_ANGLE_RAD, "four turns"), "p": (MAX_LENGTH_M, "1 km")}
+_BOUNDS["c"] = (MAX_AREA_M2, "(1 km)^2")
+
+
 _Q_RE = re.compile(r"^q([1-9][0-9]*)_(deg|rad)$")
 
 _Q_LOOSE_RE = re.compile(r"^q([0-9]+)_(deg|rad)$")
@@ -50,6 +62,20 @@ _C_RE = re.compile(r"^(cxx|cxy|cxz|cyy|cyz|czz)_(mm2|m2)$")
 def _number(cell: str, where: str) -> float:
     """One finite decimal number, or a :class:`DatasetError` naming ``where``."""
     return decimal_number(cell, where, DatasetError)
+
+
+def _check_bound(value: float, scale: float, kind: str, unit: str, cell: str, where: str) -> None:
+    """Refuse a value (SI) beyond :data:`_BOUNDS` (``kind`` ``q``, ``p`` or ``c``) at ``where``.
+
+    ``scale`` is the column's unit in SI, ``unit`` its name, ``cell`` the text as written.
+    """
+    bound, words = _BOUNDS[kind]
+    if abs(value) > bound:
+        what = {"q": "a joint angle", "p": "a position", "c": "a covariance entry"}[kind]
+        raise DatasetError(
+            f"{where}: {cell.strip()} {unit} is beyond +-{bound / scale:.6g} {unit} ({words}), "
+            f"not {what} of a robot cell: a corrupt cell or a unit slip?"
+        )
 
 
 def _parse_numbers(text: str, what: str, count: int) -> list[float]:
@@ -196,13 +222,16 @@ def _read_fields(path: str | os.PathLike[str], n_joints: int | None) -> dict[str
             hint = " (a trailing comma?)" if len(row) == width + 1 and not row[-1].strip() else ""
             raise DatasetError(f"{where} has {len(row)} cells, the header has {width}{hint}")
 
-        def num(j: int, _row: list[str] = row, _where: str = where) -> float:
-            return _number(_row[j], f"{_where}, column {cols.names[j]}")
+        def num(j: int, scale: float, kind: str, _row: list[str] = row, _at: str = where) -> float:
+            at = f"{_at}, column {cols.names[j]}"
+            value = _number(_row[j], at) * scale
+            _check_bound(value, scale, kind, cols.names[j].rsplit("_", 1)[1], _row[j], at)
+            return value
 
-        q_rows.append([num(j) * s for j, s in (cols.q[a] for a in range(1, n + 1))])
-        p_rows.append([num(j) * s for j, s in (cols.p[a] for a in "xyz")])
+        q_rows.append([num(j, s, "q") for j, s in (cols.q[a] for a in range(1, n + 1))])
+        p_rows.append([num(j, s, "p") for j, s in (cols.p[a] for a in "xyz")])
         if cols.c:
-            c_rows.append([num(j) * s for j, s in (cols.c[a] for a in _COV_KEYS)])
+            c_rows.append([num(j, s, "c") for j, s in (cols.c[a] for a in _COV_KEYS)])
         if cols.sensor is not None:
             sensors.append(row[cols.sensor].strip())
     if not q_rows:
@@ -260,4 +289,8 @@ def _target_offset(p: Path, meta: dict[str, str], lines: list[str]) -> Array | N
         raise DatasetError(
             f"{p}: line {line}: header {key!r}: use target_offset_mm or target_offset_m"
         )
-    return np.array(_parse_numbers(meta.pop(key), f"{p}: line {line}: header {key}", 3)) * scale
+    where = f"{p}: line {line}: header {key}"
+    values = [v * scale for v in _parse_numbers(meta.pop(key), where, 3)]
+    for v in values:
+        _check_bound(v, scale, "p", key.rsplit("_", 1)[1], f"{v / scale:g}", where)
+    return np.array(values)

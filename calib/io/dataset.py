@@ -24,7 +24,9 @@ Latin-1 file is refused with its line); every column name is one known quantity 
 and each quantity appears once (``q1_deg`` with ``q1_rad``, ``q0_deg``, ``q01_deg``, a repeated
 or empty name, e.g. from a trailing comma, are refused); joints run ``q1 .. qn`` without gaps
 (and ``n`` is the model's joint count when a model is given); every cell is a finite decimal
-number (``1_0``, ``nan``, ``inf`` and non-ASCII digits are refused); a header key appears once.
+number (``1_0``, ``nan``, ``inf`` and non-ASCII digits are refused) of a plausible magnitude (a
+position or target offset within 1 km, a joint angle within four turns, a covariance entry
+within (1 km)^2: beyond is a corrupt cell or a unit slip); a header key appears once.
 Any violation is a :class:`DatasetError` naming the file, the line and the column.
 
 Writing goes to a temporary file in the same
@@ -229,7 +231,8 @@ def load_csv(path: str | os.PathLike[str], *, model: Any | None = None) -> Datas
     Raises:
         DatasetError: not UTF-8, missing, duplicate, empty-named or unknown columns, a
             quantity in two units, joint numbers that do not fit, unknown units, non-numeric
-            or non-finite cells, covariance not positive definite, bad header items.
+            or non-finite cells, absurd magnitudes (module docstring), covariance not positive
+            definite, bad header items.
     """
     n_joints = None if model is None else int(model.n_joints)
     return Dataset(**_read_fields(path, n_joints))

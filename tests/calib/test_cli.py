@@ -427,3 +427,51 @@ def test_identify_full_disk_keeps_the_previous_files(tracker_case, tmp_path, cap
     code, _, err = _run([*argv, "--robust", "huber"], capsys)
     assert _folder(out) == before
     assert code == 1 and "No space left on device" in err and "robot_table.csv" in err, err
+
+
+# --------------------------------------------------------------------------- refused before work
+def _degenerate(case, tracker_case, tmp_path):
+    from calib.io.dataset import load_csv
+
+    data = load_csv(tracker_case["dir"] / "data.csv")
+    if case in ("1", "2"):
+        data = data.subset(np.arange(int(case)))
+    elif case.startswith("same"):
+        data = data.subset(np.zeros(30, dtype=int))
+        if case == "same_base":
+            data = Dataset(q=data.q, points=data.points, target_offset=data.target_offset)
+    elif case == "collinear":  # distinct poses, the measured points on one line
+        t = np.linspace(0.0, 1.0, data.n_poses)[:, None]
+        data = Dataset(
+            q=data.q, points=t * [0.3, 0.2, 0.1], target_offset=data.target_offset, frame="tracker"
+        )
+    path = tmp_path / f"{case}.csv"
+    data.to_csv(path)
+    if case == "1e308":
+        lines = path.read_text().splitlines()
+        cells = lines[5].split(",")
+        cells[7] = "1e308"  # y_mm of the third data row
+        lines[5] = ",".join(cells)
+        path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("case", "message"),
+    [
+        ("1", "1.csv: 1 pose: an identification needs at least 3 distinct poses"),
+        ("2", "2.csv: 2 poses: an identification needs at least 3 distinct poses"),
+        ("same", "same.csv: 30 poses, 1 distinct (the others repeat the same joint angles)"),
+        ("same_base", "same_base.csv: 30 poses, 1 distinct"),
+        ("collinear", "collinear.csv: the measured points lie on one line: the sensor frame"),
+        ("1e308", "1e308.csv: line 6, column y_mm: 1e308 mm is beyond +-1e+06 mm (1 km)"),
+    ],
+)
+def test_identify_refuses_data_it_cannot_start_from(case, message, tracker_case, tmp_path, capsys):
+    path = _degenerate(case, tracker_case, tmp_path)
+    out = tmp_path / "o"
+    code, stdout, err = _run(["identify", path, "--model", "kr5_arc", "--out", out], capsys)
+    assert code == 2 and err.count("\n") == 1 and stdout == "", err
+    assert err.startswith("error: ") and message in err, err
+    assert str(path) in err
+    assert list(out.iterdir()) == []  # refused before any work: nothing written

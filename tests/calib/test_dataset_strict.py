@@ -200,3 +200,55 @@ def test_a_header_value_that_holds_another_key_is_refused(tmp_path):
     )
     with pytest.raises(DatasetError, match=r"line 1: header item 'a' holds 'target_offset_m:'"):
         load_csv(path)
+
+
+@pytest.mark.parametrize(
+    ("head", "row", "match"),
+    [
+        (
+            HEAD,
+            "1,2,3,4,5,6,7,1e308,9",
+            r"line 2, column y_mm: 1e308 mm is beyond \+-1e\+06 mm \(1 km\), not a position",
+        ),
+        (
+            HEAD.replace("_mm", "_m"),
+            "1,2,3,4,5,6,0.7,-1000.5,0.9",
+            r"line 2, column y_m: -1000.5 m is beyond \+-1000 m \(1 km\), not a position",
+        ),
+        (
+            HEAD,
+            "1,1441,3,4,5,6,700,80,900",
+            r"line 2, column q2_deg: 1441 deg is beyond \+-1440 deg \(four turns\), not a joint",
+        ),
+        (
+            HEAD.replace("_deg", "_rad"),
+            "0,0,0,0,0,-26,0.7,0.08,0.9",
+            r"line 2, column q6_rad: -26 rad is beyond \+-25.1327 rad \(four turns\)",
+        ),
+        (
+            f"{HEAD},cxx_mm2,cxy_mm2,cxz_mm2,cyy_mm2,cyz_mm2,czz_mm2",
+            "1,2,3,4,5,6,700,80,900,2e12,0,0,1,0,1",
+            r"line 2, column cxx_mm2: 2e12 mm2 is beyond \+-1e\+12 mm2 \(\(1 km\)\^2\)",
+        ),
+        (
+            f"# target_offset_mm: 0, 0, 2e6\n{HEAD}",
+            ROW,
+            r"line 1: header target_offset_mm: 2e\+06 mm is beyond \+-1e\+06 mm \(1 km\)",
+        ),
+    ],
+    ids=["x_mm", "x_m", "q_deg", "q_rad", "cov", "offset"],
+)
+def test_absurd_magnitudes_are_refused_naming_line_and_column(tmp_path, head, row, match):
+    p = _write(tmp_path, f"{head}\n{row}\n")
+    with pytest.raises(DatasetError, match=match) as info:
+        load_csv(p)
+    assert str(info.value).startswith(f"{p}: ")
+
+
+def test_magnitudes_at_the_bounds_are_read(tmp_path):
+    head = f"{HEAD},cxx_mm2,cxy_mm2,cxz_mm2,cyy_mm2,cyz_mm2,czz_mm2"
+    text = f"# target_offset_mm: 0, 0, 1e6\n{head}\n-1440,1440,0,0,0,0,1e6,-1e6,0,1e12,0,0,1,0,1\n"
+    ds = load_csv(_write(tmp_path, text))
+    np.testing.assert_array_equal(ds.q[0, :2], np.radians([-1440.0, 1440.0]))
+    np.testing.assert_array_equal(ds.points[0], [1e3, -1e3, 0.0])
+    assert ds.cov[0, 0, 0] == 1e6 and ds.target_offset[2] == 1e3
