@@ -101,9 +101,18 @@ def check_out_dir(out: str | os.PathLike[str]) -> Path:
     """Create ``out`` if needed and check that a file can be written in it.
 
     Raises:
-        InputError: ``out`` is a file, cannot be created, or is not writable.
+        InputError: ``out`` is a file, is (or lies under) a dangling symbolic link, cannot be
+            created, or is not writable.
     """
     path = Path(out)
+    for link in (path, *path.parents):
+        if link.is_symlink() and not link.exists():
+            where = "is" if link == path else f"lies under {str(link)!r}, which is"
+            raise InputError(
+                f"--out {str(path)!r}: {where} a dangling symbolic link (to "
+                f"{os.readlink(link)!r}, which does not exist); create the link's target "
+                "folder, remove the link, or give another --out"
+            )
     if path.exists() and not path.is_dir():
         raise InputError(f"--out {str(path)!r}: exists and is not a folder")
     try:

@@ -475,3 +475,24 @@ def test_identify_refuses_data_it_cannot_start_from(case, message, tracker_case,
     assert err.startswith("error: ") and message in err, err
     assert str(path) in err
     assert list(out.iterdir()) == []  # refused before any work: nothing written
+
+
+@pytest.mark.parametrize("command", ["identify", "register"])
+@pytest.mark.parametrize("under", [False, True], ids=["link", "under-link"])
+def test_out_on_a_dangling_link_is_named(command, under, tracker_case, point_pair, capsys):
+    d, _ = point_pair
+    link = d / "dangling"
+    link.symlink_to(d / "gone")
+    out = link / "run" if under else link
+    if command == "identify":
+        argv = ["identify", tracker_case["dir"] / "data.csv", "--model", "kr5_arc"]
+    else:
+        argv = ["register", d / "src.csv", d / "dst.csv"]
+    code, stdout, err = _run([*argv, "--out", out], capsys)
+    where = "is" if not under else f"lies under {str(link)!r}, which is"
+    assert code == 2 and stdout == "" and err.count("\n") == 1, err
+    assert err.startswith(
+        f"error: --out {str(out)!r}: {where} a dangling symbolic link (to {str(d / 'gone')!r}, "
+        "which does not exist)"
+    ), err
+    assert not (d / "gone").exists()
