@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+import threading
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -45,10 +46,34 @@ def _write_error(
     return err
 
 
+#: Where Linux states the process's umask without changing it (a ``Umask:`` line, kernel 4.7+).
+_PROC_STATUS = "/proc/self/status"
+_umask_lock = threading.Lock()
+_umask_fallback: int | None = None
+
+
 def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+    """The process's umask, read without changing it where the system allows.
+
+    ``os.umask`` can only read the mask by setting it: between the set and the restore every
+    other thread creates files with the wrong permissions. So the mask comes from
+    :data:`_PROC_STATUS` (current on every call); where that is missing, from one set and
+    restore under a lock, remembered for the rest of the process.
+    """
+    global _umask_fallback
+    try:
+        with open(_PROC_STATUS, encoding="ascii", errors="replace") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8) & 0o777
+    except (OSError, ValueError, IndexError):
+        pass
+    with _umask_lock:
+        if _umask_fallback is None:
+            mask = os.umask(0o022)
+            os.umask(mask)
+            _umask_fallback = mask
+        return _umask_fallback
 
 
 @contextlib.contextmanager

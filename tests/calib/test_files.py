@@ -163,3 +163,47 @@ def test_a_set_refuses_names_with_a_folder(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="plain file name"):
         atomic_write_files(tmp_path, {"sub/a.txt": "x"})
     assert os.listdir(tmp_path) == []
+
+
+# --------------------------------------------------------------------------- the umask
+def _no_umask_calls(monkeypatch) -> list[int]:
+    calls: list[int] = []
+    real = os.umask
+
+    def umask(mask: int) -> int:
+        calls.append(mask)
+        return real(mask)
+
+    monkeypatch.setattr(files.os, "umask", umask)
+    return calls
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").is_file(), reason="no /proc (not Linux)")
+@pytest.mark.parametrize("mask", [0o022, 0o077, 0o002])
+def test_the_umask_is_read_without_changing_it(tmp_path: Path, monkeypatch, mask: int) -> None:
+    old = os.umask(mask)
+    try:
+        calls = _no_umask_calls(monkeypatch)  # setting the mask races with other threads
+        path = atomic_write_text(tmp_path / "a.txt", "x")
+        [p] = atomic_write_files(tmp_path, {"b.txt": "y"})
+    finally:
+        monkeypatch.undo()
+        os.umask(old)
+    assert calls == []
+    assert _mode(path) == _mode(p) == 0o666 & ~mask
+
+
+def test_without_proc_the_umask_is_set_and_restored_once(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setattr(files, "_PROC_STATUS", str(tmp_path / "no-such-status"))
+    monkeypatch.setattr(files, "_umask_fallback", None)
+    old = os.umask(0o027)
+    try:
+        calls = _no_umask_calls(monkeypatch)
+        paths = [atomic_write_text(tmp_path / f"{k}.txt", "x") for k in range(3)]
+        calls = list(calls)
+    finally:
+        monkeypatch.undo()
+        after = os.umask(old)
+    assert calls == [0o022, 0o027]  # one set and restore for three files
+    assert after == 0o027  # restored
+    assert [_mode(p) for p in paths] == [0o640] * 3
