@@ -2,9 +2,11 @@
 
 The steps: check ``--out``; read the dataset, the holdout and the model, and check that the
 data can start an identification (at least three distinct poses; in a sensor frame, measured
-points and nominal predictions that neither coincide nor lie on one line); any problem is bad
-input, exit 2; identify (:func:`calib.identification.identify`); predict the holdout; write the
-files; print a short report.
+points and nominal predictions that neither coincide nor lie on one line) and that the data
+and the holdout pass the data-scale check (:func:`calib.identification.scale_finding`: a unit
+slip is an error, a mismatch of a few per cent a warning); any problem is bad input, exit 2;
+identify (:func:`calib.identification.identify`); predict the holdout; write the files; print a
+short report.
 
 The base frame. A dataset in frame ``base`` holds the model's base. A dataset in a sensor frame
 (``# frame: tracker``) is identified with the base estimated (``estimate_base=True``), started
@@ -37,7 +39,7 @@ from calib.cli.common import (
 )
 from calib.cli.errors import InputError, RunError
 from calib.cli.identify_report import print_summary, write_files
-from calib.identification import identify
+from calib.identification import identify, scale_finding
 from calib.io.dataset import Dataset, load_csv
 from calib.kinematics import KinematicModel
 from calib.registration import register
@@ -64,6 +66,7 @@ class _Inputs:
     holdout: Dataset | None
     nominal: LoadedModel
     target_offset: Array
+    warnings: tuple[str, ...] = ()  # the inputs' checks, with the file named
 
 
 def _read_dataset(path: str, flag: str) -> Dataset:
@@ -155,7 +158,30 @@ def _read_inputs(args: argparse.Namespace) -> _Inputs:
         )
     offset = np.asarray(offset, dtype=np.float64)
     _check_poses(nominal.model, offset, data, args.data)
-    return _Inputs(data, holdout, nominal, offset)
+    _check_scale(nominal.model, offset, data, args.data)  # its warning: identify's own
+    notes = []
+    if holdout is not None:
+        notes = _check_scale(nominal.model, offset, holdout, f"--holdout {args.holdout}")
+    return _Inputs(data, holdout, nominal, offset, tuple(notes))
+
+
+def _check_scale(model: KinematicModel, offset: Array, data: Dataset, where: str) -> list[str]:
+    """The data file's unit check (:func:`calib.identification.scale_finding`) on any file.
+
+    A unit slip (metres under ``x_mm``, radians under ``q1_deg``: the measured points spread a
+    thousandth or many times what the nominal model predicts) is bad input; a smaller mismatch
+    is a warning, returned with the file named.
+
+    Raises:
+        InputError: the spread ratio is outside the error band.
+    """
+    found = scale_finding(data.points, model.point(data.q, offset))
+    if found is None:
+        return []
+    kind, text = found
+    if kind == "error":
+        raise InputError(f"{where}: {text}")
+    return [f"{where}: {text}"]
 
 
 def split_base(model: KinematicModel, nominal: KinematicModel) -> tuple[Array, KinematicModel]:
@@ -274,7 +300,7 @@ def _results(
         "outliers": [int(k) for k in ident.outliers],
         "base_estimated": bool(ident.estimate_base),
         "target_offset_mm": (np.asarray(ident.target_offset) * MM_PER_M).tolist(),
-        "warnings": [str(w) for w in getattr(ident, "warnings", ())],
+        "warnings": [*inp.warnings, *(str(w) for w in getattr(ident, "warnings", ()))],
         "holdout": holdout,
         "files": sorted(FILES.values()),
     }

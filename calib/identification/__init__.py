@@ -51,6 +51,8 @@ covariance are then those of the right delta ``base0^-1 base`` in the start's ba
 
 Sanity checks of the result (data scale, rank, reduced chi^2, implausible changes, convergence)
 are in :mod:`calib.identification._checks`; their texts land in :attr:`Identification.warnings`.
+The data-scale check is public as :func:`scale_finding`, for points the identification does not
+see (the command line's holdout file).
 
 Lengths are metres, angles radians inside; reports print mm, um and degrees.
 
@@ -62,6 +64,7 @@ parameter set), ``_solvers.py`` (Gauss-Newton with the pseudo-inverse, Levenberg
 ``_checks.py`` (the warnings).
 """
 
+from calib.identification._checks import scale_finding
 from calib.identification._identify import METHODS, identify
 from calib.identification._setup import hayati_model
 from calib.identification.errors import IdentificationError
@@ -78,4 +81,5 @@ __all__ = [
     "hayati_model",
     "identify",
     "parameter_values",
+    "scale_finding",
 ]

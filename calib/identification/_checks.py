@@ -50,6 +50,7 @@ __all__ = [
     "generic_rank",
     "rank_warnings",
     "robot_size_m",
+    "scale_finding",
     "scale_warnings",
 ]
 
@@ -88,11 +89,20 @@ def _fail(text: str, allow: bool) -> list[str]:
     raise IdentificationError(text + "; pass allow_implausible=True only for a deliberate test")
 
 
-def scale_warnings(y: Array, predicted: Array, *, allow: bool) -> list[str]:
-    """Measured points against the nominal predictions: spread ratio (module docstring)."""
+def scale_finding(y: Array, predicted: Array) -> tuple[str, str] | None:
+    """Measured points against the nominal predictions: spread ratio (module docstring).
+
+    Args:
+        y: ``(N, 3)`` measured points, m, any frame.
+        predicted: ``(N, 3)`` the nominal model's predictions of them, m.
+
+    Returns:
+        ``("error", text)`` outside the error band (a unit slip), ``("warning", text)`` outside
+        the warning band, else ``None``.
+    """
     sp, sy = _spread(predicted), _spread(y)
     if sp < SCALE_MIN_SPREAD_ERROR_M:
-        return []
+        return None
     ratio = sy / sp
     text = (
         f"the measured points spread {sy:.4g} m (RMS about their centroid) where the nominal "
@@ -105,15 +115,24 @@ def scale_warnings(y: Array, predicted: Array, *, allow: bool) -> list[str]:
             hint = "looks like metres under a mm header (x_mm): metre values read as mm"
         else:
             hint = "wrong length unit, wrong joint order or units, or the wrong robot model?"
-        return _fail(f"{text}: {hint}", allow)
+        return "error", f"{text}: {hint}"
     if sp >= SCALE_MIN_SPREAD_WARNING_M and not (
         SCALE_WARNING_BAND[0] <= ratio <= SCALE_WARNING_BAND[1]
     ):
-        return [
+        return "warning", (
             f"{text}: a calibration corrects millimetres, not {abs(ratio - 1) * 100:.1f} % of "
             "the workspace; check the length unit, the joint angle units and the nominal model"
-        ]
-    return []
+        )
+    return None
+
+
+def scale_warnings(y: Array, predicted: Array, *, allow: bool) -> list[str]:
+    """:func:`scale_finding` as warnings; its error raised unless ``allow``."""
+    found = scale_finding(y, predicted)
+    if found is None:
+        return []
+    kind, text = found
+    return _fail(text, allow) if kind == "error" else [text]
 
 
 def generic_rank(

@@ -496,3 +496,60 @@ def test_out_on_a_dangling_link_is_named(command, under, tracker_case, point_pai
         "which does not exist)"
     ), err
     assert not (d / "gone").exists()
+
+
+# --------------------------------------------------------------------------- holdout units
+def _slipped(src, tmp_path, case):
+    from calib.io.dataset import load_csv
+
+    ds = load_csv(src)
+    q, pts, cov = ds.q, ds.points, ds.cov
+    if case == "m_under_mm":  # metre values in x_mm columns: read as a thousandth
+        pts, cov = pts * 1e-3, cov * 1e-6
+    elif case == "rad_under_deg":  # radian values in q_deg columns
+        q = np.radians(q)
+    elif case == "scaled":  # 5 % too large about the centroid: a warning, not an error
+        pts = pts.mean(axis=0) + 1.05 * (pts - pts.mean(axis=0))
+    path = tmp_path / f"{src.stem}_{case}.csv"
+    Dataset(q=q, points=pts, cov=cov, target_offset=ds.target_offset, frame=ds.frame).to_csv(path)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("which", "case", "message"),
+    [
+        ("holdout", "m_under_mm", "times: looks like metres under a mm header (x_mm)"),
+        ("holdout", "rad_under_deg", "wrong length unit, wrong joint order or units"),
+        ("data", "m_under_mm", "times: looks like metres under a mm header (x_mm)"),
+    ],
+)
+def test_a_unit_slip_in_data_or_holdout_is_refused(
+    which, case, message, tracker_case, tmp_path, capsys
+):
+    d = tracker_case["dir"]
+    data, holdout = d / "data.csv", d / "holdout.csv"
+    if which == "holdout":
+        holdout = _slipped(holdout, tmp_path, case)
+    else:
+        data = _slipped(data, tmp_path, case)
+    out = tmp_path / "o"
+    argv = ["identify", data, "--model", "kr5_arc", "--out", out, "--holdout", holdout]
+    code, stdout, err = _run(argv, capsys)
+    flag = "--holdout " if which == "holdout" else ""
+    prefix = f"error: {flag}{holdout if which == 'holdout' else data}: the measured points spread "
+    assert code == 2 and stdout == "" and err.count("\n") == 1, err
+    assert err.startswith(prefix) and message in err, err
+    assert list(out.iterdir()) == []
+
+
+def test_a_holdout_a_few_per_cent_off_gets_the_data_files_warning(tracker_case, tmp_path, capsys):
+    d = tracker_case["dir"]
+    holdout = _slipped(d / "holdout.csv", tmp_path, "scaled")
+    out = tmp_path / "o"
+    argv = ["identify", d / "data.csv", "--model", "kr5_arc", "--out", out, "--holdout", holdout]
+    code, _, err = _run(argv, capsys)
+    assert code == 0, err
+    res = json.loads((out / "results.json").read_text())
+    mine = [w for w in res["warnings"] if w.startswith(f"--holdout {holdout}: ")]
+    assert len(mine) == 1 and "times: a calibration corrects millimetres, not 5." in mine[0]
+    assert not any("measured points spread" in w and w not in mine for w in res["warnings"])
