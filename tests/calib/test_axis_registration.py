@@ -162,3 +162,38 @@ def test_bad_sweeps():
         register_by_axis_rotation({1: sw[1], 2: sw[1]}, model)
     with pytest.raises(ValueError, match="base must be the identity"):
         register_by_axis_rotation(sw, model.with_(base=t_sb))
+
+
+def _circle_residuals_by_definition(p, c, n, r):
+    """``[h; rho - r]`` from the module docstring, written out independently of the fit."""
+    rel = p - c
+    h = rel @ n
+    rho = np.linalg.norm(rel - np.outer(h, n), axis=1)
+    return np.concatenate([h, rho - r])
+
+
+def test_circle_covariance_is_its_closed_form_with_2m_minus_6_dof():
+    # 4 points, 8 residuals, 6 parameters: s^2 = SSR / 2 (dividing by 2M = 8 would be 4x off)
+    ang = np.radians([0.0, 35.0, 80.0, 130.0])
+    noise = np.array([[3, -2, 1], [-1, 4, -3], [2, 1, 2], [-4, -1, 1]]) * 1e-5
+    centre, radius = np.array([0.4, -0.2, 0.9]), 0.3
+    p = centre + radius * np.c_[np.cos(ang), np.sin(ang), np.zeros(4)] + noise
+    fit = fit_circle(p)
+    e = fit.tangent_basis
+
+    def residuals(x):
+        n = fit.normal + x[3] * e[0] + x[4] * e[1]
+        return _circle_residuals_by_definition(
+            p, fit.centre + x[:3], n / np.linalg.norm(n), fit.radius + x[5]
+        )
+
+    res = residuals(np.zeros(6))
+    step = 1e-7
+    jac = np.column_stack(
+        [(residuals(step * k) - residuals(-step * k)) / (2 * step) for k in np.eye(6)]
+    )
+    expected = np.linalg.inv(jac.T @ jac) * float(res @ res) / (2 * 4 - 6)
+    assert float(res @ res) > 0  # a real residual variance, not a zero that hides the factor
+    np.testing.assert_allclose(
+        fit.covariance, expected, rtol=1e-5, atol=1e-6 * np.abs(expected).max()
+    )

@@ -116,3 +116,25 @@ def test_bad_input_is_rejected(call):
     with pytest.raises(ISO9283Error) as info:
         call()
     assert isinstance(info.value, CalibError) and isinstance(info.value, ValueError)
+
+
+def test_ap_and_rp_are_taken_from_the_barycentre_not_the_median():
+    # Skewed cycles: three at the commanded point, two off it. The barycentre is the mean
+    # (3, 1.2, -1.8) um; the median would be (0, 0, 0) and give AP = 0.
+    commanded = np.array([1.0, 2.0, 3.0])
+    off_um = np.array([[0, 0, 0], [0, 0, 0], [0, 0, 0], [3, 0, 0], [12, 6, -9]], dtype=float)
+    attained = commanded + off_um * 1e-6
+    bary_um = np.array([3.0, 1.2, -1.8])
+    ap, ap_xyz = pose_accuracy(attained, commanded)
+    np.testing.assert_allclose(ap_xyz, bary_um * 1e-6, rtol=1e-9, atol=0)
+    assert ap == pytest.approx(math.sqrt(9.0 + 1.44 + 3.24) * 1e-6, rel=1e-9)
+    # l_j about the barycentre, by hand: |(-3, -1.2, 1.8)| three times, |(0, -1.2, 1.8)|,
+    # |(9, 4.8, -7.2)|; RP = l_bar + 3 S_l (n - 1)
+    dist = [math.sqrt(13.68)] * 3 + [math.sqrt(4.68), math.sqrt(81 + 23.04 + 51.84)]
+    mean = sum(dist) / 5
+    s_l = math.sqrt(sum((d - mean) ** 2 for d in dist) / 4)
+    assert pose_repeatability(attained) == pytest.approx((mean + 3 * s_l) * 1e-6, rel=1e-9)
+    res = evaluate(attained[:, None], commanded[None])
+    np.testing.assert_allclose(res.barycentre_m[0], commanded + bary_um * 1e-6, rtol=0, atol=1e-15)
+    assert res.ap_m[0] == pytest.approx(ap, rel=1e-12)
+    assert res.rp_m[0] == pytest.approx((mean + 3 * s_l) * 1e-6, rel=1e-9)

@@ -149,3 +149,23 @@ def test_ml_noise_free_exact_with_anisotropic_covariance_any_unit():
         ref = register(x, y, "ml", source_cov=cov_a, target_cov=cov_b)
         assert np.allclose(reg.covariance[:3, :3], ref.covariance[:3, :3], rtol=1e-8)
         assert np.allclose(reg.covariance[3:, 3:], ref.covariance[3:, 3:] * scale**2, rtol=1e-8)
+
+
+def test_unknown_scale_covariance_is_the_closed_form_with_3n_minus_6_dof():
+    # 4 points: 12 equations, 6 parameters, dof 6 (chi2 / 7 would be 14 % smaller)
+    x = np.array([[0.0, 0.0, 0.0], [1.0, 0.2, -0.1], [0.1, 0.8, 0.3], [-0.2, 0.3, 1.1]])
+    r = tf.rotvec_to_matrix([0.3, -0.5, 0.8])
+    t = np.array([0.5, -1.0, 2.0])
+    noise = np.array([[2, -1, 3], [-3, 2, 1], [1, 3, -2], [-1, -2, -2]]) * 1e-4
+    y = x @ r.T + t + noise
+    reg = register(x, y, "ml")
+    assert reg.chi2 is None and reg.details["variance_factor_estimated"]
+    # the same fit written out: residuals b - R a - t, J_i = [[R a_i]x, -I] in (omega, dt)
+    ra = x @ reg.rotation.T
+    res = y - ra - reg.translation
+    jac = np.concatenate([tf.skew(ra), np.broadcast_to(-np.eye(3), (4, 3, 3))], axis=-1)
+    normal = np.einsum("nki,nkj->ij", jac, jac)
+    sse = float(np.sum(res**2))
+    expected = np.linalg.inv(normal) * sse / (3 * 4 - 6)
+    assert reg.dof == 6 and sse > 0
+    np.testing.assert_allclose(reg.covariance, expected, rtol=1e-8, atol=0)
