@@ -79,3 +79,27 @@ def test_bad_input(q60):
         analyse(nominal_model(), q60, SMR_OFFSET, ["theta1", "theta1"])
     with pytest.raises(ValueError, match="pose_sets"):
         compare_pose_sets(nominal_model(), {}, SMR_OFFSET)
+
+
+@pytest.mark.parametrize("deficient", [False, True], ids=["full-rank", "two-dependent"])
+def test_condition_numbers_of_a_jacobian_with_known_singular_values(deficient):
+    # Unit columns: e0, (cos 30 deg e0 + sin 30 deg e1), e2 .. e24, and either e25, e26 or two
+    # copies (of e5 and e9). Singular values: sqrt(1 +- cos 30 deg) from the first pair; with
+    # the copies sqrt(2) and 0 twice; 1 otherwise. Columns then scaled by anything: the
+    # analysis works on unit columns, so the figures do not move.
+    c, s = np.cos(np.radians(30.0)), np.sin(np.radians(30.0))
+    js = np.zeros((30, 27))
+    js[np.arange(25), np.arange(25)] = 1.0
+    js[:2, 1] = [c, s]
+    js[25 if not deficient else 5, 25] = 1.0
+    js[26 if not deficient else 9, 26] = 1.0
+    scale = np.random.default_rng(3).uniform(1e-3, 1e3, 27)
+    rep = analyse(nominal_model(), None, SMR_OFFSET, "paper", jacobian=js * scale)
+    small, large = np.sqrt(1.0 - c), np.sqrt(1.0 + c)
+    if deficient:
+        assert rep.rank == 25 and rep.condition_number == np.inf
+        assert rep.condition_number_identifiable == pytest.approx(np.sqrt(2.0) / small, rel=1e-12)
+    else:
+        assert rep.rank == 27
+        assert rep.condition_number == pytest.approx(large / small, rel=1e-12)
+        assert rep.condition_number_identifiable == pytest.approx(large / small, rel=1e-12)

@@ -288,3 +288,72 @@ def test_characteristic_line_lines_given_as_ints_lists_or_arrays_agree():
         with pytest.raises(ValueError) as b:
             register(p, q, "characteristic_line", lines=other)
         assert str(a.value) == str(b.value)
+
+
+def _about_line(centre, rotvec):
+    """``[R, c - R c]``: the rotation by ``rotvec`` about the line through ``centre``."""
+    r = tf.rotvec_to_matrix(rotvec)
+    return tf.homogeneous(r, centre - r @ centre)
+
+
+def _turn_onto(u, v):
+    """The rotation vector turning ``u`` onto ``v`` about ``u x v`` (general position)."""
+    k = np.cross(u, v)
+    return k / np.linalg.norm(k) * np.arctan2(np.linalg.norm(k), u @ v)
+
+
+def _steps_by_definition(m, n, lines):
+    """Table 1's three steps worked out from the paper's definitions, independently.
+
+    Step 1 turns line A of ``M`` about ``C1 = A' x A`` through A's centre until A || A' (cloud
+    M1), step 2 the same for B of M1 (cloud M2), step 3 turns about line B of M2 until A || A'.
+    Returns each step's ``(centre, axis vector, Trt)``.
+    """
+    (i_a, j_a), (i_b, j_b) = lines
+    a_t, b_t = n[j_a] - n[i_a], n[j_b] - n[i_b]
+    moved = lambda t, p: p @ t[:3, :3].T + t[:3, 3]  # noqa: E731
+    c1 = 0.5 * (m[i_a] + m[j_a])
+    a = m[j_a] - m[i_a]
+    t1 = _about_line(c1, _turn_onto(a, a_t))
+    m1 = moved(t1, m)
+    c2 = 0.5 * (m1[i_b] + m1[j_b])
+    b1 = m1[j_b] - m1[i_b]
+    t2 = _about_line(c2, _turn_onto(b1, b_t))
+    m2 = moved(t2, m1)
+    c3 = 0.5 * (m2[i_b] + m2[j_b])
+    b2, a2 = m2[j_b] - m2[i_b], m2[j_a] - m2[i_a]
+    b_hat = b2 / np.linalg.norm(b2)
+    p, p_t = a2 - (a2 @ b_hat) * b_hat, a_t - (a_t @ b_hat) * b_hat
+    phi = np.arctan2(np.cross(p, p_t) @ b_hat, p @ p_t)
+    t3 = _about_line(c3, phi * b_hat)
+    return [(c1, np.cross(a_t, a), t1), (c2, np.cross(b_t, b1), t2), (c3, b2, t3)]
+
+
+@pytest.mark.parametrize("data", ["table4", "general"])
+def test_each_steps_centre_and_translation_follow_the_papers_definitions(table4, data):
+    if data == "table4":
+        m = np.array(table4["station1"]) * 1e-3
+        n = np.array(table4["station2"]) * 1e-3
+        lines = None
+    else:  # eight points in general position, noisy, with lines named by the caller
+        rng = np.random.default_rng(26)
+        m = rng.uniform(-0.4, 0.4, (8, 3)) + [1.0, 0.5, 0.2]
+        t = tf.homogeneous(tf.rotvec_to_matrix([0.7, -1.2, 0.4]), [0.3, 2.0, -1.0])
+        n = tf.apply(t, m) + rng.normal(0.0, 1e-4, m.shape)
+        lines = [(0, 5), (2, 7)]
+    reg = register(m, n, "characteristic_line", lines=lines)
+    steps = reg.details["steps"]
+    expected = _steps_by_definition(m, n, reg.details["lines"])
+    for step, (centre, axis, trt) in zip(steps, expected, strict=True):
+        np.testing.assert_allclose(step.center, centre, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(step.matrix, trt, rtol=0, atol=1e-12)
+        # the reported axis: the same line as the definition's, C = A' x A for steps 1-2
+        if step.index < 3:
+            np.testing.assert_allclose(step.axis, axis, rtol=1e-9, atol=1e-18)
+        else:
+            assert np.linalg.norm(np.cross(step.axis, axis)) < 1e-12 * np.linalg.norm(axis) ** 2
+        # Trt_k leaves its axis through its centre in place: the translation is c - R c
+        np.testing.assert_allclose(
+            step.matrix[:3, 3], centre - step.matrix[:3, :3] @ centre, atol=1e-12
+        )
+    assert abs(steps[2].theta) > 1e-6  # step 3 really turns (a real test of its matrix)
