@@ -20,7 +20,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.io.cells import decimal_number, header_items, refuse_swallowed_keys
+from calib.io.cells import (
+    check_magnitude,
+    decimal_number,
+    header_items,
+    refuse_swallowed_keys,
+)
 from calib.io.errors import DatasetError
 
 __all__: list[str] = []
@@ -38,16 +43,8 @@ _AREA_SCALE = {"mm2": 1e-6, "m2": 1.0}
 _ANG_SCALE = {"deg": np.pi / 180.0, "rad": 1.0}
 
 
-#: Largest magnitude a cell may have, SI: a position or target offset of 1 km (1e6 mm), a
-#: joint angle of four turns (1440 deg), a covariance entry of (1 km)^2. A robot cell is a few
-#: metres across and a joint turns at most a few times, so a larger value is a corrupt cell or a
-#: unit slip (and 1e308 would overflow the fit's sums of squares to inf).
-MAX_LENGTH_M = 1e3
-MAX_JOINT_ANGLE_RAD = 4 * 2 * np.pi
-MAX_AREA_M2 = MAX_LENGTH_M**2
-
-_BOUNDS = {"q": (MAX_JOINT_ANGLE_RAD, "four turns"), "p": (MAX_LENGTH_M, "1 km")}
-_BOUNDS["c"] = (MAX_AREA_M2, "(1 km)^2")
+#: The plausible-magnitude check of each quantity (:func:`calib.io.cells.check_magnitude`).
+_KIND = {"q": "angle", "p": "length", "c": "area"}
 
 
 _Q_RE = re.compile(r"^q([1-9][0-9]*)_(deg|rad)$")
@@ -62,20 +59,6 @@ _C_RE = re.compile(r"^(cxx|cxy|cxz|cyy|cyz|czz)_(mm2|m2)$")
 def _number(cell: str, where: str) -> float:
     """One finite decimal number, or a :class:`DatasetError` naming ``where``."""
     return decimal_number(cell, where, DatasetError)
-
-
-def _check_bound(value: float, scale: float, kind: str, unit: str, cell: str, where: str) -> None:
-    """Refuse a value (SI) beyond :data:`_BOUNDS` (``kind`` ``q``, ``p`` or ``c``) at ``where``.
-
-    ``scale`` is the column's unit in SI, ``unit`` its name, ``cell`` the text as written.
-    """
-    bound, words = _BOUNDS[kind]
-    if abs(value) > bound:
-        what = {"q": "a joint angle", "p": "a position", "c": "a covariance entry"}[kind]
-        raise DatasetError(
-            f"{where}: {cell.strip()} {unit} is beyond +-{bound / scale:.6g} {unit} ({words}), "
-            f"not {what} of a robot cell: a corrupt cell or a unit slip?"
-        )
 
 
 def _parse_numbers(text: str, what: str, count: int) -> list[float]:
@@ -225,7 +208,8 @@ def _read_fields(path: str | os.PathLike[str], n_joints: int | None) -> dict[str
         def num(j: int, scale: float, kind: str, _row: list[str] = row, _at: str = where) -> float:
             at = f"{_at}, column {cols.names[j]}"
             value = _number(_row[j], at) * scale
-            _check_bound(value, scale, kind, cols.names[j].rsplit("_", 1)[1], _row[j], at)
+            unit = cols.names[j].rsplit("_", 1)[1]
+            check_magnitude(value, scale, _KIND[kind], unit, _row[j], at, DatasetError)
             return value
 
         q_rows.append([num(j, s, "q") for j, s in (cols.q[a] for a in range(1, n + 1))])
@@ -292,5 +276,6 @@ def _target_offset(p: Path, meta: dict[str, str], lines: list[str]) -> Array | N
     where = f"{p}: line {line}: header {key}"
     values = [v * scale for v in _parse_numbers(meta.pop(key), where, 3)]
     for v in values:
-        _check_bound(v, scale, "p", key.rsplit("_", 1)[1], f"{v / scale:g}", where)
+        unit = key.rsplit("_", 1)[1]
+        check_magnitude(v, scale, "length", unit, f"{v / scale:g}", where, DatasetError)
     return np.array(values)

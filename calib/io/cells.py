@@ -9,6 +9,11 @@ A cell must be a plain decimal number as the writers write it: ``float()`` alone
 A ``# key: value`` header item whose value holds another key the reader interprets (``# name:
 x # tool: ...``, two items run together on one line) is refused: read as text, it would drop
 the second item without a word.
+
+A number must also be of a plausible magnitude for a robot cell (:func:`check_magnitude`): a
+length within 1 km, a joint angle within four turns, a covariance entry within (1 km)^2. A cell
+is a few metres across and a joint turns at most a few times, so a larger value is a corrupt
+cell or a unit slip (and a 1e308 would overflow a fit's sums of squares to inf).
 """
 
 from __future__ import annotations
@@ -18,10 +23,53 @@ import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-__all__ = ["HeaderItem", "decimal_number", "header_items", "refuse_swallowed_keys"]
+__all__ = [
+    "MAX_AREA_M2",
+    "MAX_JOINT_ANGLE_RAD",
+    "MAX_LENGTH_M",
+    "HeaderItem",
+    "check_magnitude",
+    "decimal_number",
+    "header_items",
+    "refuse_swallowed_keys",
+]
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _NON_FINITE = {"nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
+
+
+#: Largest plausible magnitudes, SI (module docstring).
+MAX_LENGTH_M = 1e3
+MAX_JOINT_ANGLE_RAD = 4 * 2 * math.pi
+MAX_AREA_M2 = MAX_LENGTH_M**2
+
+_MAGNITUDES = {
+    "length": (MAX_LENGTH_M, "1 km", "a position"),
+    "angle": (MAX_JOINT_ANGLE_RAD, "four turns", "a joint angle"),
+    "area": (MAX_AREA_M2, "(1 km)^2", "a covariance entry"),
+}
+
+
+def check_magnitude(
+    value: float, scale: float, kind: str, unit: str, cell: str, where: str, error: type[Exception]
+) -> None:
+    """Refuse a value beyond its plausible magnitude (module docstring), naming the cell.
+
+    Args:
+        value: the value in SI units (m, rad, m^2).
+        scale: the column's unit in SI (``1e-3`` for mm).
+        kind: ``"length"``, ``"angle"`` or ``"area"``.
+        unit: the column's unit as the file names it (``mm``, ``deg``, ``mm2``).
+        cell: the cell's text.
+        where: file, line and column, for the message.
+        error: the format's error class.
+    """
+    bound, words, what = _MAGNITUDES[kind]
+    if abs(value) > bound:
+        raise error(
+            f"{where}: {cell.strip()} {unit} is beyond +-{bound / scale:.6g} {unit} ({words}), "
+            f"not {what} of a robot cell: a corrupt cell or a unit slip?"
+        )
 
 
 def decimal_number(cell: str, where: str, error: type[Exception]) -> float:

@@ -16,8 +16,10 @@ target file)::
 * Optional ``name`` column (text without commas); names must be unique within a file.
 
 Columns may come in any order. Any other column, a duplicate or missing column, a line with the
-wrong number of cells, a cell that is not a finite number or a covariance that is not positive
-definite is a :class:`PointsFileError` naming the file, the line and the column. Lines that are
+wrong number of cells, a cell that is not a finite number or is beyond a plausible magnitude (a
+coordinate beyond 1 km, a covariance entry beyond (1 km)^2: :func:`calib.io.cells.check_magnitude`)
+or a covariance that is not positive definite is a :class:`PointsFileError` naming the file,
+the line and the column. Lines that are
 empty are skipped. Inside, points are metres and covariances square metres.
 """
 
@@ -32,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.io.cells import decimal_number, header_items
+from calib.io.cells import check_magnitude, decimal_number, header_items
 from calib.io.errors import PointsFileError
 from calib.io.files import atomic_write_text
 
@@ -122,8 +124,9 @@ def load_points(path: str | os.PathLike[str]) -> PointSet:
 
     Raises:
         PointsFileError: unreadable file; unknown, duplicate or missing columns; a line with
-            the wrong number of cells; a cell that is not a finite number; a covariance that
-            is not symmetric positive definite; duplicate names; no points.
+            the wrong number of cells; a cell that is not a finite number or is beyond a
+            plausible magnitude; a covariance that is not symmetric positive definite;
+            duplicate names; no points.
     """
     p = Path(path)
     try:
@@ -146,14 +149,21 @@ def load_points(path: str | os.PathLike[str]) -> PointSet:
                 f"{p}: line {line}: {len(row)} cells, the header has {len(header)}"
             )
 
-        def cell(name: str, _row: list[str] = row, _line: int = line) -> float:
-            return _number(_row[cols[name]], f"{p}: line {_line}, column {name}")
+        def cell(name: str, kind: str, _row: list[str] = row, _line: int = line) -> float:
+            where = f"{p}: line {_line}, column {name}"
+            value = _number(_row[cols[name]], where)
+            unit = name.rsplit("_", 1)[1]
+            scale = {"mm": 1e-3, "mm2": 1e-6}[unit]
+            check_magnitude(
+                value * scale, scale, kind, unit, _row[cols[name]], where, PointsFileError
+            )
+            return value
 
-        pts.append([cell(c) for c in COLUMNS])
+        pts.append([cell(c, "length") for c in COLUMNS])
         if has_cov:
             c = np.empty((3, 3))
             for name, (a, b) in zip(COV_COLUMNS, _COV_INDEX, strict=True):
-                c[a, b] = c[b, a] = cell(name)
+                c[a, b] = c[b, a] = cell(name, "area")
             if np.linalg.eigvalsh(c)[0] <= 0:
                 raise PointsFileError(
                     f"{p}: line {line}, columns {COV_COLUMNS[0]}..{COV_COLUMNS[-1]}: the "

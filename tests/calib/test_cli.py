@@ -553,3 +553,30 @@ def test_a_holdout_a_few_per_cent_off_gets_the_data_files_warning(tracker_case, 
     mine = [w for w in res["warnings"] if w.startswith(f"--holdout {holdout}: ")]
     assert len(mine) == 1 and "times: a calibration corrects millimetres, not 5." in mine[0]
     assert not any("measured points spread" in w and w not in mine for w in res["warnings"])
+
+
+@pytest.mark.parametrize(
+    ("column", "cell", "message"),
+    [
+        (
+            "x_mm",
+            "1e308",
+            "line 3, column x_mm: 1e308 mm is beyond +-1e+06 mm (1 km), not a position",
+        ),
+        ("z_mm", "-2000000", "line 3, column z_mm: -2000000 mm is beyond +-1e+06 mm (1 km)"),
+    ],
+)
+def test_register_refuses_absurd_coordinates_naming_line_and_column(
+    column, cell, message, point_pair, capsys
+):
+    d, _ = point_pair
+    lines = (d / "dst.csv").read_text().splitlines()
+    head = next(k for k, ln in enumerate(lines) if not ln.startswith("#"))
+    cells = lines[head + 1].split(",")
+    cells[lines[head].split(",").index(column)] = cell
+    lines[head + 1] = ",".join(cells)
+    bad = d / "absurd.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    code, stdout, err = _run(["register", d / "src.csv", bad], capsys)
+    assert code == 2 and stdout == "" and err.count("\n") == 1, err
+    assert err.startswith(f"error: {bad}: ") and message in err, err
