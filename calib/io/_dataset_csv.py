@@ -43,10 +43,6 @@ _AREA_SCALE = {"mm2": 1e-6, "m2": 1.0}
 _ANG_SCALE = {"deg": np.pi / 180.0, "rad": 1.0}
 
 
-#: The plausible-magnitude check of each quantity (:func:`calib.io.cells.check_magnitude`).
-_KIND = {"q": "angle", "p": "length", "c": "area"}
-
-
 _Q_RE = re.compile(r"^q([1-9][0-9]*)_(deg|rad)$")
 
 _Q_LOOSE_RE = re.compile(r"^q([0-9]+)_(deg|rad)$")
@@ -209,13 +205,13 @@ def _read_fields(path: str | os.PathLike[str], n_joints: int | None) -> dict[str
             at = f"{_at}, column {cols.names[j]}"
             value = _number(_row[j], at) * scale
             unit = cols.names[j].rsplit("_", 1)[1]
-            check_magnitude(value, scale, _KIND[kind], unit, _row[j], at, DatasetError)
+            check_magnitude(value, scale, kind, unit, _row[j], at, DatasetError)
             return value
 
-        q_rows.append([num(j, s, "q") for j, s in (cols.q[a] for a in range(1, n + 1))])
-        p_rows.append([num(j, s, "p") for j, s in (cols.p[a] for a in "xyz")])
+        q_rows.append([num(j, s, "angle") for j, s in (cols.q[a] for a in range(1, n + 1))])
+        p_rows.append([num(j, s, "length") for j, s in (cols.p[a] for a in "xyz")])
         if cols.c:
-            c_rows.append([num(j, s, "c") for j, s in (cols.c[a] for a in _COV_KEYS)])
+            c_rows.append([num(j, s, "area") for j, s in (cols.c[a] for a in _COV_KEYS)])
         if cols.sensor is not None:
             sensors.append(row[cols.sensor].strip())
     if not q_rows:
