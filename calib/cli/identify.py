@@ -1,8 +1,12 @@
 """``python -m calib identify``: kinematic identification of measured data, files into ``--out``.
 
-The steps: check ``--out``; read the dataset, the holdout and the model (any problem is bad
-input, exit 2); identify (:func:`calib.identification.identify`); predict the holdout; write the
-files; print a short report.
+The steps: check ``--out``; read the dataset, the holdout and the model, and check that the
+data can start an identification (at least three distinct poses; in a sensor frame, measured
+points and nominal predictions that neither coincide nor lie on one line) and that the data
+and the holdout pass the data-scale check (:func:`calib.identification.scale_finding`: a unit
+slip is an error, a mismatch of a few per cent a warning); any problem is bad input, exit 2;
+identify (:func:`calib.identification.identify`); predict the holdout; write the files; print a
+short report.
 
 The base frame. A dataset in frame ``base`` holds the model's base. A dataset in a sensor frame
 (``# frame: tracker``) is identified with the base estimated (``estimate_base=True``), started
@@ -35,7 +39,7 @@ from calib.cli.common import (
 )
 from calib.cli.errors import InputError, RunError
 from calib.cli.identify_report import print_summary, write_files
-from calib.identification import identify
+from calib.identification import identify, scale_finding
 from calib.io.dataset import Dataset, load_csv
 from calib.kinematics import KinematicModel
 from calib.registration import register
@@ -62,6 +66,7 @@ class _Inputs:
     holdout: Dataset | None
     nominal: LoadedModel
     target_offset: Array
+    warnings: tuple[str, ...] = ()  # the inputs' checks, with the file named
 
 
 def _read_dataset(path: str, flag: str) -> Dataset:
@@ -89,6 +94,45 @@ def _check_q(model: KinematicModel, data: Dataset, path: str) -> None:
         )
 
 
+#: Fewest distinct poses ``identify`` starts from: the start value of a sensor-frame base is a
+#: rigid registration, which needs three non-collinear points (a real calibration needs many
+#: more; the identification itself says how many its parameters need).
+MIN_DISTINCT_POSES = 3
+#: Measured points spreading less than this (RMS about their centroid, m) coincide.
+_MIN_SPREAD_M = 1e-6
+#: Points whose width across their best line is below this fraction of their length are
+#: collinear (the registration's own tolerance, ``calib.registration``: 1e-12 on squares).
+_COLLINEAR_RATIO = 1e-6
+
+
+def _check_poses(model: KinematicModel, offset: Array, data: Dataset, path: str) -> None:
+    """Refuse, before any work, data no identification can start from (``MIN_DISTINCT_POSES``)."""
+    n = data.n_poses
+    distinct = int(np.unique(data.q, axis=0).shape[0])
+    if distinct < MIN_DISTINCT_POSES:
+        what = f"{n} pose{'s' if n != 1 else ''}"
+        if distinct != n:
+            what += f", {distinct} distinct (the others repeat the same joint angles)"
+        raise InputError(
+            f"{path}: {what}: an identification needs at least {MIN_DISTINCT_POSES} distinct "
+            "poses to start from, and many more (well spread over the joint ranges) to identify "
+            "a robot"
+        )
+    if data.frame == "base":
+        return
+    predicted = model.point(data.q, offset)
+    for points, name in ((data.points, "measured points"), (predicted, "nominal predictions")):
+        sv = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        spread = float(np.sqrt(np.sum(sv**2) / n))
+        if spread < _MIN_SPREAD_M or sv[1] <= _COLLINEAR_RATIO * sv[0]:
+            shape = "coincide" if spread < _MIN_SPREAD_M else "lie on one line"
+            raise InputError(
+                f"{path}: the {name} {shape}: the sensor frame {data.frame!r} cannot be located "
+                "from them (the start value is a rigid registration, which needs three "
+                "non-collinear points); add poses that move the target off that line"
+            )
+
+
 def _read_inputs(args: argparse.Namespace) -> _Inputs:
     data = _read_dataset(args.data, "")
     holdout = None if args.holdout is None else _read_dataset(args.holdout, "--holdout ")
@@ -112,7 +156,32 @@ def _read_inputs(args: argparse.Namespace) -> _Inputs:
             f"--method paper holds the base, but {args.data} is in frame {data.frame!r}: use "
             "--method default (estimates the base) or register the data into the base frame"
         )
-    return _Inputs(data, holdout, nominal, np.asarray(offset, dtype=np.float64))
+    offset = np.asarray(offset, dtype=np.float64)
+    _check_poses(nominal.model, offset, data, args.data)
+    _check_scale(nominal.model, offset, data, args.data)  # its warning: identify's own
+    notes = []
+    if holdout is not None:
+        notes = _check_scale(nominal.model, offset, holdout, f"--holdout {args.holdout}")
+    return _Inputs(data, holdout, nominal, offset, tuple(notes))
+
+
+def _check_scale(model: KinematicModel, offset: Array, data: Dataset, where: str) -> list[str]:
+    """The data file's unit check (:func:`calib.identification.scale_finding`) on any file.
+
+    A unit slip (metres under ``x_mm``, radians under ``q1_deg``: the measured points spread a
+    thousandth or many times what the nominal model predicts) is bad input; a smaller mismatch
+    is a warning, returned with the file named.
+
+    Raises:
+        InputError: the spread ratio is outside the error band.
+    """
+    found = scale_finding(data.points, model.point(data.q, offset))
+    if found is None:
+        return []
+    kind, text = found
+    if kind == "error":
+        raise InputError(f"{where}: {text}")
+    return [f"{where}: {text}"]
 
 
 def split_base(model: KinematicModel, nominal: KinematicModel) -> tuple[Array, KinematicModel]:
@@ -161,9 +230,14 @@ def _identify(inp: _Inputs, args: argparse.Namespace) -> Any:
     if args.robust:
         options["robust"] = args.robust
     if data.frame != "base":
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # a start value: its residual is the robot's error
-            start = register(model.point(data.q, inp.target_offset), data.points, "svd")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a start value: its residual is the robot's error
+                start = register(model.point(data.q, inp.target_offset), data.points, "svd")
+        except ValueError as exc:  # _check_poses refuses the inputs known to end here
+            raise RunError(
+                f"the start value of the base (a rigid registration) failed: {exc}"
+            ) from None
         model = model.with_(base=start.transform @ model.base)
         options["estimate_base"] = True
     try:
@@ -226,7 +300,7 @@ def _results(
         "outliers": [int(k) for k in ident.outliers],
         "base_estimated": bool(ident.estimate_base),
         "target_offset_mm": (np.asarray(ident.target_offset) * MM_PER_M).tolist(),
-        "warnings": [str(w) for w in getattr(ident, "warnings", ())],
+        "warnings": [*inp.warnings, *(str(w) for w in getattr(ident, "warnings", ()))],
         "holdout": holdout,
         "files": sorted(FILES.values()),
     }

@@ -20,7 +20,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.io.cells import decimal_number, header_items, refuse_swallowed_keys
+from calib.io.cells import (
+    check_magnitude,
+    decimal_number,
+    header_items,
+    refuse_swallowed_keys,
+)
 from calib.io.errors import DatasetError
 
 __all__: list[str] = []
@@ -196,13 +201,17 @@ def _read_fields(path: str | os.PathLike[str], n_joints: int | None) -> dict[str
             hint = " (a trailing comma?)" if len(row) == width + 1 and not row[-1].strip() else ""
             raise DatasetError(f"{where} has {len(row)} cells, the header has {width}{hint}")
 
-        def num(j: int, _row: list[str] = row, _where: str = where) -> float:
-            return _number(_row[j], f"{_where}, column {cols.names[j]}")
+        def num(j: int, scale: float, kind: str, _row: list[str] = row, _at: str = where) -> float:
+            at = f"{_at}, column {cols.names[j]}"
+            value = _number(_row[j], at) * scale
+            unit = cols.names[j].rsplit("_", 1)[1]
+            check_magnitude(value, scale, kind, unit, _row[j], at, DatasetError)
+            return value
 
-        q_rows.append([num(j) * s for j, s in (cols.q[a] for a in range(1, n + 1))])
-        p_rows.append([num(j) * s for j, s in (cols.p[a] for a in "xyz")])
+        q_rows.append([num(j, s, "angle") for j, s in (cols.q[a] for a in range(1, n + 1))])
+        p_rows.append([num(j, s, "length") for j, s in (cols.p[a] for a in "xyz")])
         if cols.c:
-            c_rows.append([num(j) * s for j, s in (cols.c[a] for a in _COV_KEYS)])
+            c_rows.append([num(j, s, "area") for j, s in (cols.c[a] for a in _COV_KEYS)])
         if cols.sensor is not None:
             sensors.append(row[cols.sensor].strip())
     if not q_rows:
@@ -260,4 +269,9 @@ def _target_offset(p: Path, meta: dict[str, str], lines: list[str]) -> Array | N
         raise DatasetError(
             f"{p}: line {line}: header {key!r}: use target_offset_mm or target_offset_m"
         )
-    return np.array(_parse_numbers(meta.pop(key), f"{p}: line {line}: header {key}", 3)) * scale
+    where = f"{p}: line {line}: header {key}"
+    values = [v * scale for v in _parse_numbers(meta.pop(key), where, 3)]
+    for v in values:
+        unit = key.rsplit("_", 1)[1]
+        check_magnitude(v, scale, "length", unit, f"{v / scale:g}", where, DatasetError)
+    return np.array(values)

@@ -362,3 +362,221 @@ def test_command_line_help_is_fast_and_exit_status(tmp_path):
     assert (
         bad.returncode == 2 and bad.stderr.startswith("error: ") and "Traceback" not in bad.stderr
     )
+
+
+def test_identify_urdf_with_a_closed_loop_exits_2_naming_the_link(tracker_case, tmp_path, capsys):
+    from tests.calib.test_urdf_import import UR_JOINTS, _deadline, _write
+
+    loop = ("loop", "fixed", "wrist_1_link", "upper_arm", "0 0 0", "0 0 0", None)
+    urdf = _write(tmp_path, [*UR_JOINTS, loop], "f.urdf")
+    argv = ["identify", tracker_case["dir"] / "data.csv", "--model", urdf, "--tip-link"]
+    argv += ["tool0", "--base-link", "base_link", "--out", tmp_path / "o"]
+    with _deadline(10.0):
+        code, _, err = _run(argv, capsys)
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"error: {urdf}: link 'upper_arm' has two parent joints, ")
+    assert "'shoulder_lift'" in err and "'loop'" in err
+    assert not (tmp_path / "o" / "results.json").exists()
+
+
+# --------------------------------------------------------------------------- files as a set
+def _full_disk_on_fsync(monkeypatch, n):
+    """``os.fsync`` raises ENOSPC from its ``n``-th call on (a disk that filled up)."""
+    import errno
+    import os
+
+    from calib.io import files
+
+    real, calls = files.os.fsync, [0]
+
+    def fsync(fd):
+        calls[0] += 1
+        if calls[0] >= n:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+
+    monkeypatch.setattr(files.os, "fsync", fsync)
+
+
+def _folder(path):
+    return {p.name: p.read_bytes() for p in sorted(path.iterdir())}
+
+
+def test_register_full_disk_keeps_the_previous_pair(point_pair, capsys, monkeypatch):
+    d, _ = point_pair
+    out = d / "r"
+    code, _, err = _run(["register", d / "src.csv", d / "dst.csv", "--out", out], capsys)
+    assert code == 0, err
+    before = _folder(out)
+    _full_disk_on_fsync(monkeypatch, 2)  # report.md is staged, results.json is not
+    argv = ["register", d / "src.csv", d / "dst.csv", "--method", "ml", "--out", out]
+    code, _, err = _run(argv, capsys)
+    assert _folder(out) == before  # the old report and the old results, nothing beside them
+    assert code == 1 and err.count("\n") == 1 and "No space left on device" in err, err
+    assert "results.json" in err and "no file of the set was changed" in err
+
+
+def test_identify_full_disk_keeps_the_previous_files(tracker_case, tmp_path, capsys, monkeypatch):
+    d = tracker_case["dir"]
+    out = tmp_path / "o"
+    argv = ["identify", d / "data.csv", "--model", "kr5_arc", "--out", out]
+    code, _, err = _run(argv, capsys)
+    assert code == 0, err
+    before = _folder(out)
+    _full_disk_on_fsync(monkeypatch, 3)  # two files staged, robot_table.csv is not
+    code, _, err = _run([*argv, "--robust", "huber"], capsys)
+    assert _folder(out) == before
+    assert code == 1 and "No space left on device" in err and "robot_table.csv" in err, err
+
+
+# --------------------------------------------------------------------------- refused before work
+def _degenerate(case, tracker_case, tmp_path):
+    from calib.io.dataset import load_csv
+
+    data = load_csv(tracker_case["dir"] / "data.csv")
+    if case in ("1", "2"):
+        data = data.subset(np.arange(int(case)))
+    elif case.startswith("same"):
+        data = data.subset(np.zeros(30, dtype=int))
+        if case == "same_base":
+            data = Dataset(q=data.q, points=data.points, target_offset=data.target_offset)
+    elif case == "collinear":  # distinct poses, the measured points on one line
+        t = np.linspace(0.0, 1.0, data.n_poses)[:, None]
+        data = Dataset(
+            q=data.q, points=t * [0.3, 0.2, 0.1], target_offset=data.target_offset, frame="tracker"
+        )
+    path = tmp_path / f"{case}.csv"
+    data.to_csv(path)
+    if case == "1e308":
+        lines = path.read_text().splitlines()
+        cells = lines[5].split(",")
+        cells[7] = "1e308"  # y_mm of the third data row
+        lines[5] = ",".join(cells)
+        path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("case", "message"),
+    [
+        ("1", "1.csv: 1 pose: an identification needs at least 3 distinct poses"),
+        ("2", "2.csv: 2 poses: an identification needs at least 3 distinct poses"),
+        ("same", "same.csv: 30 poses, 1 distinct (the others repeat the same joint angles)"),
+        ("same_base", "same_base.csv: 30 poses, 1 distinct"),
+        ("collinear", "collinear.csv: the measured points lie on one line: the sensor frame"),
+        ("1e308", "1e308.csv: line 6, column y_mm: 1e308 mm is beyond +-1e+06 mm (1 km)"),
+    ],
+)
+def test_identify_refuses_data_it_cannot_start_from(case, message, tracker_case, tmp_path, capsys):
+    path = _degenerate(case, tracker_case, tmp_path)
+    out = tmp_path / "o"
+    code, stdout, err = _run(["identify", path, "--model", "kr5_arc", "--out", out], capsys)
+    assert code == 2 and err.count("\n") == 1 and stdout == "", err
+    assert err.startswith("error: ") and message in err, err
+    assert str(path) in err
+    assert list(out.iterdir()) == []  # refused before any work: nothing written
+
+
+@pytest.mark.parametrize("command", ["identify", "register"])
+@pytest.mark.parametrize("under", [False, True], ids=["link", "under-link"])
+def test_out_on_a_dangling_link_is_named(command, under, tracker_case, point_pair, capsys):
+    d, _ = point_pair
+    link = d / "dangling"
+    link.symlink_to(d / "gone")
+    out = link / "run" if under else link
+    if command == "identify":
+        argv = ["identify", tracker_case["dir"] / "data.csv", "--model", "kr5_arc"]
+    else:
+        argv = ["register", d / "src.csv", d / "dst.csv"]
+    code, stdout, err = _run([*argv, "--out", out], capsys)
+    where = "is" if not under else f"lies under {str(link)!r}, which is"
+    assert code == 2 and stdout == "" and err.count("\n") == 1, err
+    assert err.startswith(
+        f"error: --out {str(out)!r}: {where} a dangling symbolic link (to {str(d / 'gone')!r}, "
+        "which does not exist)"
+    ), err
+    assert not (d / "gone").exists()
+
+
+# --------------------------------------------------------------------------- holdout units
+def _slipped(src, tmp_path, case):
+    from calib.io.dataset import load_csv
+
+    ds = load_csv(src)
+    q, pts, cov = ds.q, ds.points, ds.cov
+    if case == "m_under_mm":  # metre values in x_mm columns: read as a thousandth
+        pts, cov = pts * 1e-3, cov * 1e-6
+    elif case == "rad_under_deg":  # radian values in q_deg columns
+        q = np.radians(q)
+    elif case == "scaled":  # 5 % too large about the centroid: a warning, not an error
+        pts = pts.mean(axis=0) + 1.05 * (pts - pts.mean(axis=0))
+    path = tmp_path / f"{src.stem}_{case}.csv"
+    Dataset(q=q, points=pts, cov=cov, target_offset=ds.target_offset, frame=ds.frame).to_csv(path)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("which", "case", "message"),
+    [
+        ("holdout", "m_under_mm", "times: looks like metres under a mm header (x_mm)"),
+        ("holdout", "rad_under_deg", "wrong length unit, wrong joint order or units"),
+        ("data", "m_under_mm", "times: looks like metres under a mm header (x_mm)"),
+    ],
+)
+def test_a_unit_slip_in_data_or_holdout_is_refused(
+    which, case, message, tracker_case, tmp_path, capsys
+):
+    d = tracker_case["dir"]
+    data, holdout = d / "data.csv", d / "holdout.csv"
+    if which == "holdout":
+        holdout = _slipped(holdout, tmp_path, case)
+    else:
+        data = _slipped(data, tmp_path, case)
+    out = tmp_path / "o"
+    argv = ["identify", data, "--model", "kr5_arc", "--out", out, "--holdout", holdout]
+    code, stdout, err = _run(argv, capsys)
+    flag = "--holdout " if which == "holdout" else ""
+    prefix = f"error: {flag}{holdout if which == 'holdout' else data}: the measured points spread "
+    assert code == 2 and stdout == "" and err.count("\n") == 1, err
+    assert err.startswith(prefix) and message in err, err
+    assert list(out.iterdir()) == []
+
+
+def test_a_holdout_a_few_per_cent_off_gets_the_data_files_warning(tracker_case, tmp_path, capsys):
+    d = tracker_case["dir"]
+    holdout = _slipped(d / "holdout.csv", tmp_path, "scaled")
+    out = tmp_path / "o"
+    argv = ["identify", d / "data.csv", "--model", "kr5_arc", "--out", out, "--holdout", holdout]
+    code, _, err = _run(argv, capsys)
+    assert code == 0, err
+    res = json.loads((out / "results.json").read_text())
+    mine = [w for w in res["warnings"] if w.startswith(f"--holdout {holdout}: ")]
+    assert len(mine) == 1 and "times: a calibration corrects millimetres, not 5." in mine[0]
+    assert not any("measured points spread" in w and w not in mine for w in res["warnings"])
+
+
+@pytest.mark.parametrize(
+    ("column", "cell", "message"),
+    [
+        (
+            "x_mm",
+            "1e308",
+            "line 3, column x_mm: 1e308 mm is beyond +-1e+06 mm (1 km), not a position",
+        ),
+        ("z_mm", "-2000000", "line 3, column z_mm: -2000000 mm is beyond +-1e+06 mm (1 km)"),
+    ],
+)
+def test_register_refuses_absurd_coordinates_naming_line_and_column(
+    column, cell, message, point_pair, capsys
+):
+    d, _ = point_pair
+    lines = (d / "dst.csv").read_text().splitlines()
+    head = next(k for k, ln in enumerate(lines) if not ln.startswith("#"))
+    cells = lines[head + 1].split(",")
+    cells[lines[head].split(",").index(column)] = cell
+    lines[head + 1] = ",".join(cells)
+    bad = d / "absurd.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    code, stdout, err = _run(["register", d / "src.csv", bad], capsys)
+    assert code == 2 and stdout == "" and err.count("\n") == 1, err
+    assert err.startswith(f"error: {bad}: ") and message in err, err
