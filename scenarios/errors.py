@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from calib.errors import CalibError
 
-__all__ = ["ScenarioInputError", "ScenarioTypeError"]
+__all__ = ["ScenarioInputError", "ScenarioTypeError", "TooFewPointsError"]
 
 
 class ScenarioInputError(CalibError, ValueError):
@@ -30,3 +30,13 @@ class ScenarioInputError(CalibError, ValueError):
 
 class ScenarioTypeError(CalibError, TypeError):
     """An object of a type the scenarios cannot handle (e.g. one to be written as JSON)."""
+
+
+class TooFewPointsError(CalibError, ValueError):
+    """A run cannot go on: too few of the planned poses or points were seen or feasible.
+
+    The sensor saw too few of a plan's poses or points, or too few feasible poses could be
+    drawn. The message says how many, why, and what to change (the sensor's station, the tool
+    orientation, the sweep span). A Monte Carlo trial records it as a failed trial with this
+    class's name.
+    """

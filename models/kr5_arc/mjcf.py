@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.errors import InvalidInputError
 from models.kr5_arc.description import FIXTURE_TARGETS, HOME_Q, JOINT_LIMITS, FixtureTarget
 from models.kr5_arc.shapes import (
     BODY_SHAPES,
@@ -160,7 +161,7 @@ def _add_shapes(body: mujoco.MjsBody, body_name: str, mass: float, group: int) -
 def _check_stack(value: ArrayLike, shape: tuple[int, ...], name: str, unit: str) -> Array:
     a = np.asarray(value, dtype=np.float64)
     if a.shape != shape or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite with shape {shape} ({unit}), got {a.shape}")
+        raise InvalidInputError(f"{name} must be finite with shape {shape} ({unit}), got {a.shape}")
     return a
 
 
@@ -228,9 +229,9 @@ def _check_servos(stiffness: ArrayLike | None, damping: ArrayLike | None) -> tup
     )
     c = DEFAULT_DAMPING if damping is None else _check_stack(damping, (_N,), "damping", "N m s/rad")
     if np.any(k <= 0):
-        raise ValueError(f"stiffness must be > 0 N m/rad for every joint, got {k.tolist()}")
+        raise InvalidInputError(f"stiffness must be > 0 N m/rad for every joint, got {k.tolist()}")
     if np.any(c < 0):
-        raise ValueError(f"damping must be >= 0 N m s/rad for every joint, got {c.tolist()}")
+        raise InvalidInputError(f"damping must be >= 0 N m s/rad for every joint, got {c.tolist()}")
     return k, c
 
 
@@ -238,7 +239,7 @@ def _check_margin(hard_stop_margin: float) -> float:
     """The end stops' margin beyond the joint limits (rad), checked finite and >= 0."""
     margin = float(hard_stop_margin)
     if not np.isfinite(margin) or margin < 0:
-        raise ValueError(f"hard_stop_margin must be a finite angle >= 0 rad, got {margin!r}")
+        raise InvalidInputError(f"hard_stop_margin must be a finite angle >= 0 rad, got {margin!r}")
     return margin
 
 

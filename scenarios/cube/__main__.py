@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from scenarios.cube.config import CubeConfig
+    from scenarios.cube.run import CubeRun
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -14,7 +19,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from scenarios import harness
     from scenarios.cube.cli import build_parser, config_from_args
 
-    def run(config: object) -> object:
+    def run(config: CubeConfig) -> CubeRun:
         from scenarios.cube.run import run as run_cube
 
         return run_cube(config)

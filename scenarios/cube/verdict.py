@@ -29,7 +29,7 @@ def _sensor_tre_mm(r: MethodResult) -> float:
     """The sensor-caused TRE RMS, mm (every cube method has its noise-free reference)."""
     value = r.sensor_tre_rms_m
     if value is None:
-        raise ValueError("a cube registration without its noise-free reference")
+        raise AssertionError("a cube registration without its noise-free reference")
     return value * MM_PER_M
 
 

@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from scenarios.iso9283.config import IsoConfig
+    from scenarios.iso9283.run import IsoRun
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -14,7 +19,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from scenarios import harness
     from scenarios.iso9283.cli import build_parser, config_from_args
 
-    def run(config: object) -> object:
+    def run(config: IsoConfig) -> IsoRun:
         from scenarios.iso9283.run import run as run_iso
 
         return run_iso(config)

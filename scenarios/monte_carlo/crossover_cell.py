@@ -54,7 +54,7 @@ from numpy.typing import NDArray
 
 from calib import transforms as tf
 from calib.registration import register
-from scenarios.errors import ScenarioInputError
+from scenarios.errors import ScenarioInputError, TooFewPointsError
 from scenarios.monte_carlo.crossover_plan import (
     SENSORS,
     CubeProgram,
@@ -155,7 +155,9 @@ def _cube_bases(
     m = sens.measure(cell, prog.q_cube, repeats)
     pts, _cov, idx = m.valid_points()
     if idx.size < 3:
-        raise ValueError(f"cube: the {sens.sensor} saw {idx.size} of 80 points ({m.summary()})")
+        raise TooFewPointsError(
+            f"cube: the {sens.sensor} saw {idx.size} of 80 points ({m.summary()})"
+        )
     nominal = prog.nominal_targets.get(sens.target, prog.nominal_cube)
     bases = {meth: tf.inverse(register(nominal[idx], pts, meth).transform) for meth in CUBE_METHODS}
     return bases, (pts, idx)
@@ -197,7 +199,7 @@ def _calibration_points(
         m.require_all_valid()
     y, c, idx = m.valid_points()
     if idx.size < MIN_CALIBRATION_POINTS:
-        raise ValueError(
+        raise TooFewPointsError(
             f"calibration: the {sens.sensor} measured {idx.size} of {len(q)} poses, fewer than "
             f"{MIN_CALIBRATION_POINTS} ({m.summary()})"
         )

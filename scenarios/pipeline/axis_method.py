@@ -17,7 +17,7 @@ from calib.axis import (
     register_by_axis_rotation,
 )
 from models.kr5_arc import SMR_OFFSET
-from scenarios.errors import ScenarioInputError
+from scenarios.errors import ScenarioInputError, TooFewPointsError
 from scenarios.pipeline import poses as poses_mod
 from scenarios.pipeline.cube_plan import facing_rotation
 from scenarios.pipeline.regions import REGIONS
@@ -93,7 +93,7 @@ def axis_rotation(
         m = measure_points(cell, q, sensor=sensor, target=target, repeats=repeats)
         pts, cov, idx = m.valid_points()
         if idx.size < 4:
-            raise ValueError(
+            raise TooFewPointsError(
                 f"method [19]: the {sensor} saw only {idx.size} of {len(q)} poses of the axis-{j} "
                 f"sweep ({m.summary()}); lower --sweep-span or move the tracker"
             )

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib import ik
 from calib.kinematics import KinematicModel
 from models.kr5_arc import SMR_OFFSET
-from scenarios.errors import ScenarioInputError
+from scenarios.errors import ScenarioInputError, TooFewPointsError
 from scenarios.pipeline.planner import PlanResult, plan_poses
 from scenarios.pipeline.regions import (
     REGIONS,
@@ -193,7 +193,7 @@ def _collect(
     have = 0
     while have < n:
         if drawn >= max_draws:
-            raise ValueError(
+            raise TooFewPointsError(
                 f"region {region.name}: only {have} of {n} feasible poses after {drawn} draws "
                 f"(rejected: {rejected}); move the sensor (facing_point), lower tilt_max_deg "
                 "or raise max_draws"

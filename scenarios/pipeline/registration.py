@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from calib import transforms as tf
 from calib.registration import METHODS, Registration, register
 from calib.units import ARCSEC_PER_RAD, MM_PER_M, to_deg
+from scenarios.errors import TooFewPointsError
 
 __all__ = [
     "RegistrationScore",
@@ -235,11 +236,11 @@ def analyse_sensor(
     the measurement's per-point covariance only.
 
     Raises:
-        ValueError: fewer than 3 points measured.
+        TooFewPointsError: fewer than 3 points measured.
     """
     pts, cov, idx = measurement.valid_points()
     if idx.size < 3:
-        raise ValueError(
+        raise TooFewPointsError(
             f"{name}: only {idx.size} of {len(nominal)} cube points measured "
             f"({measurement.summary()}); a registration needs at least 3: check the sensor "
             "station and the tool orientation"

@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from scenarios.regional.config import RegionalConfig
+    from scenarios.regional.data import RegionalRun
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -13,7 +18,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from scenarios import harness
     from scenarios.regional.cli import build_parser, config_from_args
 
-    def run(config: object) -> object:
+    def run(config: RegionalConfig) -> RegionalRun:
         from scenarios.regional.run import run as run_regional
 
         return run_regional(config)
