@@ -7,7 +7,7 @@ import numpy as np
 from calib.registration import METHODS
 from calib.units import MM_PER_M
 from scenarios.cube.science import CubeResults, MethodResult, StationTransfer
-from scenarios.cube.transfer import PaperTransfer
+from scenarios.cube.transfer import PaperTransfer, Ranking
 
 __all__ = ["verdict"]
 
@@ -67,8 +67,20 @@ def _verdict_transfer_truth(st: StationTransfer) -> str:
         f"{sim_t.method} at {best_v:.5f} mm, {100 * sim_t.margin_vs_runner_up:.1f} % "
         f"below the runner-up ({sim_t.runner_up}, {sim_t.runner_up_value_m * MM_PER_M:.5f} mm) "
         f"and {100 * sim_t.margin_vs_worst:.1f} % below the worst ({sim_t.worst}, "
-        f"{sim_t.worst_value_m * MM_PER_M:.5f} mm); the characteristic line is "
-        f"{100 * (cl - best_v) / best_v:+.1f} % against the best ({cl:.5f} mm)."
+        f"{sim_t.worst_value_m * MM_PER_M:.5f} mm); {_characteristic_line_against(sim_t, cl)}."
+    )
+
+
+def _characteristic_line_against(ranking: Ranking, cl_mm: float) -> str:
+    """Where the characteristic line stands in a ranking, in words (not "+0.0 %" when best)."""
+    if ranking.method == "characteristic_line":
+        return "the characteristic line is the best"
+    if "characteristic_line" in ranking.tied_with_best:
+        return "the characteristic line ties with the best"
+    best_mm = ranking.value_m * MM_PER_M
+    return (
+        f"the characteristic line is {100 * (cl_mm - best_mm) / best_mm:.1f} % above the best "
+        f"({cl_mm:.5f} mm)"
     )
 
 

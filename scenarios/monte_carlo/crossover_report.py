@@ -88,10 +88,27 @@ def report(summary: list[dict], checks: Mapping[str, Any], meta: Mapping[str, An
         lines.append(f"{checks['failed_cells']} (sensor, scale, floor) cells gave no result")
     if checks.get("rows_with_warnings"):
         lines.append(
-            f"{checks['rows_with_warnings']} rows carry warnings (a way's identification failed, "
-            "or the rig lost many calibration poses): see their 'warnings' in the trial files"
+            f"{checks['rows_with_warnings']} rows (cell x way) carry warnings; by kind, with "
+            "what each means for the figures above (the texts are in the trial files):"
         )
+        for kind, n in checks.get("rows_with_warnings_by_kind", {}).items():
+            lines.append(
+                f"  {n:6d}  {kind}: {WARNING_MEANINGS.get(kind, WARNING_MEANINGS['other'])}"
+            )
     return "\n".join(lines)
+
+
+#: What each kind of row warning means for the study's figures (printed beside its count).
+WARNING_MEANINGS = {
+    "calibration poses lost": "the sensor did not see part of the calibration poses and the "
+    "identification used the rest: those cells' figures are valid, from fewer poses",
+    "SuspiciousRegistrationWarning": "a cube registration's residuals exceed what the sensor "
+    "noise explains: the uncalibrated robot's own error over the cube, expected here; the "
+    "registration is still the best rigid fit",
+    "MirroredDataWarning": "a registration found a mirror image: wrong correspondences; that "
+    "way's figures in those cells are not to be trusted",
+    "other": "see the trial files",
+}
 
 
 # ----------------------------------------------------------------------------- recording

@@ -338,7 +338,8 @@ def analyse(
     combos = combinations(records, opts)
     medians = [c["delta_ratio_median"] for c in combos if c["delta_ratio_median"] is not None]
     failed = sum(len(r["result"].get("failed_cells", [])) for r in records)
-    warned = sum(1 for r in records for row in r["result"]["rows"] if row.get("warnings"))
+    warned_rows = [row for r in records for row in r["result"]["rows"] if row.get("warnings")]
+    warned = len(warned_rows)
     return {
         "combinations": combos,
         "paper_delta_ratio": PAPER_RATIO,
@@ -352,7 +353,27 @@ def analyse(
         "combinations_where_19_beats_charline": sum(1 for c in combos if _ci_side(c) > 0),
         "failed_cells": failed,
         "rows_with_warnings": warned,
+        "rows_with_warnings_by_kind": warning_kinds(warned_rows),
     }
+
+
+def warning_kind(text: str) -> str:
+    """The kind of one row warning: the warning class before its message, or what was lost."""
+    head, sep, _ = text.partition(":")
+    if sep and head.endswith("Warning") and " " not in head:
+        return head
+    if " lost " in text and "calibration poses" in text:
+        return "calibration poses lost"
+    return "other"
+
+
+def warning_kinds(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """How many rows carry each kind of warning (a row with two kinds counts in both)."""
+    counts: dict[str, int] = {}
+    for row in rows:
+        for kind in sorted({warning_kind(w) for w in row.get("warnings", [])}):
+            counts[kind] = counts.get(kind, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
 def _spec() -> Any:

@@ -204,6 +204,22 @@ def _region_growth(
     return text, share
 
 
+def _gravity_share_text(label: str, share: float) -> str:
+    """What a share of the growth away from O that disappears without gravity means, in words.
+
+    A negative share is a growth that is larger without gravity: the sag does not cause it, it
+    hides part of it; "gravity accounts for -43 %" said that backwards.
+    """
+    if share > 1.0:
+        return f"for {label} the growth away from O disappears without gravity (it is all sag)"
+    if share >= 0.0:
+        return f"for {label} gravity sag accounts for {100 * share:.0f} % of the growth away from O"
+    return (
+        f"for {label} the growth away from O is {100 * -share:.0f} % larger without gravity "
+        "(the sag does not cause it)"
+    )
+
+
 def _gravity_text(regs: Mapping[str, RegionResult], shares: dict[str, float | None]) -> str:
     """The paper's growth beside this run's, and how much of it gravity sag explains."""
     sag = [to_mm(g.gravity_sag_mean_m) for g in regs.values()]
@@ -222,10 +238,7 @@ def _gravity_text(regs: Mapping[str, RegionResult], shares: dict[str, float | No
             "pattern into its parameters and that pattern is wrong elsewhere."
         )
     if shares and all(v is not None for v in shares.values()):
-        gl = "; ".join(
-            f"for {label} gravity accounts for {100 * v:.0f} % of the growth away from O"
-            for label, v in shares.items()
-        )
+        gl = "; ".join(_gravity_share_text(label, v) for label, v in shares.items())
         text += (
             f" {gl[0].upper()}{gl[1:]}. The rest of the paper's pipeline's growth is the "
             "registration error frozen into its link parameters, which they mimic only "

@@ -1,0 +1,55 @@
+"""The reports say what they mean: no "+0.0 % against the best", no negative "accounts for"."""
+
+from __future__ import annotations
+
+from scenarios.cube.transfer import Ranking
+from scenarios.cube.verdict import _characteristic_line_against
+from scenarios.regional.verdict import _gravity_share_text
+
+
+def _ranking(best: str, tied: tuple[str, ...] = ()) -> Ranking:
+    order = (best, "svd", "three_point")
+    return Ranking(best, 1e-5, "svd", 2e-5, "three_point", 4e-5, order, tied)
+
+
+def test_the_characteristic_line_as_the_best_is_called_the_best():
+    assert _characteristic_line_against(_ranking("characteristic_line"), 0.01) == (
+        "the characteristic line is the best"
+    )
+    tied = _ranking("quaternion", tied=("characteristic_line",))
+    assert _characteristic_line_against(tied, 0.01) == "the characteristic line ties with the best"
+
+
+def test_the_characteristic_line_behind_the_best_says_how_far_above():
+    text = _characteristic_line_against(_ranking("svd"), 0.015)
+    assert text == "the characteristic line is 50.0 % above the best (0.01500 mm)"
+
+
+def test_gravity_shares_read_the_right_way_round():
+    assert _gravity_share_text("the paper's identifier", 0.57) == (
+        "for the paper's identifier gravity sag accounts for 57 % of the growth away from O"
+    )
+    negative = _gravity_share_text("the default identifier", -0.43)
+    assert "43 % larger without gravity" in negative and "accounts for" not in negative
+    assert "-" not in negative.split("O is")[1]
+
+
+def test_crossover_warnings_are_counted_by_kind_with_their_meaning():
+    from scenarios.monte_carlo.crossover_report import WARNING_MEANINGS, report
+    from scenarios.monte_carlo.crossover_study import warning_kinds
+
+    rows = [
+        {"warnings": ["the camera_rig lost 30 of 60 calibration poses (target photo_2): ..."]},
+        {"warnings": ["SuspiciousRegistrationWarning: residuals 6 % of ...", "odd"]},
+        {"warnings": ["SuspiciousRegistrationWarning: residuals 7 % of ..."]},
+    ]
+    kinds = warning_kinds(rows)
+    assert kinds == {"SuspiciousRegistrationWarning": 2, "calibration poses lost": 1, "other": 1}
+    checks = {"rows_with_warnings": 3, "rows_with_warnings_by_kind": kinds}
+    options = {"identifier": "paper", "noise": "default", "repeats": 20, "n_test": 30}
+    text = report([], checks, {"trials": 1, "seed": 0, "options": options})
+    assert "3 rows (cell x way) carry warnings" in text
+    assert (
+        f"2  SuspiciousRegistrationWarning: {WARNING_MEANINGS['SuspiciousRegistrationWarning']}"
+        in text
+    )
