@@ -156,6 +156,17 @@ class Table:
         return self.text()
 
 
+def _lines_text(text: str, width: int) -> str:
+    """Each line wrapped on its own, continuations indented two more than the line."""
+    out = []
+    for line in text.splitlines():
+        indent = " " * (len(line) - len(line.lstrip()) + 2)
+        out.append(
+            textwrap.fill(line, width=width, subsequent_indent=indent, break_on_hyphens=False)
+        )
+    return "\n".join(out)
+
+
 @dataclass
 class Report:
     """An ordered list of sections (headings, paragraphs, tables) with text and markdown forms."""
@@ -170,6 +181,14 @@ class Report:
     def paragraph(self, text: str) -> None:
         """Add a paragraph of plain text."""
         self.sections.append(("paragraph", text))
+
+    def lines(self, text: str) -> None:
+        """Add text whose line breaks matter (a list of items, one per line).
+
+        Each line is wrapped on its own in the terminal, its continuation indented under it;
+        markdown keeps every break.
+        """
+        self.sections.append(("lines", text))
 
     def table(self, table: Table) -> Table:
         """Add a table and return it."""
@@ -189,6 +208,8 @@ class Report:
                 out += [item, "-" * len(item)]
             elif kind == "paragraph":
                 out.append(textwrap.fill(item, width=width, break_on_hyphens=False))
+            elif kind == "lines":
+                out.append(_lines_text(item, width))
             else:
                 out.append(_table_text(item, width))
         return "\n".join(out) + "\n"
@@ -202,6 +223,8 @@ class Report:
                 out.append(f"## {item}")
             elif kind == "paragraph":
                 out.append(item)
+            elif kind == "lines":
+                out.append("  \n".join(item.splitlines()))  # markdown's hard line break
             else:
                 out.append(item.markdown())
         return "\n".join(out) + "\n"

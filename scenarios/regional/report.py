@@ -32,7 +32,7 @@ def build_report(config: RegionalConfig, r: RegionalRun, res: RegionalResults) -
 
     rep.heading("Base-frame registration (tracker to robot base)")
     rep.table(_registration_table(config, res))
-    rep.paragraph(r.axis_registration.report())
+    rep.lines(r.axis_registration.report())
     add_warnings(
         rep,
         res.registration_warnings,

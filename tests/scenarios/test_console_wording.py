@@ -53,3 +53,17 @@ def test_crossover_warnings_are_counted_by_kind_with_their_meaning():
         f"2  SuspiciousRegistrationWarning: {WARNING_MEANINGS['SuspiciousRegistrationWarning']}"
         in text
     )
+
+
+def test_report_lines_keep_their_breaks_in_the_terminal_and_in_markdown():
+    from scenarios.report import Report
+
+    rep = Report("t")
+    rep.lines("method [19] from axes (1, 2):\n  axis 1: " + "x " * 60 + "\n  axis 2: short")
+    text = rep.text(width=40)
+    body = text.split("\n", 3)[3].splitlines()
+    assert body[0] == "method [19] from axes (1, 2):"
+    assert body[1].startswith("  axis 1: ") and all(len(line) <= 40 for line in body)
+    assert body[2].startswith("    x")  # the continuation indented under its line
+    assert body[-1] == "  axis 2: short"
+    assert "(1, 2):  \n  axis 1:" in rep.markdown()
