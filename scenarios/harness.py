@@ -170,6 +170,9 @@ def finish(
     Returns:
         Every file written, by role (``files`` plus ``report_md``, ``results``, ``json``).
     """
+    rec = files.get("recording")
+    if rec is not None and not Path(rec).exists():  # it could not be written (a warning said so)
+        del files["recording"]
     files["report_md"] = sio.atomic_write_text(plan.out_dir / "report.md", report.markdown())
     results["files"] = sio.files_listing(
         {k: _final_name(plan, k, v) for k, v in files.items()}, plan.final_dir

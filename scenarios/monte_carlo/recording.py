@@ -207,7 +207,7 @@ def write_recording(
     summary_markdown: str,
     bins: int = 20,
     active_tab: int = 0,
-) -> Path:
+) -> Path | None:
     """Write the Monte Carlo ``.rrd`` (module docstring) and close it.
 
     Args:
@@ -220,7 +220,8 @@ def write_recording(
         active_tab: the tab shown first (``i``: panel ``i``; the summary is the last tab).
 
     Returns:
-        ``path``.
+        ``path``, or ``None`` when the file could not be written (a full disk: a warning said
+        so, and the study's other files are written all the same).
     """
     rec = open_recording(app_id, seed, path, blueprint=_blueprint(panels, active_tab, bins))
     try:
@@ -230,5 +231,5 @@ def write_recording(
         for p in panels:
             _log_panel(rec, p, bins)
     finally:
-        close_recording(rec)
-    return Path(path)
+        written = close_recording(rec)
+    return Path(path) if written else None

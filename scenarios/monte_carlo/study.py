@@ -256,13 +256,15 @@ def _write_tables(
     if recording:
         from scenarios.monte_carlo.recording import write_recording  # rerun
 
-        files["recording"] = write_recording(
+        rrd = write_recording(
             folder / f"monte_carlo_{study}.rrd",
             app_id=f"monte_carlo_{study}",
             seed=seed,
             panels=spec.panels(records),
             summary_markdown=_markdown(text, meta),
         )
+        if rrd is not None:
+            files["recording"] = rrd
     return files
 
 

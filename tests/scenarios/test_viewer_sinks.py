@@ -31,6 +31,7 @@ def test_spawn_names_its_recording_and_survives_a_missing_display(
 ) -> None:
     calls = []
     monkeypatch.setattr(rr, "spawn", lambda **kw: calls.append(kw))
+    monkeypatch.setenv("DISPLAY", ":0")  # a display, but no viewer answers on the port
     monkeypatch.setattr(_stream, "VIEWER_WAIT_S", 0.3)
     monkeypatch.setattr(_stream, "DEFAULT_VIEWER_URL", "rerun+http://127.0.0.1:9/proxy")
     path = tmp_path / "y.rrd"

@@ -1,0 +1,127 @@
+"""No hang, no half-done file: a full disk, a signal, a huge request, a missing viewer, a bad flag.
+
+Each test runs what a user ran (a command in a bounded subprocess where the failure was a hang)
+and asserts the one property that was broken.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+
+from calib.io.files import FileWriteError
+from scenarios import recording as srec
+from scenarios.recording import _stream
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _env(**changes: str | None) -> dict[str, str]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    for key, value in changes.items():
+        if value is None:
+            env.pop(key, None)
+        else:
+            env[key] = value
+    return env
+
+
+def _command(args: list[str], timeout: float, **env: str | None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, *args],
+        cwd=ROOT,
+        env=_env(**env),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 200 KB tmpfs (root only) with about 150 KB free, unmounted afterwards."""
+    if os.geteuid() != 0 or not sys.platform.startswith("linux"):
+        pytest.skip("mounting a small tmpfs needs root on Linux")
+    mount = tmp_path / "small_disk"
+    mount.mkdir()
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(mount)],
+        capture_output=True,
+        check=False,
+        timeout=10,
+    )
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.decode().strip()}")
+    try:
+        (mount / "fill").write_bytes(b"\0" * 50 * 1024)
+        yield mount
+    finally:
+        subprocess.run(["umount", "-l", str(mount)], check=False, timeout=10)
+
+
+# --- 1. a recording on a full disk ------------------------------------------------------------
+
+
+def test_recording_on_a_full_disk_warns_and_the_run_keeps_its_other_files(small_disk) -> None:
+    """Rerun's file sink blocked for ever in set_sinks here; now: one warning, no .rrd."""
+    out = small_disk / "out"
+    done = _command(["-m", "scenarios.cube_registration", "--out", str(out), "--quiet"], 120)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("warning: the recording") == 1
+    assert "No space left on device" in done.stderr
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["dataset_camera_rig.csv", "dataset_tracker.csv", "report.md", "results.json"]
+    assert "recording" not in json.loads((out / "results.json").read_text())["files"]
+
+
+def test_an_unwritable_recording_costs_one_warning_and_no_partial_file(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    def no_space(path, data):
+        raise FileWriteError(f"cannot write {str(path)!r}: No space left on device")
+
+    monkeypatch.setattr(_stream, "atomic_write_bytes", no_space)
+    path = tmp_path / "x.rrd"
+    rec = srec.open_recording("test_app", 0, path)
+    rec.log("points", rr.Points3D(np.zeros((3, 3))), static=True)
+    assert srec.close_recording(rec) is False
+    assert capsys.readouterr().err.count("warning: the recording") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_missing_recording_is_left_out_of_the_run_files(run_small, tmp_path, monkeypatch) -> None:
+    """The scenario goes on: results.json lists the files there are, none that is missing."""
+
+    def no_space(path, data):
+        err = FileWriteError(f"cannot write {str(path)!r}: No space left on device")
+        err.errno = errno.ENOSPC
+        raise err
+
+    monkeypatch.setattr(_stream, "atomic_write_bytes", no_space)
+    result = run_small(tmp_path)
+    assert "recording" not in result.files and "recording" not in result.results["files"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "dataset_camera_rig.csv",
+        "dataset_tracker.csv",
+        "report.md",
+        "results.json",
+    ]
+
+
+def test_a_recording_written_from_memory_reads_back_whole(tmp_path) -> None:
+    path = tmp_path / "x.rrd"
+    rec = srec.open_recording("test_app", 0, path)
+    rec.log("points", rr.Points3D(np.arange(30.0).reshape(10, 3)), static=True)
+    assert srec.close_recording(rec) is True
+    import rerun_bindings
+
+    assert rerun_bindings.check_for_rrd_footer(str(path))
