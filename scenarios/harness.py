@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import glob
 import os
 import shutil
+import signal
 import sys
 import tempfile
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -25,12 +27,15 @@ from scenarios import io as sio
 
 __all__ = [
     "OutputPlan",
+    "Terminated",
     "discard_on_failure",
     "files_footer",
     "finish",
     "prepare_for",
     "prepare_output",
+    "remove_stale_staging",
     "scenario_main",
+    "sigterm_as_interrupt",
 ]
 
 TIMING_NOTE = (
@@ -85,9 +90,57 @@ def prepare_output(
         if target.is_dir():
             raise sio.OutputFolderError(f"--json {str(target)!r} is a folder: pass a file path")
         sio.ensure_writable_dir(target.parent, argument="--json")
-    staging = Path(tempfile.mkdtemp(prefix=f".{scenario}.partial-", dir=folder))
+    remove_stale_staging(folder, scenario)
+    staging = Path(
+        tempfile.mkdtemp(prefix=f"{_staging_prefix(scenario)}{os.getpid()}-", dir=folder)
+    )
     staged_rec = None if rec is None else staging / rec.name
     return OutputPlan(staging, staged_rec, folder, rec)
+
+
+def _staging_prefix(scenario: str) -> str:
+    """The start of a staging folder's name; the writing process's id follows, then ``-``."""
+    return f".{scenario}.partial-"
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    except OSError:
+        return False
+    return True
+
+
+def remove_stale_staging(folder: Path, scenario: str) -> list[Path]:
+    """Remove the staging folders of ``scenario`` in ``folder`` whose process is gone.
+
+    A run ended by ``SIGKILL`` (or a power cut) cannot remove its staging folder; its name
+    holds the process id (``.<scenario>.partial-<pid>-<random>``), so the next run removes it
+    once no process has that id. Folders of running processes are left alone.
+
+    Returns:
+        The folders removed.
+    """
+    prefix = _staging_prefix(scenario)
+    removed = []
+    for path in folder.glob(f"{glob.escape(prefix)}*"):
+        pid_text = path.name[len(prefix) :].partition("-")[0]
+        if not path.is_dir() or not pid_text.isdigit() or _process_alive(int(pid_text)):
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
+    return removed
+
+
+def _remove_own_staging(folder: Path) -> None:
+    """Remove this process's staging folders in ``folder`` (a run that was interrupted)."""
+    with contextlib.suppress(OSError):
+        for path in folder.glob(f".*.partial-{os.getpid()}-*"):
+            shutil.rmtree(path, ignore_errors=True)
 
 
 @contextlib.contextmanager
@@ -206,12 +259,23 @@ def scenario_main(
 
     Exit status 0 on success, 2 on bad input (a :class:`calib.errors.CalibError` or
     ``ValueError``: the message names what is wrong), 1 when an output cannot be written
-    (a full disk: the message names the path).
+    (a full disk: the message names the path), 130 on Ctrl-C and 143 on ``SIGTERM`` (one line;
+    the staging folder is removed and the previous results stay whole).
     """
     parser = build_parser()
     args = parser.parse_args(None if argv is None else list(argv))
+    config = None
     try:
-        run(config_from_args(args))
+        with sigterm_as_interrupt():
+            config = config_from_args(args)
+            run(config)
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM
+        out = getattr(config, "out_dir", None) or getattr(args, "out", None)
+        if out is not None:  # the signal may come before the run's discard_on_failure block
+            _remove_own_staging(Path(out))
+        kept = f"the previous results in {out} are kept" if out else "nothing was written"
+        print(f"aborted: {_interruption(exc)}; {kept}", file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
     except OSError as exc:  # a full disk, a folder removed under the run: one clear line
         where = f" {exc.filename}" if exc.filename else ""
         print(f"error: could not write{where}: {exc.strerror or exc}", file=sys.stderr)
@@ -224,3 +288,34 @@ def scenario_main(
 
         rr.script_teardown(args)  # keeps the --serve web viewer up until interrupted
     return 0
+
+
+class Terminated(KeyboardInterrupt):
+    """``SIGTERM`` arrived: raised where the program was, so it unwinds like Ctrl-C."""
+
+
+def _interruption(exc: KeyboardInterrupt) -> str:
+    return "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)"
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Turn ``SIGTERM`` into :class:`Terminated` (a ``KeyboardInterrupt``) inside the block.
+
+    Every clean-up that runs on Ctrl-C (the staging folder, the workers of a study) then runs
+    on ``SIGTERM`` too. Outside the main thread (where Python cannot install a handler) the
+    block runs unchanged.
+    """
+
+    def terminate(signum: int, frame: object) -> None:
+        raise Terminated
+
+    try:
+        previous = signal.signal(signal.SIGTERM, terminate)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

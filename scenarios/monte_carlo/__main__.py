@@ -11,6 +11,7 @@ from typing import Any
 
 from scenarios import io as sio
 from scenarios.cli import positive_int, seed_int
+from scenarios.harness import Terminated, sigterm_as_interrupt
 from scenarios.monte_carlo.backends import BACKENDS, usable_cores
 from scenarios.monte_carlo.runner import TRIAL_DIR, execution
 from scenarios.monte_carlo.study import STUDIES, get_study, run_study
@@ -191,8 +192,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     backend = args.backend or ("dask" if args.scheduler else "local")
     out = Path("out") / "monte_carlo" / args.study if args.out is None else args.out
     try:
-        # the backend's arguments first: a refused command creates no output folder
-        with execution(backend, args.scheduler, args.force_jobs):
+        # the backend's arguments first: a refused command creates no output folder;
+        # SIGTERM ends the run like Ctrl-C (the running trials end, the finished ones stay)
+        with sigterm_as_interrupt(), execution(backend, args.scheduler, args.force_jobs):
             check_outputs(out, args.study, recording=not args.no_recording)
             run = run_study(
                 args.study,
@@ -212,13 +214,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # a second Ctrl-C, or SIGTERM
         print(
             f"aborted: the running trials were ended; the finished ones are kept in "
             f"{out / TRIAL_DIR}; run the same command again to continue",
             file=sys.stderr,
         )
-        return 130
+        return 143 if isinstance(exc, Terminated) else 130
     try:
         return _print_outcome(run, spec.name, trials)
     except KeyboardInterrupt:  # a second Ctrl-C while the tables print: the files are written

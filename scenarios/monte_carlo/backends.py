@@ -90,8 +90,13 @@ def die_with_parent(parent_pid: int) -> None:
 
 
 def _init_worker(parent_pid: int) -> None:
-    """Local worker set-up: ignore SIGINT, one BLAS thread, die with the parent."""
+    """Local worker set-up: ignore SIGINT, one BLAS thread, die with the parent.
+
+    ``SIGTERM`` gets its default action back: a forked worker inherits the parent's handler
+    (:func:`scenarios.harness.sigterm_as_interrupt`), and the pool ends workers with it.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     threadpool_limits(limits=1)
     die_with_parent(parent_pid)
 

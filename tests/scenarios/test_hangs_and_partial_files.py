@@ -9,8 +9,10 @@ from __future__ import annotations
 import errno
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -125,3 +127,61 @@ def test_a_recording_written_from_memory_reads_back_whole(tmp_path) -> None:
     import rerun_bindings
 
     assert rerun_bindings.check_for_rrd_footer(str(path))
+
+
+# --- 2. SIGTERM, SIGKILL and Ctrl-C during a scenario -----------------------------------------
+
+
+def _start_and_wait_for_staging(out: Path) -> subprocess.Popen:
+    """Start the cube scenario writing to ``out``; return once its staging folder exists."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "scenarios.cube_registration", "--out", str(out), "--quiet"],
+        cwd=ROOT,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while not any(out.glob(".cube_registration.partial-*")):
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            pytest.fail(f"the run made no staging folder: {proc.communicate(timeout=10)}")
+        time.sleep(0.05)
+    return proc
+
+
+@pytest.mark.parametrize(
+    ("signum", "status", "said"),
+    [(signal.SIGTERM, 143, "terminated (SIGTERM)"), (signal.SIGINT, 130, "interrupted (Ctrl-C)")],
+)
+def test_a_signal_during_a_scenario_is_one_line_and_leaves_no_staging_folder(
+    tmp_path, signum, status, said
+) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.json").write_text("previous\n")
+    proc = _start_and_wait_for_staging(out)
+    proc.send_signal(signum)
+    try:
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, err
+    assert err == f"aborted: {said}; the previous results in {out} are kept\n"
+    assert sorted(p.name for p in out.iterdir()) == ["results.json"]
+    assert (out / "results.json").read_text() == "previous\n"
+
+
+def test_the_next_run_removes_the_staging_folder_of_a_killed_run(run_small, tmp_path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    proc = _start_and_wait_for_staging(out)
+    proc.kill()  # SIGKILL: no clean-up can run
+    proc.communicate(timeout=30)
+    killed = list(out.glob(".cube_registration.partial-*"))
+    assert len(killed) == 1 and str(proc.pid) in killed[0].name
+    alive = out / f".cube_registration.partial-{os.getppid()}-running"
+    alive.mkdir()  # a run in progress (its process is alive) keeps its folder
+    run_small(out)
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == [alive.name]
