@@ -13,7 +13,7 @@ from scenarios import io as sio
 from scenarios.cli import positive_int, seed_int
 from scenarios.harness import Terminated, sigterm_as_interrupt
 from scenarios.monte_carlo.backends import BACKENDS, usable_cores
-from scenarios.monte_carlo.runner import TRIAL_DIR, execution
+from scenarios.monte_carlo.runner import MAX_TRIALS, TRIAL_DIR, execution
 from scenarios.monte_carlo.study import STUDIES, get_study, run_study
 
 __all__ = ["DEFAULT_TRIALS", "build_parser", "main"]
@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="number of trials the study should hold (default: 1000 for "
         "registration, 200 for calibration, 100 seeds for crossover, 20 with --quick); a rerun "
-        "with more trials runs only the new ones",
+        f"with more trials runs only the new ones; at most {MAX_TRIALS:,}",
     )
     _add_workers(p)
     _add_study_options(p)
@@ -189,6 +189,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         overrides["quick"] = True
     trials = args.trials or DEFAULT_TRIALS[(args.study, bool(args.quick))]
+    if trials > MAX_TRIALS:
+        print(
+            f"error: --trials {trials:,} is more than a study may hold ({MAX_TRIALS:,}: a "
+            "trial takes 0.1 to 1 s of a core); run fewer",
+            file=sys.stderr,
+        )
+        return 2
     backend = args.backend or ("dask" if args.scheduler else "local")
     out = Path("out") / "monte_carlo" / args.study if args.out is None else args.out
     try:

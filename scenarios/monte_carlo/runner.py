@@ -35,6 +35,7 @@ import functools
 import hashlib
 import json
 import os
+import re
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -60,6 +61,7 @@ from scenarios.monte_carlo.backends import (
 from scenarios.monte_carlo.progress import Progress
 
 __all__ = [
+    "MAX_TRIALS",
     "TRIAL_DIR",
     "ConfigMismatchError",
     "Execution",
@@ -75,6 +77,13 @@ __all__ = [
 
 #: Sub-folder of the output folder holding one JSON file per finished trial.
 TRIAL_DIR = "trials"
+
+#: The most trials a study may hold. A trial takes 0.1 to 1 s of a core, so a million is days
+#: to weeks of a workstation; the run keeps a record and an index per trial in memory, and a
+#: typo (``--trials 1000000000``) would otherwise take the memory before anything starts.
+MAX_TRIALS = 1_000_000
+
+_TRIAL_FILE = re.compile(r"trial_(\d+)\.json")
 
 TrialFunction = Callable[[Mapping[str, Any], int, np.random.SeedSequence], dict]
 
@@ -175,10 +184,12 @@ def load_trials(out_dir: Path, trials: int, cid: str | None = None) -> dict[int,
     folder = Path(out_dir) / TRIAL_DIR
     if not folder.is_dir():
         return found
-    for k in range(trials):
-        path = trial_path(out_dir, k)
-        if not path.exists():
-            continue
+    finished = []  # the folder's listing: a study of many trials holds few files early on
+    for path in folder.glob("trial_*.json"):
+        match = _TRIAL_FILE.fullmatch(path.name)
+        if match is not None and int(match.group(1)) < trials and path.is_file():
+            finished.append((int(match.group(1)), path))
+    for k, path in sorted(finished):
         rec = _read_record(path)
         if rec is None:
             print(f"warning: {path} is unreadable; trial {k} will run again", file=sys.stderr)
@@ -339,8 +350,8 @@ def run_trials(
         scenarios.monte_carlo.dask_backend.BackendUnavailableError: no ``distributed``.
         KeyboardInterrupt: a second Ctrl-C (the workers are ended; finished trials kept).
     """
-    if int(trials) < 1:
-        raise ScenarioInputError(f"trials must be >= 1, got {trials}")
+    if not 1 <= int(trials) <= MAX_TRIALS:
+        raise ScenarioInputError(f"trials must be 1 to {MAX_TRIALS:,}, got {trials:,}")
     if jobs is None:
         jobs = usable_cores()
     if int(jobs) < 1:

@@ -185,3 +185,49 @@ def test_the_next_run_removes_the_staging_folder_of_a_killed_run(run_small, tmp_
     alive.mkdir()  # a run in progress (its process is alive) keeps its folder
     run_small(out)
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == [alive.name]
+
+
+# --- 3. a huge --trials -----------------------------------------------------------------------
+
+
+def _limit_memory() -> None:  # the command before the bound built a 1e9-element list
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+
+
+def test_a_huge_trial_count_is_refused_at_once_with_the_bound(tmp_path) -> None:
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [sys.executable, "-m", "scenarios.monte_carlo", "--study", "registration"]
+        + ["--trials", "1000000000", "--out", str(out), "--no-progress"],
+        cwd=ROOT,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+        preexec_fn=_limit_memory,
+    )
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.startswith("error: --trials 1,000,000,000 is more than a study may hold")
+    assert "1,000,000" in done.stderr and done.stderr.count("\n") == 1
+    assert not out.exists()
+
+
+def test_finished_trials_are_found_by_listing_the_folder(tmp_path) -> None:
+    """Five million trials asked for, three on disk: three files read, no five million probes."""
+    from scenarios.monte_carlo import runner
+
+    folder = tmp_path / runner.TRIAL_DIR
+    folder.mkdir()
+    for k in (0, 7, 4_999_999):
+        (folder / f"trial_{k:06d}.json").write_text(
+            json.dumps({"trial": k, "config_id": "c", "result": {}})
+        )
+    (folder / "trial_5000000.json").write_text("{}")  # beyond the trials asked for
+    (folder / "trial_notes.json").write_text("{}")  # not a trial file
+    t0 = time.perf_counter()
+    found = runner.load_trials(tmp_path, 5_000_000, "c")
+    assert sorted(found) == [0, 7, 4_999_999]
+    assert time.perf_counter() - t0 < 2.0
