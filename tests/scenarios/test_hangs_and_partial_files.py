@@ -231,3 +231,79 @@ def test_finished_trials_are_found_by_listing_the_folder(tmp_path) -> None:
     found = runner.load_trials(tmp_path, 5_000_000, "c")
     assert sorted(found) == [0, 7, 4_999_999]
     assert time.perf_counter() - t0 < 2.0
+
+
+# --- 4. --spawn without an activated environment, without a display -------------------------
+
+
+def _path_without_the_venv() -> str:
+    venv_bin = str(Path(sys.executable).parent)
+    return os.pathsep.join(p for p in os.environ.get("PATH", "").split(os.pathsep) if p != venv_bin)
+
+
+def test_spawn_without_a_display_warns_once_and_writes_every_file(tmp_path) -> None:
+    """venv/bin/python run from cron: no venv on PATH, no display; rr.spawn used to crash."""
+    out = tmp_path / "out"
+    done = _command(
+        ["-m", "scenarios.cube_registration", "--out", str(out), "--quiet", "--spawn"]
+        + ["--cube-grid", "2", "2", "2", "--repeats", "2"],
+        120,
+        PATH=_path_without_the_venv(),
+        DISPLAY=None,
+        WAYLAND_DISPLAY=None,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("warning: --spawn: no display") == 1
+    assert "Traceback" not in done.stderr
+    assert {"results.json", "report.md", "cube_registration.rrd"} <= {p.name for p in out.iterdir()}
+
+
+def _spawned(monkeypatch) -> list[dict]:
+    calls: list[dict] = []
+    monkeypatch.setattr(rr, "spawn", lambda **kw: calls.append(kw))
+    monkeypatch.setattr(_stream, "VIEWER_WAIT_S", 0.2)
+    monkeypatch.setattr(_stream, "DEFAULT_VIEWER_URL", "rerun+http://127.0.0.1:9/proxy")
+    monkeypatch.setenv("DISPLAY", ":0")
+    return calls
+
+
+def test_spawn_finds_the_viewer_beside_the_interpreter(tmp_path, monkeypatch) -> None:
+    calls = _spawned(monkeypatch)
+    venv_bin = tmp_path / "venv" / "bin"
+    venv_bin.mkdir(parents=True)
+    viewer = venv_bin / "rerun"
+    viewer.write_text("#!/bin/sh\n")
+    viewer.chmod(0o755)
+    monkeypatch.setattr(sys, "executable", str(venv_bin / "python"))
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    path = tmp_path / "x.rrd"
+    rec = srec.open_recording("test_app", 0, path, viewer=srec.ViewerSinks(spawn=True))
+    srec.close_recording(rec)
+    assert [c["executable_path"] for c in calls] == [str(viewer)]
+
+
+def test_spawn_without_a_viewer_warns_once_in_our_words(tmp_path, monkeypatch, capsys) -> None:
+    calls = _spawned(monkeypatch)
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "python"))
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    path = tmp_path / "x.rrd"
+    rec = srec.open_recording("test_app", 0, path, viewer=srec.ViewerSinks(spawn=True))
+    assert srec.close_recording(rec) is True
+    err = capsys.readouterr().err
+    assert calls == [] and err.count("warning: --spawn: no Rerun viewer executable") == 1
+    assert err.count("\n") == 1 and path.stat().st_size > 0
+
+
+def test_a_viewer_that_does_not_start_costs_one_warning(tmp_path, monkeypatch, capsys) -> None:
+    _spawned(monkeypatch)
+
+    def fails(**kw):
+        raise RuntimeError("Failed to find Rerun Viewer executable in PATH")
+
+    monkeypatch.setattr(rr, "spawn", fails)
+    path = tmp_path / "x.rrd"
+    rec = srec.open_recording("test_app", 0, path, viewer=srec.ViewerSinks(spawn=True))
+    assert srec.close_recording(rec) is True
+    err = capsys.readouterr().err
+    assert err.count("could not be started (Failed to find Rerun Viewer") == 1
+    assert err.count("\n") == 1 and path.stat().st_size > 0
