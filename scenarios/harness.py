@@ -59,12 +59,15 @@ class OutputPlan:
         recording_path: the ``.rrd`` file inside the staging folder, or ``None``.
         final_dir: the output folder (absolute, proven writable).
         final_recording_path: where the recording goes (``--save`` or the output folder).
+        created: the folders the run made (deepest first); a failed run removes those left
+            empty, so a refused run leaves no folder behind.
     """
 
     out_dir: Path
     recording_path: Path | None
     final_dir: Path
     final_recording_path: Path | None
+    created: tuple[Path, ...] = ()
 
 
 def prepare_output(
@@ -81,21 +84,46 @@ def prepare_output(
         scenarios.io.OutputFolderError: a folder (``--out``, ``--save``'s, ``--json``'s) cannot
             be written; the message names the flag.
     """
-    folder = sio.ensure_writable_dir(out_dir)
-    rec = sio.recording_path(recording_path, folder, scenario) if recording else None
-    if rec is not None:
-        sio.ensure_writable_dir(rec.parent, argument="--save")
-    if json_path and json_path != "-":
-        target = Path(json_path).expanduser().absolute()
-        if target.is_dir():
-            raise sio.OutputFolderError(f"--json {str(target)!r} is a folder: pass a file path")
-        sio.ensure_writable_dir(target.parent, argument="--json")
-    remove_stale_staging(folder, scenario)
-    staging = Path(
-        tempfile.mkdtemp(prefix=f"{_staging_prefix(scenario)}{os.getpid()}-", dir=folder)
-    )
+    created: list[Path] = []  # the folders this run makes: a refused run removes them again
+    try:
+        created += _missing(out_dir)
+        folder = sio.ensure_writable_dir(out_dir)
+        rec = sio.recording_path(recording_path, folder, scenario) if recording else None
+        if rec is not None:
+            created += _missing(rec.parent)
+            sio.ensure_writable_dir(rec.parent, argument="--save")
+        if json_path and json_path != "-":
+            target = Path(json_path).expanduser().absolute()
+            if target.is_dir():
+                raise sio.OutputFolderError(f"--json {str(target)!r} is a folder: pass a file path")
+            created += _missing(target.parent)
+            sio.ensure_writable_dir(target.parent, argument="--json")
+        remove_stale_staging(folder, scenario)
+        staging = Path(
+            tempfile.mkdtemp(prefix=f"{_staging_prefix(scenario)}{os.getpid()}-", dir=folder)
+        )
+    except BaseException:
+        _remove_empty(created)
+        raise
     staged_rec = None if rec is None else staging / rec.name
-    return OutputPlan(staging, staged_rec, folder, rec)
+    return OutputPlan(staging, staged_rec, folder, rec, tuple(created))
+
+
+def _missing(path: str | os.PathLike[str]) -> list[Path]:
+    """``path`` and its ancestors that do not exist yet, deepest first."""
+    out = []
+    p = Path(path).expanduser().absolute()
+    while not p.exists() and p != p.parent:
+        out.append(p)
+        p = p.parent
+    return out
+
+
+def _remove_empty(folders: Sequence[Path]) -> None:
+    """Remove those of ``folders`` (deepest first) that are empty; leave the others."""
+    for path in folders:
+        with contextlib.suppress(OSError):
+            path.rmdir()
 
 
 def _staging_prefix(scenario: str) -> str:
@@ -150,6 +178,7 @@ def discard_on_failure(plan: OutputPlan) -> Iterator[OutputPlan]:
         yield plan
     except BaseException:
         shutil.rmtree(plan.out_dir, ignore_errors=True)
+        _remove_empty(plan.created)
         raise
 
 

@@ -174,6 +174,19 @@ def check_outputs(out: Path, study: str, *, recording: bool) -> None:
             )
 
 
+def _check_scheduler(address: str) -> None:
+    """Join the scheduler at ``address`` and leave again; raise one clear error if it fails.
+
+    Raises:
+        scenarios.monte_carlo.dask_backend.BackendUnavailableError: a bad address, nothing
+            listening, or no Dask scheduler there (within a few seconds).
+    """
+    from scenarios.monte_carlo.dask_backend import check_scheduler_address, connect_scheduler
+
+    check_scheduler_address(address)
+    connect_scheduler(address).close(timeout=5)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a study from the command line; exit code 0 done, 130 interrupted, 2 bad input."""
     args = build_parser().parse_args(argv)
@@ -202,6 +215,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         # the backend's arguments first: a refused command creates no output folder;
         # SIGTERM ends the run like Ctrl-C (the running trials end, the finished ones stay)
         with sigterm_as_interrupt(), execution(backend, args.scheduler, args.force_jobs):
+            spec.options(**overrides)  # a bad --set is refused before the folder is made
+            if backend == "dask":  # so is a missing package or an address with no scheduler
+                from scenarios.monte_carlo.dask_backend import import_distributed
+
+                import_distributed()
+            if args.scheduler:
+                _check_scheduler(args.scheduler)
             check_outputs(out, args.study, recording=not args.no_recording)
             run = run_study(
                 args.study,

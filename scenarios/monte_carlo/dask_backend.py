@@ -27,7 +27,9 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 import signal
+import socket
 import statistics
 import threading
 import time
@@ -46,6 +48,8 @@ __all__ = [
     "BackendUnavailableError",
     "DaskBackend",
     "batch_size",
+    "check_scheduler_address",
+    "connect_scheduler",
     "import_distributed",
 ]
 
@@ -86,6 +90,79 @@ def import_distributed() -> Any:
             f"extra: {INSTALL_HINT}"
         ) from exc
     return distributed
+
+
+#: How a scheduler's address is written: ``tcp://HOST:PORT`` (``tls://``, ``ws://``, ``wss://``,
+#: ``ucx://`` too), or ``HOST:PORT``.
+_ADDRESS = re.compile(r"(?:(tcp|tls|ws|wss|ucx)://)?(\[[0-9A-Fa-f:]+\]|[A-Za-z0-9._-]+):(\d{1,5})")
+#: How long a scheduler may take to answer on the command line, s.
+SCHEDULER_TIMEOUT_S = 5.0
+
+
+def check_scheduler_address(address: str) -> tuple[str, int]:
+    """``(host, port)`` of a scheduler address; raise with the form expected if it is none.
+
+    Raises:
+        BackendUnavailableError: ``address`` is not ``[tcp://]HOST:PORT``.
+    """
+    match = _ADDRESS.fullmatch(address.strip())
+    if match is None or not 0 < int(match.group(3)) < 65536:
+        raise BackendUnavailableError(
+            f"--scheduler {address!r} is not a scheduler address: expected tcp://HOST:PORT "
+            "(e.g. tcp://10.0.0.5:8786)"
+        )
+    return match.group(2).strip("[]"), int(match.group(3))
+
+
+def connect_scheduler(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> Any:
+    """A :class:`distributed.Client` of the scheduler at ``address``, or one clear error.
+
+    The address's form is checked first, then that something listens there (a TCP connection
+    within ``timeout_s``), then Dask's handshake, which must finish within ``timeout_s``. A
+    failed client is closed quietly: ``distributed`` would otherwise try again to close it when
+    it is collected, wait ``2 * timeout_s`` and print a traceback. A service that is not a Dask
+    scheduler answers the handshake with bytes that ``distributed`` reads as frame lengths (an
+    attempt to allocate exabytes): that too is this one error.
+
+    Raises:
+        BackendUnavailableError: a bad address, nothing listening, or no Dask scheduler there.
+    """
+    host, port = check_scheduler_address(address)
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise BackendUnavailableError(
+            f"--scheduler {address!r}: nothing answers at {host}:{port} "
+            f"({exc.strerror or exc}); is the scheduler running (dask scheduler)?"
+        ) from None
+    distributed = import_distributed()
+    made: list[Any] = []
+
+    class _Client(distributed.Client):  # type: ignore[misc, name-defined]
+        quiet = False
+
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            made.append(self)
+            super().__init__(*args, **kwargs)
+
+        def __del__(self) -> None:
+            if not self.quiet:
+                super().__del__()
+
+    try:
+        return _Client(address, timeout=timeout_s, set_as_default=False)
+    except Exception as exc:  # OSError, TimeoutError, the exabyte MemoryError, a protocol error
+        for client in made:
+            client.quiet = True
+            with contextlib.suppress(Exception):
+                client._loop_runner.stop()
+        reason = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
+        if isinstance(exc, MemoryError):
+            reason = "its answer is not Dask's protocol"
+        raise BackendUnavailableError(
+            f"--scheduler {address!r}: no Dask scheduler answered at {host}:{port} ({reason})"
+        ) from None
 
 
 _BLAS_LIMITED = False
@@ -147,14 +224,7 @@ class DaskBackend:
     def __enter__(self) -> DaskBackend:
         distributed = import_distributed()
         if self.scheduler:
-            try:
-                self.client = distributed.Client(
-                    self.scheduler, timeout=self.connect_timeout_s, set_as_default=False
-                )
-            except OSError as exc:
-                raise BackendUnavailableError(
-                    f"--scheduler {self.scheduler!r}: no Dask scheduler answered ({exc})"
-                ) from exc
+            self.client = connect_scheduler(self.scheduler, self.connect_timeout_s)
         else:
             self.cluster = self._local_cluster(distributed)
             self.client = distributed.Client(self.cluster, set_as_default=False)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from typing import Any
 
@@ -36,6 +37,8 @@ def merge_options(
         raise ScenarioInputError(
             f"options: {sorted(unknown)} not understood; the {study} study takes {sorted(defaults)}"
         )
+    for key, value in overrides.items():
+        _check_kind(key, value, defaults[key], key in whole_numbers)
     out = {**defaults, **overrides}
     from sim.cell import NOISE_PRESETS
 
@@ -47,3 +50,29 @@ def merge_options(
             raise ScenarioInputError(f"{key} must be a whole number >= {least}, got {v!r}")
         out[key] = int(v)
     return out
+
+
+def _check_kind(key: str, value: Any, default: Any, whole: bool) -> None:
+    """Raise unless ``value`` is of the kind of the option's ``default`` (named in the message).
+
+    ``--set station_shift_mm=abc`` gives the text ``'abc'``; without this check the study's
+    ``float()`` said only "could not convert string to float: 'abc'".
+    """
+    if isinstance(default, bool):
+        ok, kind = isinstance(value, bool), "true or false"
+    elif isinstance(default, int | float):
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if whole:
+            ok, kind = number and float(value).is_integer(), "a whole number"
+        else:
+            ok, kind = number, "a number"
+    elif isinstance(default, list | tuple):
+        ok, kind = isinstance(value, list | tuple), "a list (e.g. [1, 2])"
+    elif isinstance(default, str):
+        ok, kind = isinstance(value, str), "a name"
+    else:
+        return
+    if not ok:
+        raise ScenarioInputError(
+            f"option {key} must be {kind} (default {json.dumps(default)}), got {value!r}"
+        )

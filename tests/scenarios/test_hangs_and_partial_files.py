@@ -10,8 +10,10 @@ import errno
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -307,3 +309,90 @@ def test_a_viewer_that_does_not_start_costs_one_warning(tmp_path, monkeypatch, c
     err = capsys.readouterr().err
     assert err.count("could not be started (Failed to find Rerun Viewer") == 1
     assert err.count("\n") == 1 and path.stat().st_size > 0
+
+
+# --- 5. refusals: one line naming what is wrong, quickly, and no --out ------------------------
+
+
+def _monte_carlo(out: Path, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+    return _command(
+        ["-m", "scenarios.monte_carlo", "--study", "registration", "--trials", "2"]
+        + ["--out", str(out), "--no-progress", *args],
+        timeout,
+    )
+
+
+def test_a_bad_set_value_names_the_key_and_the_type(tmp_path) -> None:
+    out = tmp_path / "out"
+    done = _monte_carlo(out, "--set", "station_shift_mm=abc")
+    assert done.returncode == 2
+    assert done.stderr == (
+        "error: option station_shift_mm must be a number (default 150.0), got 'abc'\n"
+    )
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("address", "said"),
+    [
+        ("not a url", "is not a scheduler address: expected tcp://HOST:PORT"),
+        ("tcp://127.0.0.1:9", "nothing answers at 127.0.0.1:9"),
+    ],
+)
+def test_a_scheduler_that_is_not_there_is_one_line_at_once(tmp_path, address, said) -> None:
+    out = tmp_path / "out"
+    t0 = time.monotonic()
+    done = _monte_carlo(out, "--scheduler", address)
+    assert time.monotonic() - t0 < 15
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.startswith(f"error: --scheduler {address!r}") and said in done.stderr
+    assert done.stderr.count("\n") == 1
+    assert not out.exists()
+
+
+def test_a_service_that_is_not_a_dask_scheduler_is_one_line_quickly(tmp_path) -> None:
+    """A local TCP service that speaks something else: distributed read its bytes as a frame
+    length (3 EiB), and the failed client's __del__ waited 20 s and printed a traceback."""
+    pytest.importorskip("distributed")
+    server = socket.create_server(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+    stop = threading.Event()
+
+    def answer() -> None:
+        server.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                continue
+            with conn:
+                conn.sendall(b"HTTP/1.0 200 OK\r\n\r\nnot a Dask scheduler\n" * 4)
+                stop.wait(5)
+
+    thread = threading.Thread(target=answer, daemon=True)
+    thread.start()
+    out = tmp_path / "out"
+    try:
+        t0 = time.monotonic()
+        done = _monte_carlo(out, "--scheduler", f"tcp://127.0.0.1:{port}")
+        took = time.monotonic() - t0
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+        server.close()
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.startswith(f"error: --scheduler 'tcp://127.0.0.1:{port}': no Dask")
+    assert done.stderr.count("\n") == 1, done.stderr
+    assert took < 15
+    assert not out.exists()
+
+
+def test_a_refused_scenario_leaves_no_output_folder(tmp_path, capsys) -> None:
+    """--json into a folder that cannot be made: refused after --out was checked (made)."""
+    from scenarios.cube.__main__ import main
+
+    out = tmp_path / "new" / "out"
+    status = main(["--out", str(out), "--json", "/proc/no/such/results.json", "--quiet"])
+    assert status == 2
+    assert capsys.readouterr().err.startswith("error: --json")
+    assert not (tmp_path / "new").exists()
