@@ -16,7 +16,7 @@ from scenarios.monte_carlo.backends import BACKENDS, usable_cores
 from scenarios.monte_carlo.runner import MAX_TRIALS, TRIAL_DIR, execution
 from scenarios.monte_carlo.study import STUDIES, get_study, run_study
 
-__all__ = ["DEFAULT_TRIALS", "build_parser", "main"]
+__all__ = ["DEFAULT_TRIALS", "build_parser", "default_out", "main"]
 
 #: (study, --quick) -> trials when --trials is not given.
 DEFAULT_TRIALS: dict[tuple[str, bool], int] = {
@@ -105,7 +105,11 @@ def _add_study_options(p: argparse.ArgumentParser) -> None:
         help="base seed; trial k uses numpy SeedSequence(seed, spawn_key=(k,)) (default 0)",
     )
     p.add_argument(
-        "--out", type=Path, default=None, help="output folder (default: out/monte_carlo/<study>)"
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: out/monte_carlo/<study>, out/monte_carlo/<study>_quick "
+        "with --quick)",
     )
     p.add_argument(
         "--noise",
@@ -150,6 +154,16 @@ def _add_run_switches(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--no-recording", action="store_true", help="do not write the .rrd file")
+
+
+def default_out(study: str, quick: bool) -> Path:
+    """The output folder when ``--out`` is not given: ``out/monte_carlo/<study>``.
+
+    A quick study (``--quick`` or ``--set quick=true``) is another study (other options): it
+    has its own folder, ``out/monte_carlo/<study>_quick``, so the full one is not refused
+    after a quick run (a folder holds the trials of one configuration).
+    """
+    return Path("out") / "monte_carlo" / (f"{study}_quick" if quick else study)
 
 
 def check_outputs(out: Path, study: str, *, recording: bool) -> None:
@@ -210,7 +224,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 2
     backend = args.backend or ("dask" if args.scheduler else "local")
-    out = Path("out") / "monte_carlo" / args.study if args.out is None else args.out
+    out = default_out(args.study, overrides.get("quick") is True) if args.out is None else args.out
     try:
         # the backend's arguments first: a refused command creates no output folder;
         # SIGTERM ends the run like Ctrl-C (the running trials end, the finished ones stay)

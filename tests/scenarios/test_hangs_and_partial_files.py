@@ -396,3 +396,33 @@ def test_a_refused_scenario_leaves_no_output_folder(tmp_path, capsys) -> None:
     assert status == 2
     assert capsys.readouterr().err.startswith("error: --json")
     assert not (tmp_path / "new").exists()
+
+
+# --- 6. the quick and the full crossover study ----------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("flags", "folder"),
+    [
+        ([], "crossover"),
+        (["--quick"], "crossover_quick"),
+        (["--set", "quick=true"], "crossover_quick"),
+    ],
+)
+def test_the_quick_crossover_study_has_its_own_default_folder(
+    tmp_path, monkeypatch, capsys, flags, folder
+) -> None:
+    """A folder holds one configuration's trials: sharing one refused the full study."""
+    from scenarios.monte_carlo import __main__ as mc_main
+
+    seen: list[Path] = []
+
+    def stop(study, trials, *, out_dir, **kwargs):
+        seen.append(Path(out_dir))
+        raise ValueError("stopped by the test")
+
+    monkeypatch.setattr(mc_main, "run_study", stop)
+    monkeypatch.chdir(tmp_path)
+    assert mc_main.main(["--study", "crossover", "--no-progress", *flags]) == 2
+    assert seen == [Path("out") / "monte_carlo" / folder]
+    assert "stopped by the test" in capsys.readouterr().err
