@@ -284,7 +284,7 @@ def test_unreachable_cube_fails_before_measuring(monkeypatch, tmp_path) -> None:
     cfg = small_cube_config(tmp_path / "out", corner_mm=(2500.0, 0.0, 900.0))
     with pytest.raises(cr.UnreachableCubeError, match=r"cube unreachable: point \d+ at .* mm"):
         cr.run(cfg, stream=io.StringIO())
-    assert list((tmp_path / "out").iterdir()) == []
+    assert not (tmp_path / "out").exists()  # the refused run removes the folder it made
 
 
 def test_cli_reports_bad_input_with_exit_status_2(tmp_path, capsys) -> None:
