@@ -131,6 +131,21 @@ def test_a_recording_written_from_memory_reads_back_whole(tmp_path) -> None:
     assert rerun_bindings.check_for_rrd_footer(str(path))
 
 
+def test_a_study_whose_recording_cannot_be_written_lists_no_recording(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    from scenarios.monte_carlo.recording import write_recording
+
+    def no_space(path, data):
+        raise FileWriteError(f"cannot write {str(path)!r}: No space left on device")
+
+    monkeypatch.setattr(_stream, "atomic_write_bytes", no_space)
+    path = tmp_path / "monte_carlo_x.rrd"
+    got = write_recording(path, app_id="monte_carlo_x", seed=0, panels=[], summary_markdown="x")
+    assert got is None and not path.exists()
+    assert capsys.readouterr().err.count("warning: the recording") == 1
+
+
 # --- 2. SIGTERM, SIGKILL and Ctrl-C during a scenario -----------------------------------------
 
 
