@@ -11,11 +11,12 @@ from typing import Any
 
 from scenarios import io as sio
 from scenarios.cli import positive_int, seed_int
+from scenarios.harness import Terminated, sigterm_as_interrupt
 from scenarios.monte_carlo.backends import BACKENDS, usable_cores
-from scenarios.monte_carlo.runner import TRIAL_DIR, execution
+from scenarios.monte_carlo.runner import MAX_TRIALS, TRIAL_DIR, execution
 from scenarios.monte_carlo.study import STUDIES, get_study, run_study
 
-__all__ = ["DEFAULT_TRIALS", "build_parser", "main"]
+__all__ = ["DEFAULT_TRIALS", "build_parser", "default_out", "main"]
 
 #: (study, --quick) -> trials when --trials is not given.
 DEFAULT_TRIALS: dict[tuple[str, bool], int] = {
@@ -55,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="number of trials the study should hold (default: 1000 for "
         "registration, 200 for calibration, 100 seeds for crossover, 20 with --quick); a rerun "
-        "with more trials runs only the new ones",
+        f"with more trials runs only the new ones; at most {MAX_TRIALS:,}",
     )
     _add_workers(p)
     _add_study_options(p)
@@ -104,7 +105,11 @@ def _add_study_options(p: argparse.ArgumentParser) -> None:
         help="base seed; trial k uses numpy SeedSequence(seed, spawn_key=(k,)) (default 0)",
     )
     p.add_argument(
-        "--out", type=Path, default=None, help="output folder (default: out/monte_carlo/<study>)"
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: out/monte_carlo/<study>, out/monte_carlo/<study>_quick "
+        "with --quick)",
     )
     p.add_argument(
         "--noise",
@@ -151,6 +156,16 @@ def _add_run_switches(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-recording", action="store_true", help="do not write the .rrd file")
 
 
+def default_out(study: str, quick: bool) -> Path:
+    """The output folder when ``--out`` is not given: ``out/monte_carlo/<study>``.
+
+    A quick study (``--quick`` or ``--set quick=true``) is another study (other options): it
+    has its own folder, ``out/monte_carlo/<study>_quick``, so the full one is not refused
+    after a quick run (a folder holds the trials of one configuration).
+    """
+    return Path("out") / "monte_carlo" / (f"{study}_quick" if quick else study)
+
+
 def check_outputs(out: Path, study: str, *, recording: bool) -> None:
     """Fail before any trial if an output of the study cannot be written in ``out``.
 
@@ -173,6 +188,19 @@ def check_outputs(out: Path, study: str, *, recording: bool) -> None:
             )
 
 
+def _check_scheduler(address: str) -> None:
+    """Join the scheduler at ``address`` and leave again; raise one clear error if it fails.
+
+    Raises:
+        scenarios.monte_carlo.dask_backend.BackendUnavailableError: a bad address, nothing
+            listening, or no Dask scheduler there (within a few seconds).
+    """
+    from scenarios.monte_carlo.dask_backend import check_scheduler_address, connect_scheduler
+
+    check_scheduler_address(address)
+    connect_scheduler(address).close(timeout=5)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a study from the command line; exit code 0 done, 130 interrupted, 2 bad input."""
     args = build_parser().parse_args(argv)
@@ -188,11 +216,26 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         overrides["quick"] = True
     trials = args.trials or DEFAULT_TRIALS[(args.study, bool(args.quick))]
+    if trials > MAX_TRIALS:
+        print(
+            f"error: --trials {trials:,} is more than a study may hold ({MAX_TRIALS:,}: a "
+            "trial takes 0.1 to 1 s of a core); run fewer",
+            file=sys.stderr,
+        )
+        return 2
     backend = args.backend or ("dask" if args.scheduler else "local")
-    out = Path("out") / "monte_carlo" / args.study if args.out is None else args.out
+    out = default_out(args.study, overrides.get("quick") is True) if args.out is None else args.out
     try:
-        # the backend's arguments first: a refused command creates no output folder
-        with execution(backend, args.scheduler, args.force_jobs):
+        # the backend's arguments first: a refused command creates no output folder;
+        # SIGTERM ends the run like Ctrl-C (the running trials end, the finished ones stay)
+        with sigterm_as_interrupt(), execution(backend, args.scheduler, args.force_jobs):
+            spec.options(**overrides)  # a bad --set is refused before the folder is made
+            if backend == "dask":  # so is a missing package or an address with no scheduler
+                from scenarios.monte_carlo.dask_backend import import_distributed
+
+                import_distributed()
+            if args.scheduler:
+                _check_scheduler(args.scheduler)
             check_outputs(out, args.study, recording=not args.no_recording)
             run = run_study(
                 args.study,
@@ -212,13 +255,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # a second Ctrl-C, or SIGTERM
         print(
             f"aborted: the running trials were ended; the finished ones are kept in "
             f"{out / TRIAL_DIR}; run the same command again to continue",
             file=sys.stderr,
         )
-        return 130
+        return 143 if isinstance(exc, Terminated) else 130
     try:
         return _print_outcome(run, spec.name, trials)
     except KeyboardInterrupt:  # a second Ctrl-C while the tables print: the files are written
