@@ -42,12 +42,26 @@ def _exception_classes() -> dict[str, type]:
     return found
 
 
+#: Control flow, not errors: a signal turned into a KeyboardInterrupt must unwind through every
+#: ``except Exception`` like Ctrl-C does, so it may not be a CalibError (an Exception).
+CONTROL_FLOW = {"scenarios.harness.Terminated"}
+
+
 def _not_on_base(modules: tuple[str, ...] | None = None) -> list[str]:
     return sorted(
         name
         for name, cls in _exception_classes().items()
-        if not issubclass(cls, CalibError) and (modules is None or cls.__module__ in modules)
+        if not issubclass(cls, CalibError)
+        and name not in CONTROL_FLOW
+        and (modules is None or cls.__module__ in modules)
     )
+
+
+def test_control_flow_exceptions_are_interrupts_not_errors() -> None:
+    found = _exception_classes()
+    for name in CONTROL_FLOW:
+        assert issubclass(found[name], KeyboardInterrupt)
+        assert not issubclass(found[name], Exception)
 
 
 def test_the_walk_finds_the_known_classes() -> None:
