@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib import ik
 from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
+from calib.units import MDEG_PER_DEG, UM_PER_M, to_deg
 
 __all__ = ["CompensationResult", "compensate"]
 
@@ -51,9 +52,9 @@ class CompensationResult:
         """One line: targets, IK residual max (um), largest joint correction (mdeg)."""
         return (
             f"compensation of {self.targets.shape[0]} targets: IK residual max "
-            f"{np.max(self.position_error_m) * 1e6:.3f} um, all converged "
+            f"{np.max(self.position_error_m) * UM_PER_M:.3f} um, all converged "
             f"{bool(np.all(self.converged))}, largest joint correction "
-            f"{np.degrees(np.max(np.abs(self.correction_rad))) * 1e3:.3f} mdeg"
+            f"{to_deg(np.max(np.abs(self.correction_rad))) * MDEG_PER_DEG:.3f} mdeg"
         )
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.errors import CalibError
+from calib.units import MM_PER_M
 
 __all__ = [
     "ISO_CYCLES",
@@ -165,10 +166,10 @@ class PoseCharacteristics:
             f"{'pose':>4} {'AP':>8} {'APx':>8} {'APy':>8} {'APz':>8} {'RP':>8}",
         ]
         for k, name in enumerate(self.names):
-            ax, ay, az = self.ap_xyz_m[k] * 1e3
+            ax, ay, az = self.ap_xyz_m[k] * MM_PER_M
             lines.append(
-                f"{name:>4} {self.ap_m[k] * 1e3:>8.4f} {ax:>8.4f} {ay:>8.4f} {az:>8.4f} "
-                f"{self.rp_m[k] * 1e3:>8.4f}"
+                f"{name:>4} {self.ap_m[k] * MM_PER_M:>8.4f} {ax:>8.4f} {ay:>8.4f} {az:>8.4f} "
+                f"{self.rp_m[k] * MM_PER_M:>8.4f}"
             )
         lines.extend(f"warning: {w}" for w in self.warnings)
         return "\n".join(lines)

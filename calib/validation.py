@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M
 
 __all__ = [
     "ISO9283Result",
@@ -94,12 +95,12 @@ def prediction_errors(predicted: ArrayLike, measured: ArrayLike) -> PredictionEr
     e.setflags(write=False)
     return PredictionErrors(
         n=int(e.shape[0]),
-        rms_mm=float(np.sqrt(np.mean(norm**2)) * 1e3),
-        mean_mm=float(np.mean(norm) * 1e3),
-        max_mm=float(np.max(norm) * 1e3),
-        per_axis_rms_mm=np.sqrt(np.mean(e**2, axis=0)) * 1e3,
-        per_axis_mean_mm=np.mean(e, axis=0) * 1e3,
-        per_axis_max_mm=np.max(np.abs(e), axis=0) * 1e3,
+        rms_mm=float(np.sqrt(np.mean(norm**2)) * MM_PER_M),
+        mean_mm=float(np.mean(norm) * MM_PER_M),
+        max_mm=float(np.max(norm) * MM_PER_M),
+        per_axis_rms_mm=np.sqrt(np.mean(e**2, axis=0)) * MM_PER_M,
+        per_axis_mean_mm=np.mean(e, axis=0) * MM_PER_M,
+        per_axis_max_mm=np.max(np.abs(e), axis=0) * MM_PER_M,
         errors_m=e,
     )
 
@@ -198,5 +199,9 @@ def iso9283_accuracy(commanded: ArrayLike, attained: ArrayLike) -> ISO9283Result
     else:
         rp = np.full(c.shape[0], np.nan)
     return ISO9283Result(
-        ap_mm=ap * 1e3, ap_xyz_mm=ap_xyz * 1e3, rp_mm=rp * 1e3, barycentre_m=bary, n_cycles=n
+        ap_mm=ap * MM_PER_M,
+        ap_xyz_mm=ap_xyz * MM_PER_M,
+        rp_mm=rp * MM_PER_M,
+        barycentre_m=bary,
+        n_cycles=n,
     )

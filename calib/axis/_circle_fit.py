@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib.axis.errors import AxisRegistrationError
 from calib.errors import InvalidInputError
+from calib.units import to_deg, to_rad
 
 __all__ = ["CircleFit", "fit_circle"]
 
@@ -117,7 +118,7 @@ def fit_circle(
     angles: ArrayLike | None = None,
     cov: ArrayLike | None = None,
     max_iter: int = 50,
-    min_arc_rad: float = np.radians(5.0),
+    min_arc_rad: float = to_rad(5.0),
 ) -> CircleFit:
     """Least-squares plane + circle through 3-D points (see module docstring for the math).
 
@@ -165,8 +166,8 @@ def fit_circle(
     span = float(np.ptp(phases))
     if span < min_arc_rad:
         raise AxisRegistrationError(
-            f"points span only {np.degrees(span):.2f} deg of arc (need >= "
-            f"{np.degrees(min_arc_rad):.1f} deg): the circle's centre is undetermined; sweep the "
+            f"points span only {to_deg(span):.2f} deg of arc (need >= "
+            f"{to_deg(min_arc_rad):.1f} deg): the circle's centre is undetermined; sweep the "
             "joint over a wider angle"
         )
     return CircleFit(

@@ -43,13 +43,14 @@ from calib.axis._rotation import (
 )
 from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
+from calib.units import to_rad
 
 __all__ = ["register_by_axis_directions", "rotation_from_directions"]
 
 Array = NDArray[np.float64]
 
 #: Two axes closer to parallel than this (rad) cannot fix the rotation about them.
-_MIN_AXIS_ANGLE_RAD = np.radians(5.0)
+_MIN_AXIS_ANGLE_RAD = to_rad(5.0)
 
 
 def rotation_from_directions(directions_sensor: Array, directions_base: Array) -> Array:

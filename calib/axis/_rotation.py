@@ -22,6 +22,7 @@ from calib.axis._circle_fit import (
 )
 from calib.errors import InvalidInputError
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M, UM_PER_M, to_arcsec, to_deg
 
 __all__ = [
     "AxisRegistration",
@@ -92,17 +93,18 @@ class AxisRegistration:
         lines = [f"axis-rotation registration (method [19]) from axes {self.axes}:"]
         for j, c in self.circles.items():
             lines.append(
-                f"  axis {j}: {c.n_points} points, radius {c.radius * 1e3:.3f} mm, "
-                f"plane rms {c.plane_rms * 1e6:.2f} um, radial rms {c.radial_rms * 1e6:.2f} um, "
-                f"normal std {np.degrees(c.normal_std_rad) * 3600:.2f} arcsec"
+                f"  axis {j}: {c.n_points} points, radius {c.radius * MM_PER_M:.3f} mm, "
+                f"plane rms {c.plane_rms * UM_PER_M:.2f} um, "
+                f"radial rms {c.radial_rms * UM_PER_M:.2f} um, "
+                f"normal std {to_arcsec(c.normal_std_rad):.2f} arcsec"
             )
         lines.append(
             f"  angle between axes 1 and 2 minus nominal: "
-            f"{np.degrees(self.axes_angle_error_rad) * 3600:.2f} arcsec"
+            f"{to_arcsec(self.axes_angle_error_rad):.2f} arcsec"
         )
         lines.append(
-            f"  predicted std: rotation {np.degrees(self.rotation_std_rad) * 3600:.2f} arcsec, "
-            f"translation {self.translation_std_m * 1e3:.4f} mm"
+            f"  predicted std: rotation {to_arcsec(self.rotation_std_rad):.2f} arcsec, "
+            f"translation {self.translation_std_m * MM_PER_M:.4f} mm"
         )
         return "\n".join(lines)
 
@@ -187,7 +189,7 @@ def _check_sweep(sweep: AxisSweep, n: int) -> tuple[Array, Array, Array | None]:
     if np.ptp(others, axis=0).max(initial=0.0) > 1e-9:
         raise InvalidInputError(
             f"sweep of axis {sweep.axis}: joints other than {sweep.axis} change between poses "
-            f"(by up to {np.degrees(np.ptp(others, axis=0).max()):.4f} deg); hold them fixed"
+            f"(by up to {to_deg(np.ptp(others, axis=0).max()):.4f} deg); hold them fixed"
         )
     cov = _check_cov(sweep.cov, pts.shape[0], f"sweep of axis {sweep.axis}: cov")
     return q, pts, cov

@@ -23,7 +23,7 @@ from calib.cli.identify_report import wrap_lines
 from calib.io.files import atomic_write_files
 from calib.io.points import PointSet, PointsFileError, load_points
 from calib.registration import register
-from calib.units import DEG_PER_RAD, MM_PER_M, to_deg
+from calib.units import ARCSEC_PER_DEG, DEG_PER_RAD, MM_PER_M, to_deg
 
 __all__ = ["chi2_limit", "registration_results", "run_register"]
 
@@ -106,7 +106,7 @@ def registration_results(reg: Any, src: PointSet, dst: PointSet, notes: list[str
             "order": ["rx", "ry", "rz", "tx", "ty", "tz"],
             "units": "rotation vector in deg, translation in mm (entries deg^2, deg mm, mm^2)",
             "matrix": (c * np.outer(scale, scale)).tolist(),
-            "std_rotation_arcsec": (to_deg(sd[:3]) * 3600).tolist(),
+            "std_rotation_arcsec": (to_deg(sd[:3]) * ARCSEC_PER_DEG).tolist(),
             "std_translation_mm": (sd[3:] * MM_PER_M).tolist(),
         }
     return doc

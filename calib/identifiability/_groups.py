@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from calib.identifiability.parameter_names import OFFSET_PARAMETER_NAMES
 from calib.identifiability.report import DeficientGroup
 from calib.kinematics import KinematicModel
+from calib.units import to_deg
 
 __all__: list[str] = []
 
@@ -58,7 +59,7 @@ def _explain(model: KinematicModel, names: Sequence[str]) -> str:
         if f"d{i}" in s and f"d{i + 1}" in s and abs(np.sin(model.dh[i - 1, 3])) < 1e-6:
             parts.append(
                 f"axes {i} and {i + 1} are parallel (alpha{i} = "
-                f"{np.degrees(model.dh[i - 1, 3]):.1f} deg): d{i} and d{i + 1} both slide "
+                f"{to_deg(model.dh[i - 1, 3]):.1f} deg): d{i} and d{i + 1} both slide "
                 f"along the same direction, only their sum is seen; use Hayati's beta{i}"
             )
     if "base_rz" in s and "theta1" in s:

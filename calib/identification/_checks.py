@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from calib.identifiability import analyse, is_angle
 from calib.identification.options import IdentificationError
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M, to_deg, to_mm, to_rad
 
 __all__ = [
     "change_warnings",
@@ -64,7 +65,7 @@ CHI2_BAND = (0.01, 1e4)
 UNWEIGHTED_SIGMA_MAX_M = 1e-3
 CHANGE_WARN_FRACTION = 0.01
 CHANGE_ERROR_FRACTION = 0.25
-CHANGE_WARN_ANGLE_RAD = float(np.radians(1.0))
+CHANGE_WARN_ANGLE_RAD = to_rad(1.0)
 #: Reference poses of :func:`generic_rank` (per candidate parameter, and the seed).
 _GENERIC_POSES_PER_PARAMETER = 3
 _GENERIC_SEED = 20161
@@ -197,8 +198,8 @@ def chi2_warnings(red: float, dof: int, weighted: bool) -> list[str]:
         sigma = float(np.sqrt(max(red, 0.0)))
         if sigma > UNWEIGHTED_SIGMA_MAX_M:
             return [
-                f"residual sigma {sigma * 1e3:.3g} mm per coordinate after the fit (> "
-                f"{UNWEIGHTED_SIGMA_MAX_M * 1e3:g} mm): the model does not fit the data; wrong "
+                f"residual sigma {sigma * MM_PER_M:.3g} mm per coordinate after the fit (> "
+                f"{to_mm(UNWEIGHTED_SIGMA_MAX_M):g} mm): the model does not fit the data; wrong "
                 "units, wrong joint order or signs, or gross outliers (robust='huber')?"
             ]
         return []
@@ -223,8 +224,8 @@ def chi2_warnings(red: float, dof: int, weighted: bool) -> list[str]:
 
 def _length_text(name: str, v0: float, v: float) -> str:
     return (
-        f"identified {name} = {v * 1e3:.6g} mm changed by {(v - v0) * 1e3:.4g} mm from "
-        f"{v0 * 1e3:.6g} mm"
+        f"identified {name} = {v * MM_PER_M:.6g} mm changed by {(v - v0) * MM_PER_M:.4g} mm from "
+        f"{v0 * MM_PER_M:.6g} mm"
     )
 
 
@@ -241,8 +242,8 @@ def change_warnings(
         if is_angle(n):
             if abs(d) > CHANGE_WARN_ANGLE_RAD:
                 out.append(
-                    f"identified {n} changed by {np.degrees(d):.4g} deg (more than "
-                    f"{np.degrees(CHANGE_WARN_ANGLE_RAD):g} deg; calibration corrections are a "
+                    f"identified {n} changed by {to_deg(d):.4g} deg (more than "
+                    f"{to_deg(CHANGE_WARN_ANGLE_RAD):g} deg; calibration corrections are a "
                     "few tenths of a degree): check the joint zero and sign conventions and "
                     "the angle unit"
                 )
@@ -259,7 +260,7 @@ def change_warnings(
             )
         elif abs(d) > warn_len:
             out.append(
-                f"{_length_text(n, float(a), float(b))}: more than {warn_len * 1e3:.3g} mm (1 % "
+                f"{_length_text(n, float(a), float(b))}: more than {to_mm(warn_len):.3g} mm (1 % "
                 f"of this robot's size, {size_m:.3f} m; corrections are a few mm): check the "
                 "length unit, the nominal model and the target offset"
             )

@@ -17,6 +17,7 @@ from calib.errors import InvalidInputError
 from calib.identifiability import OFFSET_PARAMETER_NAMES, IdentifiabilityReport, is_angle
 from calib.identification.options import IdentifyOptions
 from calib.kinematics import KinematicModel
+from calib.units import DEG_PER_RAD, MDEG_PER_DEG, MM_PER_M, UM_PER_M
 
 __all__ = ["Identification", "RemovedParameter", "parameter_values"]
 
@@ -160,12 +161,12 @@ class Identification:
             f"{self.n_candidates} candidates; rank {self.rank} of {self.n_candidates}",
             f"  {'converged' if self.converged else 'NOT CONVERGED'} after {self.iterations} "
             f"iterations: {self.stop_reason}",
-            f"  residual RMS {self.residual_rms_m * 1e3:.4f} mm (3-D), max "
-            f"{np.max(np.linalg.norm(self.residuals, axis=1)) * 1e3:.4f} mm, "
+            f"  residual RMS {self.residual_rms_m * MM_PER_M:.4f} mm (3-D), max "
+            f"{np.max(np.linalg.norm(self.residuals, axis=1)) * MM_PER_M:.4f} mm, "
             + (
                 f"reduced chi^2 {self.reduced_chi2:.3f} (GLS with the measurement covariances)"
                 if self.weighted
-                else f"unweighted: residual sigma {np.sqrt(self.reduced_chi2) * 1e6:.2f} um "
+                else f"unweighted: residual sigma {np.sqrt(self.reduced_chi2) * UM_PER_M:.2f} um "
                 "per coordinate"
             ),
             f"  condition number of the scaled Jacobian of the estimated parameters: "
@@ -192,15 +193,17 @@ class Identification:
             self.parameter_names, self.initial_values, self.values, self.std, strict=True
         ):
             if is_angle(n):
-                f, unit = np.degrees(1.0), "deg (std, change: mdeg)"
+                f, unit = DEG_PER_RAD, "deg (std, change: mdeg)"
                 lines.append(
-                    f"  {n:<10} {v0 * f:>14.6f} {v * f:>14.6f} {(v - v0) * f * 1e3:>12.4f} "
-                    f"{s * f * 1e3:>12.4f}  {unit}"
+                    f"  {n:<10} {v0 * f:>14.6f} {v * f:>14.6f} "
+                    f"{(v - v0) * f * MDEG_PER_DEG:>12.4f} "
+                    f"{s * f * MDEG_PER_DEG:>12.4f}  {unit}"
                 )
             else:
                 lines.append(
-                    f"  {n:<10} {v0 * 1e3:>14.5f} {v * 1e3:>14.5f} {(v - v0) * 1e6:>12.2f} "
-                    f"{s * 1e6:>12.2f}  mm (std, change: um)"
+                    f"  {n:<10} {v0 * MM_PER_M:>14.5f} {v * MM_PER_M:>14.5f} "
+                    f"{(v - v0) * UM_PER_M:>12.2f} "
+                    f"{s * UM_PER_M:>12.2f}  mm (std, change: um)"
                 )
         for r in self.removed:
             lines.append(f"  removed {r.name}: {r.dependency}. {r.explanation}")

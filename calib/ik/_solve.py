@@ -22,6 +22,7 @@ from calib.ik.errors import (
     _raise_unreachable,
 )
 from calib.kinematics import JointLimitError, KinematicModel
+from calib.units import UDEG_PER_DEG, UM_PER_M, to_deg
 
 __all__ = ["IKResult", "solve"]
 
@@ -62,8 +63,9 @@ class IKResult:
         n = int(np.size(self.converged))
         return (
             f"IK: {int(np.sum(self.converged))}/{n} converged, "
-            f"max position error {np.max(self.position_error_m) * 1e6:.3g} um, "
-            f"max rotation error {np.degrees(np.max(self.rotation_error_rad)) * 1e6:.3g} udeg, "
+            f"max position error {np.max(self.position_error_m) * UM_PER_M:.3g} um, "
+            f"max rotation error "
+            f"{to_deg(np.max(self.rotation_error_rad)) * UDEG_PER_DEG:.3g} udeg, "
             f"median iterations {np.median(self.iterations):.0f}"
         )
 

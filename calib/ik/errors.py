@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from calib.errors import CalibError
 from calib.ik._configuration import CONFIGURATION_NAMES
+from calib.units import MDEG_PER_DEG, MM_PER_M, UM_PER_M, to_deg, to_mm
 
 __all__ = ["ConfigurationFlipError", "UnreachableTargetError"]
 
@@ -73,7 +74,7 @@ class ConfigurationFlipError(CalibError, ValueError):
 
 
 def _mm(p: Array) -> str:
-    return "(" + ", ".join(f"{v * 1e3:.3f}" for v in p) + ")"
+    return "(" + ", ".join(f"{v * MM_PER_M:.3f}" for v in p) + ")"
 
 
 def _raise_unreachable(
@@ -95,23 +96,21 @@ def _raise_unreachable(
         # Almost there: slow (linear) convergence at a singular Jacobian, not out of reach.
         what = (
             f"was not reached to tol = {tol:.1e}: the residual stalled at "
-            f"{perr[k] * 1e6:.4f} um"
-            + (f" and {np.degrees(rerr[k]) * 1e3:.4f} mdeg" if oriented else "")
-            + f" after {int(iters[k])} iterations, so it lies at most {perr[k] * 1e3:.6f} mm "
+            f"{perr[k] * UM_PER_M:.4f} um"
+            + (f" and {to_deg(rerr[k]) * MDEG_PER_DEG:.4f} mdeg" if oriented else "")
+            + f" after {int(iters[k])} iterations, so it lies at most {perr[k] * MM_PER_M:.6f} mm "
             "outside the reach (a kinematic singularity slows the convergence there)"
         )
         fix = "Move the target away from the singularity, or raise tol or max_iter"
     else:
-        extra = (
-            f" and {np.degrees(rerr[k]):.4f} deg from the wanted orientation" if oriented else ""
-        )
+        extra = f" and {to_deg(rerr[k]):.4f} deg from the wanted orientation" if oriented else ""
         what = (
-            f"is unreachable: it lies {perr[k] * 1e3:.3f} mm outside the reach of the arm within "
+            f"is unreachable: it lies {to_mm(perr[k]):.3f} mm outside the reach of the arm within "
             f"its joint limits{extra} (closest point found by least squares)"
         )
         if gap[k] > 1e-9:
             what += (
-                f"; its wrist centre lies at least {gap[k] * 1e3:.3f} mm outside the shell "
+                f"; its wrist centre lies at least {gap[k] * MM_PER_M:.3f} mm outside the shell "
                 "that the links can reach, whatever the joint limits"
             )
         fix = "Move the target inside the workspace or relax enforce_limits"

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib import transforms as tf
 from calib.io.errors import RobotTableError
 from calib.kinematics import KinematicModel
-from calib.units import MM, MM_PER_M, to_deg
+from calib.units import MM, MM_PER_M, to_deg, to_rad
 
 __all__ = [
     "COLUMNS",
@@ -78,7 +78,7 @@ def pose_to_mm_deg(transform: ArrayLike) -> dict[str, float]:
 
 def pose_from_mm_deg(pose: Mapping[str, float]) -> Array:
     """The ``(4, 4)`` transform of a pose given as :data:`POSE_KEYS` (mm, deg)."""
-    rpy = np.radians([pose["roll_deg"], pose["pitch_deg"], pose["yaw_deg"]])
+    rpy = to_rad(np.array([pose["roll_deg"], pose["pitch_deg"], pose["yaw_deg"]]))
     xyz = np.array([pose["x_mm"], pose["y_mm"], pose["z_mm"]]) * MM
     return tf.homogeneous(tf.rpy_to_matrix(rpy), xyz)
 
@@ -121,11 +121,11 @@ def model_from_rows(
     try:
         return KinematicModel(
             dh=np.array(dh),
-            beta=np.radians([r["beta_deg"] for r in rows]),
+            beta=to_rad(np.array([r["beta_deg"] for r in rows])),
             hayati=tuple(r["row"] == "hayati" for r in rows),
             base=base,
             tool=tool,
-            joint_limits=np.radians([[r["lower_deg"], r["upper_deg"]] for r in rows]),
+            joint_limits=to_rad(np.array([[r["lower_deg"], r["upper_deg"]] for r in rows])),
             name=name,
         )
     except ValueError as exc:

@@ -55,6 +55,7 @@ from calib.io._dataset_csv import (
     _read_fields,
 )
 from calib.io.files import atomic_write_text
+from calib.units import MM2_PER_M2
 
 __all__ = ["Dataset", "DatasetError", "load_csv"]
 
@@ -112,7 +113,7 @@ class Dataset:
             if bad.size:
                 raise DatasetError(
                     f"cov of pose {int(bad[0])} is not positive definite (eigenvalues "
-                    f"{(eig[bad[0]] * 1e6).tolist()} mm^2); {bad.size} such poses"
+                    f"{(eig[bad[0]] * MM2_PER_M2).tolist()} mm^2); {bad.size} such poses"
                 )
             cov.setflags(write=False)
         off = None

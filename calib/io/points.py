@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib.io.cells import check_magnitude, decimal_number, header_items
 from calib.io.errors import PointsFileError
 from calib.io.files import atomic_write_text
+from calib.units import MM, MM2, MM2_PER_M2, to_mm
 
 __all__ = ["COLUMNS", "COV_COLUMNS", "PointSet", "PointsFileError", "load_points", "save_points"]
 
@@ -178,8 +179,8 @@ def load_points(path: str | os.PathLike[str]) -> PointSet:
     if not pts:
         raise PointsFileError(f"{p}: no points after the column header")
     return PointSet(
-        points=np.array(pts) * 1e-3,
-        cov=np.array(covs) * 1e-6 if has_cov else None,
+        points=np.array(pts) * MM,
+        cov=np.array(covs) * MM2 if has_cov else None,
         names=tuple(names) if "name" in cols else None,
         metadata=meta,
     )
@@ -219,8 +220,8 @@ def save_points(
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
     for k in range(pts.shape[0]):
-        row = ([names[k]] if names is not None else []) + [repr(float(v * 1e3)) for v in pts[k]]
+        row = ([names[k]] if names is not None else []) + [repr(float(to_mm(v))) for v in pts[k]]
         if c is not None:
-            row += [repr(float(c[k, a, b] * 1e6)) for a, b in _COV_INDEX]
+            row += [repr(float(c[k, a, b] * MM2_PER_M2)) for a, b in _COV_INDEX]
         writer.writerow(row)
     return atomic_write_text(Path(path), buf.getvalue())

@@ -62,6 +62,7 @@ from calib.registration.charline_lines import (
     line_features,
     parse_lines,
 )
+from calib.units import to_deg
 
 __all__ = [
     "CoincidenceStep",
@@ -347,7 +348,7 @@ def coincidence_table(steps: Sequence[CoincidenceStep], *, length_scale: float =
         a, b, c = s.axis * f
         lines.append(
             f"{s.index:>4} {s.line:>4} {a:>13.5g} {b:>13.5g} {c:>13.5g} "
-            f"{np.degrees(s.alpha):>12.4f} {np.degrees(s.beta):>11.4f} {np.degrees(s.theta):>12.4f}"
+            f"{to_deg(s.alpha):>12.4f} {to_deg(s.beta):>11.4f} {to_deg(s.theta):>12.4f}"
         )
     lines.append("(a, b, c): mm^2 for steps 1-2 (C = A' x A), mm for step 3 (the vector of line B)")
     return "\n".join(lines)

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.errors import InvalidInputError
+from calib.units import to_arcsec, to_deg
 
 __all__ = ["BatchRegistration", "Registration"]
 
@@ -107,7 +108,7 @@ class Registration:
             unit: label of the printed length unit.
         """
         err = self.point_errors * length_scale
-        angle = float(np.degrees(tf.rotation_angle(self.rotation)))
+        angle = float(to_deg(tf.rotation_angle(self.rotation)))
         t = self.translation * length_scale
         lines = [
             f"registration ({self.method}), {err.size} points",
@@ -124,7 +125,7 @@ class Registration:
             sd = np.sqrt(np.diag(self.covariance))
             lines.append(
                 "  1-sigma rotation ("
-                + ", ".join(f"{np.degrees(v) * 3600:.3g}" for v in sd[:3])
+                + ", ".join(f"{to_arcsec(v):.3g}" for v in sd[:3])
                 + ") arcsec, translation ("
                 + ", ".join(f"{v * length_scale:.3g}" for v in sd[3:])
                 + f") {unit}"
