@@ -68,6 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.camera import PinholeCamera
+from calib.units import MM_PER_M, to_deg, to_rad
 from sim.camera._calibration import calibration_covariance, draw_calibration, scaled_cameras
 from sim.camera._config import CameraRigConfig
 from sim.camera._error_model import RigErrorState
@@ -145,7 +146,7 @@ class CameraRig:
         self.camera_names = tuple(f"{self.name}_camera_{k}" for k in range(config.n_cameras))
         self.cameras: list[PinholeCamera] = []
         for k, (az, el) in enumerate(zip(config.azimuths_deg, config.elevations_deg, strict=True)):
-            a, e = np.radians(az), np.radians(el)
+            a, e = to_rad(az), to_rad(el)
             c = config.distance_m * np.array(
                 [np.cos(a) * np.cos(e), np.sin(a) * np.cos(e), np.sin(e)]
             )
@@ -187,7 +188,7 @@ class CameraRig:
             if pc[2] > 0 and cam.in_image(cam.project(centre), self.config.image_margin_px):
                 seeing.append(cam.name)
         if len(seeing) < self.config.min_cameras:
-            c = box.mean(axis=0) * 1e3
+            c = box.mean(axis=0) * MM_PER_M
             raise SimInputError(
                 f"T_world_rig/config: the camera rig sees nothing of the working volume: only "
                 f"{len(seeing)} camera(s) {seeing} see its centre ({c[0]:.0f}, {c[1]:.0f}, "
@@ -228,9 +229,7 @@ class CameraRig:
         The MuJoCo camera's ``fovy = 2 atan(H / 2 / f)``; the offscreen buffer is enlarged to
         the sensor resolution so that renders have the rig's pixels.
         """
-        fovy = float(
-            np.degrees(2.0 * np.arctan(self.config.height_px / 2.0 / self.config.focal_px))
-        )
+        fovy = float(to_deg(2.0 * np.arctan(self.config.height_px / 2.0 / self.config.focal_px)))
         for k in range(len(self.cameras)):
             t = self.T_world_camera(k)
             r_mj = t[:3, :3] @ _OPENCV_TO_MUJOCO

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from calib.units import to_deg
 from sim.sensors_common import line_of_sight
 
 if TYPE_CHECKING:
@@ -60,7 +61,7 @@ def camera_visibility(
         inside = front & cam.in_image(pix, cfg.image_margin_px)
         to_cam = centres[c] - pos_w
         cos_i = np.einsum("ni,ni->n", nrm_w, to_cam) / np.linalg.norm(to_cam, axis=1)
-        ang = np.degrees(np.arccos(np.clip(cos_i, -1.0, 1.0)))
+        ang = to_deg(np.arccos(np.clip(cos_i, -1.0, 1.0)))
         why[~front, c] = "behind camera"
         why[front & ~inside, c] = "outside image"
         steep = inside & (ang > cfg.incidence_limit_deg)
@@ -82,4 +83,4 @@ def incidence_angles_deg(rig: CameraRig, pos_w: Array, nrm_w: Array) -> Array:
     """``(N, C)`` angle between each target normal and the line to each camera, deg."""
     to_cam = rig.camera_centers_world()[None] - pos_w[:, None]
     cos_i = np.einsum("nci,ni->nc", to_cam, nrm_w) / np.linalg.norm(to_cam, axis=2)
-    return np.degrees(np.arccos(np.clip(cos_i, -1.0, 1.0)))
+    return to_deg(np.arccos(np.clip(cos_i, -1.0, 1.0)))

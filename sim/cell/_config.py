@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from calib.units import MM_PER_M, to_deg
 from sim.errors import SimInputError
 from sim.rig_layouts import LEGACY_LAYOUT, RIG_LAYOUTS
 from sim.robot import PerturbationConfig, RobotErrorConfig
@@ -252,10 +253,10 @@ class CellConfig:
         p = self.perturbation
         return {
             "perturbation": {
-                "link_translation_std_mm": p.link_translation_std_m * 1e3,
-                "link_rotation_std_deg": float(np.degrees(p.link_rotation_std_rad)),
-                "joint_offset_std_deg": float(np.degrees(p.joint_offset_std_rad)),
-                "fixture_std_mm": p.fixture_std_m * 1e3,
+                "link_translation_std_mm": p.link_translation_std_m * MM_PER_M,
+                "link_rotation_std_deg": float(to_deg(p.link_rotation_std_rad)),
+                "joint_offset_std_deg": float(to_deg(p.joint_offset_std_rad)),
+                "fixture_std_mm": p.fixture_std_m * MM_PER_M,
                 "dh_expressible_only": p.dh_expressible_only,
             },
             "link_errors": self.link_errors,

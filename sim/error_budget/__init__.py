@@ -19,7 +19,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from calib.units import ARCSEC_PER_RAD
+from calib.units import ARCSEC_PER_RAD, MM_PER_M
 from sim.cell import CellConfig, rig_config, tracker_config
 from sim.error_budget._sensors import sensor_budget_entries
 from sim.robot import base_tilt_budget_entry, error_budget_entries
@@ -66,7 +66,7 @@ def _robot_geometry(config: CellConfig) -> list[ErrorSource]:
     return [
         ErrorSource(
             "robot: link geometry, translation per component",
-            p.link_translation_std_m * 1e3,
+            p.link_translation_std_m * MM_PER_M,
             "mm",
             _GEOMETRY_BASIS,
         ),
@@ -85,7 +85,7 @@ def _robot_geometry(config: CellConfig) -> list[ErrorSource]:
         ),
         ErrorSource(
             "robot: fixture (tool) mounting, per component",
-            p.fixture_std_m * 1e3,
+            p.fixture_std_m * MM_PER_M,
             "mm",
             "machined adapter plate and target nests: 0.1 to 0.2 mm position tolerance of a "
             "dowel-located fixture (ISO 9409-1 flange pattern, H7 dowel fits)",

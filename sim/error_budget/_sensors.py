@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from calib.units import MM_PER_M, UM_PER_M, to_ppm, to_urad
 from sim.camera import CameraRigConfig
 from sim.errors import SimInputError
 from sim.tracker import PARAMETER_NAMES, TrackerConfig, parameter_std
@@ -47,13 +48,19 @@ def _tracker_entries(config: TrackerConfig) -> list[dict[str, Any]]:
     part = "random per reading" if model is None else f"random part ({rho:g} of the total)"
     h = config.mpe_to_sigma * rho
     out = [
-        _entry(f"range, {part}, constant", h * config.distance_mpe_const_m * 1e6, "um", _MPE),
-        _entry(f"range, {part}, per metre", h * config.distance_mpe_per_m * 1e6, "um/m", _MPE),
+        _entry(f"range, {part}, constant", h * config.distance_mpe_const_m * UM_PER_M, "um", _MPE),
+        _entry(f"range, {part}, per metre", h * config.distance_mpe_per_m * UM_PER_M, "um/m", _MPE),
         _entry(
-            f"transverse, {part}, constant", h * config.transverse_mpe_const_m * 1e6, "um", _MPE
+            f"transverse, {part}, constant",
+            h * config.transverse_mpe_const_m * UM_PER_M,
+            "um",
+            _MPE,
         ),
         _entry(
-            f"transverse, {part}, per metre", h * config.transverse_mpe_per_m * 1e6, "um/m", _MPE
+            f"transverse, {part}, per metre",
+            h * config.transverse_mpe_per_m * UM_PER_M,
+            "um/m",
+            _MPE,
         ),
     ]
     if model is not None:
@@ -93,10 +100,10 @@ def _camera_entries(config: CameraRigConfig) -> list[dict[str, Any]]:
     for source, size, unit in (
         ("calibration: focal length", ce.focal_std_px, "px"),
         ("calibration: principal point", ce.principal_point_std_px, "px"),
-        ("calibration: camera orientation", ce.rotation_std_rad * 1e6, "urad"),
-        ("calibration: camera position", ce.position_std_m * 1e3, "mm"),
+        ("calibration: camera orientation", to_urad(ce.rotation_std_rad), "urad"),
+        ("calibration: camera position", ce.position_std_m * MM_PER_M, "mm"),
         ("calibration: k1 residual", ce.k1_residual_std, "1"),
-        ("calibration: rig scale", ce.scale_std * 1e6, "ppm"),
+        ("calibration: rig scale", to_ppm(ce.scale_std), "ppm"),
     ):
         if size:
             out.append(_entry(source, size, unit, cal))
@@ -110,10 +117,10 @@ def _camera_entries(config: CameraRigConfig) -> list[dict[str, Any]]:
                 "px",
                 table2,
             ),
-            _entry("scale bar / wand", se.scale_std * 1e6, "ppm", "0.1 mm on a 500 mm wand"),
+            _entry("scale bar / wand", to_ppm(se.scale_std), "ppm", "0.1 mm on a 500 mm wand"),
             _entry(
                 "incidence-dependent centroid bias (x sin theta)",
-                se.incidence_bias_m * 1e6,
+                se.incidence_bias_m * UM_PER_M,
                 "um",
                 "1 % of a 5 mm target (assumed)",
             ),

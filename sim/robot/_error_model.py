@@ -57,7 +57,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.units import ARCSEC
+from calib.units import ARCSEC, to_ppm
 from sim.errors import SimInputError
 
 __all__ = [
@@ -345,7 +345,7 @@ def error_budget_entries(config: RobotErrorConfig) -> list[dict[str, object]]:
         f"{a / ARCSEC:g} arcsec x{n}"
         for n, a in zip(config.transmission_orders, config.transmission_amplitudes_rad, strict=True)
     )
-    alphas = "/".join(f"{a * 1e6:g}" for a in config.thermal_expansion_per_k)
+    alphas = "/".join(f"{to_ppm(a):g}" for a in config.thermal_expansion_per_k)
     rows = [
         {
             "source": "joint jitter per visit (repeatability)",

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.kinematics import KinematicModel
+from calib.units import MM_PER_M, to_deg
 from sim.errors import SimInputError
 
 __all__ = ["Perturbation", "PerturbationConfig"]
@@ -244,8 +245,8 @@ class Perturbation:
             )
             for i, (th, d, a, al) in enumerate(self.dh_delta):
                 lines.append(
-                    f"{i + 1:>4d} {np.degrees(th):>13.5f} {d * 1e3:>9.4f} {a * 1e3:>9.4f} "
-                    f"{np.degrees(al):>13.5f}"
+                    f"{i + 1:>4d} {to_deg(th):>13.5f} {d * MM_PER_M:>9.4f} {a * MM_PER_M:>9.4f} "
+                    f"{to_deg(al):>13.5f}"
                 )
         else:
             lines.append(
@@ -253,14 +254,14 @@ class Perturbation:
                 f"{'tx [mm]':>9} {'ty [mm]':>9} {'tz [mm]':>9}"
             )
             for i, e in enumerate(self.link_errors):
-                w, t = np.degrees(e[:3]), e[3:] * 1e3
+                w, t = to_deg(e[:3]), e[3:] * MM_PER_M
                 lines.append(
                     f"{i + 1:>4d} {w[0]:>9.5f} {w[1]:>9.5f} {w[2]:>9.5f} "
                     f"{t[0]:>9.4f} {t[1]:>9.4f} {t[2]:>9.4f}"
                 )
-        offs = " ".join(f"{v:+.5f}" for v in np.degrees(self.joint_offsets))
+        offs = " ".join(f"{v:+.5f}" for v in to_deg(self.joint_offsets))
         lines.append(f"joint offsets [deg]: {offs}")
-        fix = " ".join(f"{v:+.4f}" for v in self.fixture_offset * 1e3)
+        fix = " ".join(f"{v:+.4f}" for v in self.fixture_offset * MM_PER_M)
         lines.append(f"fixture offset [mm] (flange frame): {fix}")
         return "\n".join(lines)
 

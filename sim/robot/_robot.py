@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.kinematics import KinematicModel
+from calib.units import to_rad
 from models.kr5_arc import FIXTURE_TARGETS, HOME_Q, nominal_model
 from models.kr5_arc.mjcf import (
     DEFAULT_DAMPING,
@@ -64,7 +65,7 @@ _N = 6
 #: How far the mechanical end stops of the physical robot lie beyond the software joint limits
 #: (rad): the MuJoCo joint ranges are widened by this, commands are still checked against
 #: the limits.
-HARD_STOP_MARGIN_RAD = float(np.radians(2.0))
+HARD_STOP_MARGIN_RAD = to_rad(2.0)
 
 
 class SimRobot(RobotTruth):

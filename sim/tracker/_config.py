@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.units import to_rad
 from sim.errors import SimInputError
 from sim.tracker._error_model import TrackerErrorModel
 
@@ -153,7 +154,7 @@ class TrackerConfig:
 
 
 def _yaw_pose(position: ArrayLike, yaw_deg: float) -> Array:
-    return tf.homogeneous(tf.rot_z(np.radians(yaw_deg)), np.asarray(position, dtype=np.float64))
+    return tf.homogeneous(tf.rot_z(to_rad(yaw_deg)), np.asarray(position, dtype=np.float64))
 
 
 def default_tracker_pose() -> Array:

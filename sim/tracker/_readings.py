@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.uncertainty import spherical_to_cartesian_cov
+from calib.units import PPM, URAD
 from sim.tracker._config import TrackerConfig
 from sim.tracker._error_model import spherical, spherical_offsets
 
@@ -113,8 +114,8 @@ def readings(
     else:
         dr, daz, de = spherical_offsets(p_true, theta)
         r_sys, az_sys, el_sys = r + dr, az + daz, el + de
-    r_sys = r_sys[:, None] * (1.0 + ppm * 1e-6 * t_h)
-    az_sys = az_sys[:, None] + urad * 1e-6 * t_h
+    r_sys = r_sys[:, None] * (1.0 + ppm * PPM * t_h)
+    az_sys = az_sys[:, None] + urad * URAD * t_h
     el_sys = np.broadcast_to(el_sys[:, None], (n, repeats))
     rho = 1.0 if model is None else model.random_fraction
     s_r, s_t = rho * cfg.sigma_range(r), rho * cfg.sigma_transverse(r)

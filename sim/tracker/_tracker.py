@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
+from calib.units import MM_PER_M, to_deg
 from sim.errors import SimInputError
 from sim.measurement import Measurement
 from sim.sensors_common import (
@@ -131,16 +132,16 @@ class LaserTracker:
         """Raise ValueError if the station stands inside the robot's envelope or in the floor."""
         if self.head_position[2] < 0.2:
             raise SimInputError(
-                f"T_world_tracker: head at z = {self.head_position[2] * 1e3:.0f} mm is at or "
+                f"T_world_tracker: head at z = {self.head_position[2] * MM_PER_M:.0f} mm is at or "
                 "below the floor (world z = 0); stand the tracker on its stand (z about 1 m)"
             )
         t_world_base = np.asarray(robot.T_world_base)
         d = float(np.linalg.norm(self.head_position - t_world_base[:3, 3]))
         if d < self.config.min_standoff_m:
-            p = self.head_position * 1e3
+            p = self.head_position * MM_PER_M
             raise SimInputError(
                 f"T_world_tracker: station head at ({p[0]:.0f}, {p[1]:.0f}, {p[2]:.0f}) mm is "
-                f"{d * 1e3:.0f} mm from the robot base, inside the robot's envelope "
+                f"{d * MM_PER_M:.0f} mm from the robot base, inside the robot's envelope "
                 f"(min_standoff_m = {self.config.min_standoff_m} m): place the tracker 2 to 3 m "
                 "from the robot"
             )
@@ -219,7 +220,7 @@ class LaserTracker:
             to_head = head - pos_w[i]
             dist = float(np.linalg.norm(to_head))
             cos_a = float(np.dot(nrm_w[i], to_head) / dist)
-            angle = np.degrees(np.arccos(np.clip(cos_a, -1.0, 1.0)))
+            angle = to_deg(np.arccos(np.clip(cos_a, -1.0, 1.0)))
             if angle > cfg.acceptance_angle_deg:
                 reasons[i] = (
                     f"{target} faces away ({angle:.1f} deg > {cfg.acceptance_angle_deg:g} deg)"
