@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.kinematics import KinematicModel
+from calib.units import to_deg, to_rad
 
 __all__ = [
     "AXIS_RANGES_DEG",
@@ -64,12 +65,12 @@ _SHIFT_DEG = np.array([0.0, 0.0, -90.0, 0.0, 0.0, 0.0])
 def axes_to_q(axes_deg: ArrayLike) -> Array:
     """KUKA axis angles A1..A6 (deg) to D-H joint variables q (rad): ``(-A1, A2, A3-90, ...)``."""
     a = np.asarray(axes_deg, dtype=np.float64)
-    return np.radians(a * _SIGN + _SHIFT_DEG)
+    return to_rad(a * _SIGN + _SHIFT_DEG)
 
 
 def q_to_axes(q: ArrayLike) -> Array:
     """D-H joint variables q (rad) to KUKA axis angles A1..A6 (deg); inverse of axes_to_q."""
-    return (np.degrees(np.asarray(q, dtype=np.float64)) - _SHIFT_DEG) * _SIGN
+    return (to_deg(np.asarray(q, dtype=np.float64)) - _SHIFT_DEG) * _SIGN
 
 
 def _limits_from_axes(ranges_deg: Array) -> Array:

@@ -5,8 +5,7 @@ Written by :mod:`models.kr5_arc.generate`, which re-exports :func:`readme_text`.
 
 from __future__ import annotations
 
-import numpy as np
-
+from calib.units import MM_PER_M, to_deg
 from models.kr5_arc.description import (
     AXIS_RANGES_DEG,
     FIXTURE_TARGETS,
@@ -69,10 +68,10 @@ def _kinematics_section() -> list[str]:
             _row(
                 [
                     str(i + 1),
-                    f"{np.degrees(th):g}",
-                    f"{d * 1e3:g}",
-                    f"{a * 1e3:g}",
-                    f"{np.degrees(al):g}",
+                    f"{to_deg(th):g}",
+                    f"{d * MM_PER_M:g}",
+                    f"{a * MM_PER_M:g}",
+                    f"{to_deg(al):g}",
                 ]
             )
         )
@@ -96,9 +95,9 @@ def _kinematics_section() -> list[str]:
                 [
                     str(i + 1),
                     f"A{i + 1} {lo:g} .. {hi:g}",
-                    f"{np.degrees(JOINT_LIMITS[i, 0]):g}",
-                    f"{np.degrees(JOINT_LIMITS[i, 1]):g}",
-                    f"{np.degrees(HOME_Q[i]):g}",
+                    f"{to_deg(JOINT_LIMITS[i, 0]):g}",
+                    f"{to_deg(JOINT_LIMITS[i, 1]):g}",
+                    f"{to_deg(HOME_Q[i]):g}",
                 ]
             )
         )
@@ -157,7 +156,7 @@ def _fixture_section() -> list[str]:
         "|---|---|---|---|---|---|",
     ]
     for t in FIXTURE_TARGETS:
-        p = t.offset * 1e3
+        p = t.offset * MM_PER_M
         nrm = ", ".join(f"{v:g}" for v in t.normal)
         lines.append(_row([t.name, t.kind, f"{p[0]:g}", f"{p[1]:g}", f"{p[2]:g}", f"({nrm})"]))
     lines += [

@@ -14,6 +14,7 @@ import yourdfpy
 from numpy.typing import NDArray
 
 from calib import transforms as tf
+from calib.units import to_rad
 from models.kr5_arc.description import FIXTURE_TARGETS, JOINT_LIMITS
 from models.kr5_arc.mjcf import build_spec, frame_z_along, nominal_link_transforms
 from models.kr5_arc.shapes import (
@@ -81,7 +82,7 @@ def urdf_text() -> str:
     links_t = nominal_link_transforms()
     links = [_urdf_link(n, model, BODY_SHAPES[n]) for n in ("base",)]
     joints = []
-    speeds = np.radians(AXIS_SPEEDS_DEG_S)
+    speeds = to_rad(np.array(AXIS_SPEEDS_DEG_S))
     for i in range(6):
         name = f"link{i + 1}"
         links.append(_urdf_link(name, model, BODY_SHAPES[name]))
