@@ -35,7 +35,7 @@ import scipy.optimize
 from calib.identifiability import full_parameter_names, is_angle
 from calib.identification import identify, parameter_values
 from calib.io.dataset import Dataset
-from calib.units import MM_PER_M, UM_PER_M
+from calib.units import MDEG_PER_DEG, MM_PER_M, NS_PER_MS, UM_PER_M, to_deg, to_rad
 from models.kr5_arc import JOINT_LIMITS, SMR_OFFSET, nominal_model
 from scenarios.benchmarks.timing import time_calls
 
@@ -51,7 +51,7 @@ def make_problem(seed: int = 5, n_poses: int = 60) -> dict[str, Any]:
     lo, hi = JOINT_LIMITS.T
     d = np.zeros((6, 5))
     d[:5, [1, 2]] = rng.normal(0, 0.2e-3, (5, 2))
-    d[:5, [0, 3]] = rng.normal(0, np.radians(0.02), (5, 2))
+    d[:5, [0, 3]] = rng.normal(0, to_rad(0.02), (5, 2))
     d[1, 1] = 0.0
     truth = nom.perturbed(np.concatenate([d.ravel(), np.zeros(6)]))
     toff = SMR_OFFSET + rng.normal(0, 0.2e-3, 3)
@@ -77,7 +77,7 @@ def _param_error(res: Any, truth: Any, toff: np.ndarray) -> tuple[float, float]:
     ang = np.array([is_angle(n) for n in res.parameter_names])
     return (
         float(np.sqrt(np.mean(err[~ang] ** 2)) * UM_PER_M),
-        float(np.degrees(np.sqrt(np.mean(err[ang] ** 2))) * 1e3),
+        float(to_deg(np.sqrt(np.mean(err[ang] ** 2))) * MDEG_PER_DEG),
     )
 
 
@@ -114,7 +114,7 @@ def side_by_side(problem: dict[str, Any]) -> list[dict[str, Any]]:
 def _time(fn: Callable[[], Any], warmup: int, repeats: int) -> tuple[float, float, float, Any]:
     """``(median, min, max)`` wall-clock ms of ``fn`` and its last result."""
     ns, out = time_calls(fn, warmup=warmup, repeats=repeats)
-    ms = ns / 1e6
+    ms = ns / NS_PER_MS
     return float(np.median(ms)), float(np.min(ms)), float(np.max(ms)), out
 
 

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from calib.registration import METHODS, register
-from calib.units import MM
+from calib.units import MM, NS_PER_US
 from scenarios.benchmarks.timing import time_calls
 
 __all__ = [
@@ -149,7 +149,7 @@ def _time_interleaved(
         for name in names:
             chunks[name].append(time_calls(fns[name], warmup=1, repeats=k)[0])
         done += k
-    return {name: _summary(np.concatenate(chunks[name]) * 1e-3) for name in names}
+    return {name: _summary(np.concatenate(chunks[name]) / NS_PER_US) for name in names}
 
 
 def run(quick: bool = False, *, seed: int = 0) -> dict[str, Any]:

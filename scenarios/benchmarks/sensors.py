@@ -29,7 +29,7 @@ from calib.camera import triangulate
 from calib.fusion import fuse, to_frame
 from calib.ik import solve
 from calib.uncertainty import covariance_along_across
-from calib.units import UM_PER_M
+from calib.units import MS_PER_S, UM_PER_M
 from models.kr5_arc import FIXTURE_TARGETS, SMR_OFFSET
 from sim.camera import CameraRig
 from sim.robot import SimRobot
@@ -119,8 +119,8 @@ def run(quick: bool = False) -> dict[str, Any]:
         mc = rig.measure(robot, q_c, rng, targets=("photo_1",))["photo_1"]
         t2 = time.perf_counter()
         if k:
-            times["tracker"].append((t1 - t0) * 1e3)
-            times["rig"].append((t2 - t1) * 1e3)
+            times["tracker"].append((t1 - t0) * MS_PER_S)
+            times["rig"].append((t2 - t1) * MS_PER_S)
     out["n_poses"] = len(pts)
     out["tracker_valid"] = mt.n_valid
     out["rig_valid"] = mc.n_valid

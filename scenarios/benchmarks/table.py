@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from calib.units import US_PER_MS, US_PER_S
 from scenarios.benchmarks.batch import BATCH_METHODS
 from scenarios.benchmarks.machine import describe_machine
 from scenarios.benchmarks.registration import TARGET_RATIO_80, TARGET_US_80, target_verdict
@@ -16,7 +17,7 @@ __all__ = ["format_table"]
 
 
 def _us(s: float) -> str:
-    return f"{s * 1e6:,.1f}"
+    return f"{s * US_PER_S:,.1f}"
 
 
 def _row(name: str, t: dict[str, Any], unit: str, scale: float, note: str = "") -> list[str]:
@@ -242,7 +243,7 @@ def _registration_note(method: str, n: str, median_us: float, ref_us: float) -> 
     if n == "80" and method != "align_vectors":
         if method == "ml":
             ok = median_us < ML_TARGET_US
-            note += f"; target < {ML_TARGET_US / 1e3:g} ms: {'met' if ok else 'MISSED'}"
+            note += f"; target < {ML_TARGET_US / US_PER_MS:g} ms: {'met' if ok else 'MISSED'}"
         else:
             note += f"; target {target_verdict(median_us, ref_us)}"
     return note

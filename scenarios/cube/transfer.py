@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
 from calib.registration import METHODS, Registration, register, register_batch
-from calib.units import MM
+from calib.units import MM, to_rad
 from scenarios.cube.config import PAPER_METHOD_KEY, CubeConfig
 from scenarios.pipeline.cube_plan import UnreachableCubeError
 from scenarios.pipeline.ml_covariances import transfer_covariances
@@ -209,7 +209,7 @@ def second_station(cell: Cell, yaw_deg: float, *, pivot_base: ArrayLike | None =
     if pivot_base is None:
         pivot_base = np.asarray(CUBE_CORNER_MM) * MM + 0.5 * CUBE_EDGE_MM * MM
     pivot = tf.apply(cell.T_world_base, np.asarray(pivot_base, dtype=np.float64))
-    turn = tf.homogeneous(tf.rot_z(np.radians(yaw_deg)))
+    turn = tf.homogeneous(tf.rot_z(to_rad(yaw_deg)))
     t_pivot = tf.translation(pivot)
     pose = t_pivot @ turn @ tf.inverse(t_pivot) @ cell.tracker.T_world_tracker
     # The same instrument moved: its systematic errors (encoders, ADM, beam offsets) are drawn

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from calib.units import to_rad
 from scenarios.errors import ScenarioInputError
 from scenarios.figures.pyplot import pyplot
 
@@ -94,7 +95,7 @@ def _geom_groups(model: Any) -> dict[str, list[int]]:
 
 def _camera_axes(azimuth_deg: float, elevation_deg: float) -> tuple[np.ndarray, ...]:
     """World directions ``(forward, right, up)`` of MuJoCo's free camera."""
-    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    az, el = to_rad(azimuth_deg), to_rad(elevation_deg)
     fwd = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
     up = np.array([-np.sin(el) * np.cos(az), -np.sin(el) * np.sin(az), np.cos(el)])
     return fwd, np.cross(fwd, up), up
@@ -121,7 +122,7 @@ def frame_free_camera(
     pts = np.asarray(points, dtype=np.float64)
     lookat = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
     fwd, right, up = _camera_axes(azimuth_deg, elevation_deg)
-    tan_v = np.tan(np.radians(fovy_deg) / 2.0) * fill
+    tan_v = np.tan(to_rad(fovy_deg) / 2.0) * fill
     tan_h = tan_v * aspect
 
     def fits(d: float) -> bool:
@@ -270,7 +271,7 @@ def _free_projection(
 ) -> Callable[[np.ndarray], np.ndarray]:
     """World points (m) -> ``(n, 2)`` pixels ``(u, v)`` of free camera ``cam``'s pinhole image."""
     fwd, right, up = _camera_axes(cam.azimuth, cam.elevation)
-    f_px = (height / 2.0) / np.tan(np.radians(fovy_deg) / 2.0)
+    f_px = (height / 2.0) / np.tan(to_rad(fovy_deg) / 2.0)
     eye = np.array(cam.lookat) - cam.distance * fwd
 
     def project(p: np.ndarray) -> np.ndarray:

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from calib import iso9283
 from calib import transforms as tf
-from calib.units import MM_PER_M
+from calib.units import MM_PER_M, UM_PER_M
 from scenarios import recording as srec
 from scenarios.iso9283 import SCENARIO
 from scenarios.iso9283.config import AP_MAGNIFY, DATASHEET_RP_MM, SPREAD_MAGNIFY, IsoConfig
@@ -313,7 +313,8 @@ def _log_points(
                 colors=[COLORS["measured"]],
                 radii=[0.0015],
                 labels=[
-                    f"{name} cycle {c + 1}: {np.linalg.norm(spread[c]) / SPREAD_MAGNIFY * 1e6:.1f}"
+                    f"{name} cycle {c + 1}: "
+                    f"{np.linalg.norm(spread[c]) / SPREAD_MAGNIFY * UM_PER_M:.1f}"
                     f" um from the barycentre (x{SPREAD_MAGNIFY:g})"
                     for c in range(cycles)
                 ],

@@ -16,6 +16,7 @@ from calib.axis import (
     register_by_axis_directions,
     register_by_axis_rotation,
 )
+from calib.units import to_rad
 from models.kr5_arc import SMR_OFFSET
 from scenarios.errors import ScenarioInputError, TooFewPointsError
 from scenarios.pipeline import poses as poses_mod
@@ -83,7 +84,7 @@ def axis_rotation(
 
     if origin not in AXIS_ORIGINS:
         raise ScenarioInputError(f"origin must be one of {AXIS_ORIGINS}, got {origin!r}")
-    half = np.radians(span_deg) / 2.0
+    half = to_rad(span_deg) / 2.0
     lo, hi = cell.nominal.joint_limits.T
     sweeps: dict[int, AxisSweep] = {}
     for j in axes:

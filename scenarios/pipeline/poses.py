@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib import ik
 from calib.kinematics import KinematicModel
+from calib.units import to_rad
 from models.kr5_arc import SMR_OFFSET
 from scenarios.errors import ScenarioInputError, TooFewPointsError
 from scenarios.pipeline.planner import PlanResult, plan_poses
@@ -101,9 +102,9 @@ def default_seed(positions: ArrayLike) -> Array:
     p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
     q = np.zeros((p.shape[0], 6))
     q[:, 0] = np.arctan2(p[:, 1], p[:, 0])
-    q[:, 1] = np.radians(-60.0)
-    q[:, 2] = np.radians(-10.0)
-    q[:, 4] = np.radians(40.0)
+    q[:, 1] = to_rad(-60.0)
+    q[:, 2] = to_rad(-10.0)
+    q[:, 4] = to_rad(40.0)
     return q
 
 
@@ -150,7 +151,7 @@ def feasible_poses(
     lo, hi = model.joint_limits[:, 0], model.joint_limits[:, 1]
     inside = np.all((q >= lo - 1e-12) & (q <= hi + 1e-12), axis=1)
     # Keep a margin from the wrist singularity (q5 = 0) where joint 4 and 6 are confounded.
-    wrist_ok = np.abs(np.sin(q[:, 4])) > np.sin(np.radians(5.0))
+    wrist_ok = np.abs(np.sin(q[:, 4])) > np.sin(to_rad(5.0))
     reasons[~conv] = "unreachable"
     reasons[conv & ~(inside & cfg)] = "joint limits / configuration"
     reasons[conv & inside & cfg & ~wrist_ok] = "near wrist singularity"

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib import transforms as tf
-from calib.units import MM
+from calib.units import MM, to_rad
 from scenarios.errors import ScenarioInputError
 
 __all__ = ["REGIONS", "REGION_RADIUS_M", "Region", "draw_targets", "sample_ball"]
@@ -160,5 +160,5 @@ def draw_targets(
     pos = sample_ball(region.centre_m, region.radius_m, n, rng)
     if np.any(np.linalg.norm(fp - pos, axis=1) < 1e-3):
         raise ScenarioInputError("facing_point lies inside the region: put the sensor outside it")
-    rot = _facing_rotations(pos, fp, rng, np.radians(tilt_max_deg), np.radians(roll_max_deg))
+    rot = _facing_rotations(pos, fp, rng, to_rad(tilt_max_deg), to_rad(roll_max_deg))
     return pos, rot
