@@ -50,7 +50,7 @@ import numpy as np
 
 from calib import transforms as tf
 from calib.registration import METHODS
-from calib.units import MM, MM_PER_M
+from calib.units import MM, MM_PER_M, to_rad
 from scenarios.monte_carlo import runner
 from scenarios.monte_carlo.stats import nees
 
@@ -104,12 +104,12 @@ def _station_poses(
 
     s = opts["station_shift_mm"] * MM
     shift = rng.uniform(-1.0, 1.0, 3) * np.array([s, s, 0.25 * s])
-    yaw = np.radians(opts["station_yaw_deg"]) * rng.uniform(-1.0, 1.0)
+    yaw = to_rad(opts["station_yaw_deg"]) * rng.uniform(-1.0, 1.0)
     t_trk = default_tracker_pose()
     t_trk = tf.translation(shift) @ t_trk @ tf.homogeneous(tf.rot_z(yaw))
     rs = opts["rig_shift_mm"] * MM
     rig_shift = rng.uniform(-1.0, 1.0, 3) * rs
-    rig_yaw = np.radians(opts["rig_yaw_deg"]) * rng.uniform(-1.0, 1.0)
+    rig_yaw = to_rad(opts["rig_yaw_deg"]) * rng.uniform(-1.0, 1.0)
     pivot = tf.translation(cube_centre_base)  # base = world in the default cell
     turn = pivot @ tf.homogeneous(tf.rot_z(rig_yaw)) @ tf.inverse(pivot)
     t_rig = tf.translation(rig_shift) @ turn @ default_rig_pose()
