@@ -21,6 +21,7 @@ from scenarios.cube.config import ARROW_MAGNIFY, SENSOR_LABEL, CubeConfig
 from scenarios.cube.science import CubeResults
 from scenarios.cube.transfer import TransferRun
 from scenarios.cube.views import (
+    DEFAULT_VISIBLE_METHODS,
     camera_views,
     default_blueprint,
     image_bounds,
@@ -58,8 +59,11 @@ def write_recording(
     ``world/cube/<sensor>/registered/<method>``, ``world/cube/<sensor>/residuals/<method>``
     (arrows magnified by :data:`ARROW_MAGNIFY`, green to red up to 3x the method's RMS),
     ``world/station_transfer/points``, ``plots/residual/<sensor>/<method>`` (|delta| in mm per
-    point on the ``pose`` timeline), ``plots/rms/<sensor>`` (bar chart in :data:`METHODS`
-    order), ``report`` (markdown).
+    point on the ``pose`` timeline), ``plots/rms`` (the RMS per method, a table), ``legend``
+    (the colour key: what the arrows' colours and lengths mean, in mm), ``report`` (markdown).
+    Short labels name what the scene shows, each on a point beside it: ``world/tracker/label``,
+    ``world/tracker_station_2/label``, ``world/camera_rig/labels`` (one per camera),
+    ``world/robot/label``, ``world/cube/label``.
     """
     rig = cell.camera_rig
     cams = camera_views(rig)
@@ -81,7 +85,9 @@ def write_recording(
         _log_cameras(rec, cell, cams, sensors["camera_rig"], cam_world, len(q_cmd))
         _log_clouds(rec, cell, sensors)
         _log_transfer(rec, cell, transfer)
+        _log_labels(rec, cell, transfer, cams, sensors)
         _log_plot_styles(rec, science)
+        srec.log_markdown(rec, "legend", _color_key_markdown(sensors))
         srec.log_markdown(rec, "report", _recording_markdown(report))
         _log_poses(rec, config, cell, cams, q_cmd, truth_world, sensors, body_paths)
     finally:
@@ -169,6 +175,90 @@ def _log_cameras(
             ),
             static=True,
         )
+
+
+def _above(t_world_frame: Array, point_world: Array, up: float) -> Array:
+    """``point_world`` raised ``up`` metres (world z), in the frame ``t_world_frame``."""
+    return tf.apply(np.linalg.inv(t_world_frame), np.asarray(point_world) + [0.0, 0.0, up])
+
+
+def _log_labels(
+    rec: Any,
+    cell: Cell,
+    transfer: TransferRun,
+    cams: list[dict[str, Any]],
+    sensors: dict[str, SensorRun],
+) -> None:
+    """Short labels, each on a point above (or beside) what it names, clear of the data."""
+    trk = cell.tracker
+    t_wt = trk.T_world_tracker
+    srec.log_label(
+        rec, "world/tracker/label", [_above(t_wt, trk.head_position, 0.4)], ["tracker (stn 1)"]
+    )
+    trk2 = transfer.tracker2
+    srec.log_label(
+        rec,
+        "world/tracker_station_2/label",
+        [_above(trk2.T_world_tracker, trk2.head_position, 0.4)],
+        ["tracker (stn 2)"],
+    )
+    t_wr = cell.camera_rig.T_world_rig
+    centres = [np.asarray(c["T_world_camera"])[:3, 3] for c in cams]
+    srec.log_label(
+        rec,
+        "world/camera_rig/labels",
+        [_above(t_wr, c, 0.3) for c in centres],
+        [f"cam {c['index']}" for c in cams],
+        color=srec.PALETTE["camera_rig"],
+    )
+    base = cell.robot.T_world_base[:3, 3]
+    srec.log_label(rec, "world/robot/label", [base + [0.0, -0.35, 0.05]], ["robot KR 5 arc"])
+    nominal = tf.apply(cell.T_world_base, sensors["tracker"].nominal)
+    top = np.nanmax(nominal[:, 2]) + 0.3
+    centre = np.nanmean(nominal, axis=0)
+    srec.log_label(
+        rec,
+        "world/cube/label",
+        [[centre[0], centre[1], top]],
+        [f"cube ({len(nominal)} poses)"],
+        color=srec.PALETTE["nominal"],
+    )
+
+
+def _color_key_markdown(sensors: dict[str, SensorRun]) -> str:
+    """The colour key of the residual arrows: green 0 to red at 3x each method's RMS, in mm."""
+    names = list(sensors)
+    mags = ", ".join(f"{SENSOR_LABEL[s]} x{ARROW_MAGNIFY[s]:g}" for s in names)
+    shown = " and ".join(DEFAULT_VISIBLE_METHODS)
+    lines = [
+        f"**Arrow length**: residual x scale ({mags}). **Arrow colour**: |residual|, green 0 .. "
+        f"yellow 1.5 .. red >= 3 x the method's RMS; {shown}:",
+        "",
+    ]
+    for s in names:
+        vmax = _arrow_vmax(sensors[s], DEFAULT_VISIBLE_METHODS[0])
+        lines.append(
+            f"- {SENSOR_LABEL[s]}: " + srec.color_key("|residual|", vmax, "mm", scale=MM_PER_M)
+        )
+    lines += [
+        "",
+        "| red at / mm | " + " | ".join(SENSOR_LABEL[s] for s in names) + " |",
+        "|:---|" + "---:|" * len(names),
+    ]
+    for m in METHODS:
+        cells = " | ".join(f"{_arrow_vmax(sensors[s], m) * MM_PER_M:.3g}" for s in names)
+        lines.append(f"| {m} | {cells} |")
+    lines += [
+        "",
+        "Points: blue nominal, orange measured, method colour registered; yellow: the "
+        "station-transfer common points; red line: the tracker beam.",
+    ]
+    return "\n".join(lines)
+
+
+def _arrow_vmax(run: SensorRun, method: str) -> float:
+    """The |residual| (m) drawn full red for ``method``'s arrows: 3x its RMS."""
+    return 3.0 * max(run.registrations[method].rms, 1e-12)
 
 
 def _log_plot_styles(rec: Any, science: CubeResults) -> None:
@@ -349,7 +439,7 @@ def _log_clouds(rec: Any, cell: Cell, sensors: dict[str, SensorRun]) -> None:
             )
             resid_base = reg.residuals @ reg.rotation  # R^T delta, row-wise
             vec_w = resid_base @ t_wb[:3, :3].T
-            vmax = 3.0 * max(reg.rms, 1e-12)
+            vmax = _arrow_vmax(srun, m)
             srec.log_arrows(
                 rec,
                 f"world/cube/{s}/residuals/{m}",

@@ -36,8 +36,8 @@ SHORT = {"tracker": "tracker", "camera_rig": "rig"}
 
 
 #: The |delta| plots' y axis runs to this multiple of the largest value: the six methods'
-#: legend (top right, about 40 % of the plot's height) then covers no data.
-LEGEND_HEADROOM = 1.8
+#: legend (top right, about half the plot's height) then covers no data.
+LEGEND_HEADROOM = 3.0
 
 
 def default_blueprint(
@@ -62,7 +62,7 @@ def default_blueprint(
     hidden = _hidden_at_start()
     mags = ", ".join(f"{SHORT[s]} x{ARROW_MAGNIFY[s]:g}" for s in SENSORS)
     view3d = cell_view(
-        f"Cell (m); arrows {mags}",
+        f"Cell (m); arrows {mags}, colour: key",
         # the robot, the tracker (x 3 m) and the rig's cameras (y -1.5 to -2.3 m) in one view
         eye=(-1.6, -5.6, 3.6),
         look_at=(1.4, -0.8, 1.0),
@@ -93,9 +93,13 @@ def default_blueprint(
     )
     right = rrb.Vertical(
         plots,
-        bars,
+        rrb.Tabs(
+            rrb.TextDocumentView(origin="legend", name="Colour key (mm)"),
+            bars,
+            active_tab=0,
+        ),
         rrb.TextDocumentView(origin="report", name="Report"),
-        row_shares=[2, 2, 3],  # the RMS table's 6 rows show whole
+        row_shares=[3, 3, 2],  # the key's and the RMS table's rows show whole
     )
     return rrb.Blueprint(
         rrb.Horizontal(left, right, column_shares=[3, 2]),
@@ -130,7 +134,7 @@ def _plot_views(residual_max_mm: dict[str, float]) -> tuple[Any, Any]:
         *[
             rrb.TimeSeriesView(
                 origin=f"plots/residual/{s}",
-                name=f"{SENSOR_LABEL[s]}: |delta| per point (mm)",
+                name=f"{SENSOR_LABEL[s]}: y |delta| (mm), x pose #",
                 axis_y=y_axis(s),
                 plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
             )

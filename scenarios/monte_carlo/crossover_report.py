@@ -16,10 +16,15 @@ import numpy as np
 from scenarios.monte_carlo.recording import Panel
 from scenarios.monte_carlo.summary import collect
 
-__all__ = ["PAPER_RATIO", "REGION_NAMES", "panels", "report"]
+__all__ = ["PAPER_RATIO", "REFERENCES", "REGION_NAMES", "panels", "report"]
 
 #: The paper's single figure: delta_2 / delta_1 = 0.200 mm / 0.436 mm (45.8 % improvement).
 PAPER_RATIO: float = 0.200 / 0.436
+#: The crossover plots' reference lines: 1 (no difference) and the paper's ratio.
+REFERENCES: tuple[tuple[float, str], ...] = (
+    (1.0, "1: no difference"),
+    (PAPER_RATIO, f"{PAPER_RATIO:.3f}: paper"),
+)
 #: The regions of the paper's Table 3.
 REGION_NAMES: tuple[str, ...] = ("O", "O1", "O2", "O3", "O4", "O5")
 
@@ -113,6 +118,9 @@ def panels(records: Sequence[Mapping[str, Any]]) -> list[Panel]:
             f"{span} deg, {sensor} (paper: {PAPER_RATIO:.3f})",
             unit="",
             series=tuple(sorted(series, key=lambda s: float(s[0][1:]))),
+            quantity="delta_2/delta_1",
+            groups="robot error scale",
+            references=REFERENCES,
         )
         for (sensor, floor, span), series in groups.items()
     ]

@@ -24,6 +24,7 @@ __all__ = [
     "histogram",
     "histogram_bounds",
     "histogram_geometry",
+    "reference_geometry",
     "value_axis",
 ]
 
@@ -166,15 +167,18 @@ class ValueAxis:
     log: bool
 
 
-def value_axis(series: Sequence[tuple[str, np.ndarray]]) -> ValueAxis:
+def value_axis(
+    series: Sequence[tuple[str, np.ndarray]], include: Sequence[float] = ()
+) -> ValueAxis:
     """The axis of a panel: its values' range, logarithmic when they span decades.
 
     Values over more than a decade and a half (the uncalibrated robot beside calibrated ones)
     get a log axis, or the large box squashes the rest; errors (non-negative values) start a
-    linear axis at zero.
+    linear axis at zero. ``include``: values the axis must hold too (reference lines).
     """
     finite = [np.asarray(v, float)[np.isfinite(np.asarray(v, float))] for _, v in series]
-    allv = np.concatenate([f for f in finite if f.size] or [np.zeros(1)])
+    extra = np.asarray([float(v) for v in include if np.isfinite(v)], float)
+    allv = np.concatenate([f for f in [*finite, extra] if f.size] or [np.zeros(1)])
     vmin, vmax = float(allv.min()), float(allv.max())
     log = vmin > 0 and vmax > 30.0 * vmin
     if not log and vmin >= 0 and vmin < 0.25 * vmax:
@@ -269,9 +273,69 @@ def histogram_geometry(
 
 
 def histogram_bounds(n_series: int) -> tuple[tuple[float, float], tuple[float, float]]:
-    """``(x_range, y_range)`` of the histograms' drawing, with room for every label."""
-    bottom = n_series * (_ROW + _GAP) + 10.0
+    """``(x_range, y_range)`` of the histograms' drawing, with room for every label.
+
+    Below the value axis: its tick labels, the reference lines' labels and the axis title
+    (:func:`axis_title_positions`).
+    """
+    bottom = n_series * (_ROW + _GAP) + 34.0
     return (-12.0, _HIST_W + 12.0), (-_GAP, bottom)
+
+
+def _hist_bottom(n_series: int) -> float:
+    """The y of the histograms' value axis (drawing units, y down)."""
+    return n_series * (_ROW + _GAP) - _GAP + 2.0
+
+
+def axis_title_positions(n_series: int) -> dict[str, tuple[float, float]]:
+    """Where the axis titles go (drawing units; Rerun draws a label centred below its point).
+
+    ``box_value``: above the box plot's value axis; ``box_groups``: under the series names;
+    ``hist_value``: under the histograms' tick labels and reference labels.
+    """
+    return {
+        "box_value": (-BOX_PITCH, -BOX_HEIGHT - 12.0),
+        "box_groups": (BOX_PITCH * 0.5 * max(n_series - 1, 0), 30.0),
+        "hist_value": (0.5 * _HIST_W, _hist_bottom(n_series) + 22.0),
+    }
+
+
+def reference_geometry(
+    references: Sequence[tuple[float, str]], axis: ValueAxis, n_series: int
+) -> dict[str, list]:
+    """Labelled reference lines at fixed values, in both plots' drawing coordinates.
+
+    In the box plot a horizontal line at each value across every box, its label right of the
+    last box; in the histograms a vertical line at each value through every row, its label
+    under the axis's tick labels. References outside the axis (or <= 0 on a log axis) are
+    left out.
+
+    Returns:
+        ``{"values", "labels", "box_strips", "box_label_pos", "hist_strips",
+        "hist_label_pos"}``, one entry per reference drawn.
+    """
+    f = np.log10 if axis.log else (lambda v: v)
+    lo, hi = float(f(axis.vmin)), float(f(axis.vmax))
+    span = hi - lo if hi > lo else 1.0
+    right = BOX_PITCH * (max(n_series, 1) - 0.5)
+    bottom = _hist_bottom(n_series)
+    out: dict[str, list] = {k: [] for k in ("values", "labels", "box_strips", "box_label_pos")}
+    out |= {"hist_strips": [], "hist_label_pos": []}
+    for i, (value, label) in enumerate(references):
+        v = float(value)
+        if not (axis.vmin <= v <= axis.vmax) or (axis.log and v <= 0):
+            continue
+        t = (float(f(v)) - lo) / span
+        y = -BOX_HEIGHT * t
+        xh = _HIST_W * t
+        out["values"].append(v)
+        out["labels"].append(label)
+        out["box_strips"].append(np.array([[-BOX_PITCH, y], [right, y]]))
+        # the label's point a little above the line: its text (drawn below the point) sits on it
+        out["box_label_pos"].append((right + 0.5 * BOX_PITCH + 14.0, y - 2.0))
+        out["hist_strips"].append(np.array([[xh, -0.5 * _GAP], [xh, bottom]]))
+        out["hist_label_pos"].append((xh, bottom + 12.0 + 4.0 * (i % 2)))
+    return out
 
 
 def bins_markdown(

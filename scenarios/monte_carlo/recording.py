@@ -15,9 +15,15 @@ panel's plots):
   count scale (the view's title names the tallest bin). Values spanning more than a decade
   and a half get a log axis and log-spaced bins in both plots. Beside the histograms, a tab
   ``bins (table)`` lists every bin's edges and each method's count.
+* Both plots carry axis titles with the unit (the box plot's value axis and its groups, the
+  histograms' value axis), and a panel's reference lines (the crossover study's 1 = no
+  difference and the paper's 0.459) are drawn across the boxes and through the histograms,
+  labelled.
 
-Entity paths: ``summary``, ``boxplots/<panel>``, ``histograms/<panel>/<series>`` (one row),
-``histograms/<panel>/x_axis``, ``bins/<panel>``. The drawing is static (no timeline): a Monte
+Entity paths: ``summary``, ``boxplots/<panel>`` (``boxes``, ``outliers``, ``methods``,
+``ticks``, ``axis_titles``, ``references``), ``histograms/<panel>/<series>`` (one row),
+``histograms/<panel>/x_axis`` (``grid``, ``line``, ``ticks``, ``title``),
+``histograms/<panel>/references``, ``bins/<panel>``. The drawing is static (no timeline): a Monte
 Carlo summary has no time. The geometry is :mod:`scenarios.monte_carlo.plot_geometry`.
 """
 
@@ -37,11 +43,13 @@ from scenarios.monte_carlo.plot_geometry import (
     BOX_PITCH,
     SERIES_COLORS,
     ValueAxis,
+    axis_title_positions,
     bin_edges,
     bins_markdown,
     box_plot_geometry,
     histogram_bounds,
     histogram_geometry,
+    reference_geometry,
     value_axis,
 )
 from scenarios.recording import close_recording, open_recording
@@ -58,21 +66,43 @@ class Panel:
         title: what the tab says (metric and group, with the unit).
         unit: the values' unit (tick labels).
         series: ``(label, values)`` per method; NaN values are left out.
+        quantity: the value axis's title without the unit (default: the title up to its
+            first comma or parenthesis).
+        groups: what the series are, the box plot's horizontal axis title.
+        references: ``(value, label)`` lines drawn across the plots (in ``unit``).
     """
 
     name: str
     title: str
     unit: str
     series: tuple[tuple[str, np.ndarray], ...]
+    quantity: str = ""
+    groups: str = "method"
+    references: tuple[tuple[float, str], ...] = ()
+
+    def axis_title(self) -> str:
+        """The value axis's title with its unit (``"true translation error (mm)"``)."""
+        q = self.quantity or re.split(r"[,(]", self.title, maxsplit=1)[0].strip()
+        return f"{q} ({self.unit})" if self.unit else f"{q} (ratio, no unit)"
+
+    def axis(self) -> ValueAxis:
+        """The panel's value axis, holding its values and its reference lines."""
+        return value_axis(self.series, include=[v for v, _ in self.references])
 
 
 def _safe(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "_", text).strip("_")
 
 
+_TITLE_COLOR = (230, 230, 230)
+#: Reference lines' colours, in order (first: white-grey, then gold).
+_REFERENCE_COLORS = ((210, 210, 210), (255, 200, 0), (0, 200, 200))
+
+
 def _log_panel(rec: rr.RecordingStream, panel: Panel, bins: int) -> None:
-    axis = value_axis(panel.series)
+    axis = panel.axis()
     _log_box_plot(rec, panel, axis)
+    _log_references(rec, panel, axis)
     edges = bin_edges(axis, bins)
     geo = histogram_geometry(panel.series, axis, edges, panel.unit)
     base = f"histograms/{panel.name}"
@@ -93,6 +123,17 @@ def _log_panel(rec: rr.RecordingStream, panel: Panel, bins: int) -> None:
             radii=0.01,
             show_labels=True,
             colors=[(200, 200, 200)] * len(geo["ticks"]),
+        ),
+        static=True,
+    )
+    rec.log(
+        f"{base}/x_axis/title",
+        rr.Points2D(
+            [axis_title_positions(len(panel.series))["hist_value"]],
+            labels=[panel.axis_title()],
+            radii=0.01,
+            show_labels=True,
+            colors=[_TITLE_COLOR],
         ),
         static=True,
     )
@@ -118,6 +159,24 @@ def _log_panel(rec: rr.RecordingStream, panel: Panel, bins: int) -> None:
         ),
         static=True,
     )
+
+
+def _log_references(rec: rr.RecordingStream, panel: Panel, axis: ValueAxis) -> None:
+    """The panel's reference lines, labelled, in the box plot and the histograms."""
+    if not panel.references:
+        return
+    geo = reference_geometry(panel.references, axis, len(panel.series))
+    colors = [_REFERENCE_COLORS[i % len(_REFERENCE_COLORS)] for i in range(len(geo["values"]))]
+    for kind, strips, pos, radius in (
+        ("boxplots", geo["box_strips"], geo["box_label_pos"], BOX_HEIGHT * 0.003),
+        ("histograms", geo["hist_strips"], geo["hist_label_pos"], 0.3),
+    ):
+        rec.log(
+            f"{kind}/{panel.name}/references",
+            rr.LineStrips2D(strips, colors=colors, radii=radius, draw_order=-0.5),
+            rr.Points2D(pos, labels=geo["labels"], radii=0.01, show_labels=True, colors=colors),
+            static=True,
+        )
 
 
 def _log_box_plot(rec: rr.RecordingStream, panel: Panel, axis: ValueAxis) -> None:
@@ -163,6 +222,18 @@ def _log_box_plot(rec: rr.RecordingStream, panel: Panel, axis: ValueAxis) -> Non
         ),
         static=True,
     )
+    pos = axis_title_positions(len(panel.series))
+    rec.log(
+        f"{base}/axis_titles",
+        rr.Points2D(
+            [pos["box_value"], pos["box_groups"]],
+            labels=[panel.axis_title(), panel.groups],
+            radii=0.01,
+            show_labels=True,
+            colors=[_TITLE_COLOR] * 2,
+        ),
+        static=True,
+    )
 
 
 def _bounds(n_series: int) -> rrb.VisualBounds2D:
@@ -174,7 +245,7 @@ def _blueprint(panels: Sequence[Panel], active_tab: int = 0, bins: int = 20) -> 
     tabs: list[rrb.Container | rrb.View] = []
     for p in panels:
         unit = f" ({p.unit})" if p.unit else ""
-        axis = value_axis(p.series)
+        axis = p.axis()
         peak = histogram_geometry(p.series, axis, bin_edges(axis, bins), p.unit)["peak"][0]
         hist = rrb.Spatial2DView(
             origin=f"histograms/{p.name}",

@@ -21,8 +21,8 @@ This package is the one public path of every name (``from scenarios.recording im
 log_points``); its private modules hold the parts: ``_stream`` the stream
 (:func:`open_recording`, :func:`close_recording`, :func:`recording_id`, :class:`ViewerSinks`),
 ``_cell`` the cell (frames, robot shapes and poses, cameras, images, :data:`PALETTE`) and
-``_data`` the data and the views (points, residual arrows coloured by size, markdown, series
-styles, blueprint views).
+``_data`` the data and the views (points, residual arrows coloured by size and their colour
+key, scene labels, markdown, series styles, blueprint views).
 
 Importing it imports rerun and mujoco: a command imports it after parsing its arguments, so
 ``--help`` stays fast.
@@ -39,9 +39,12 @@ from scenarios.recording._cell import (
     wxyz_to_xyzw,
 )
 from scenarios.recording._data import (
+    LABEL_COLOR,
     cell_view,
+    color_key,
     hidden_entities,
     log_arrows,
+    log_label,
     log_markdown,
     log_points,
     log_series_style,
@@ -56,15 +59,18 @@ from scenarios.recording._stream import (
 
 __all__ = [
     "JPEG_QUALITY",
+    "LABEL_COLOR",
     "PALETTE",
     "ViewerSinks",
     "cell_view",
     "close_recording",
+    "color_key",
     "hidden_entities",
     "log_arrows",
     "log_body_poses",
     "log_camera_image",
     "log_frame",
+    "log_label",
     "log_markdown",
     "log_pinhole",
     "log_points",

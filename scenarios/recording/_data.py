@@ -3,11 +3,12 @@
 Part of the recording helpers (conventions in :mod:`scenarios.recording`, the public path of
 every name here): point clouds (:func:`log_points`), residual arrows coloured by size
 (:func:`log_arrows`), markdown documents (:func:`log_markdown`), a scalar series' legend
-(:func:`log_series_style`), and the blueprint pieces (:func:`cell_view`,
-:func:`hidden_entities`).
+(:func:`log_series_style`), short labels in the 3D scene (:func:`log_label`), and the
+blueprint pieces (:func:`cell_view`, :func:`hidden_entities`).
 
 Colours: :func:`magnitude_colors` maps a non-negative size to green (0), yellow (vmax/2) and red
-(>= vmax), for residual arrows coloured by size.
+(>= vmax), for residual arrows coloured by size; :func:`color_key` is the legend of that scale
+(what the colours mean, with the unit), for a recording's ``legend`` document.
 """
 
 from __future__ import annotations
@@ -22,9 +23,12 @@ from numpy.typing import ArrayLike, NDArray
 from scenarios.errors import ScenarioInputError
 
 __all__ = [
+    "LABEL_COLOR",
     "cell_view",
+    "color_key",
     "hidden_entities",
     "log_arrows",
+    "log_label",
     "log_markdown",
     "log_points",
     "log_series_style",
@@ -50,6 +54,60 @@ def magnitude_colors(values: ArrayLike, vmax: float) -> NDArray[np.uint8]:
     rgb = np.stack([red, green * 0.85, np.full_like(t, 0.1)], axis=-1)
     return np.concatenate(
         [(rgb * 255).round().astype(np.uint8), np.full((t.size, 1), 255, np.uint8)], axis=-1
+    )
+
+
+def color_key(quantity: str, vmax: float, unit: str, *, scale: float = 1.0) -> str:
+    """One line saying what :func:`magnitude_colors` means: ``quantity`` from 0 to ``vmax``.
+
+    Args:
+        quantity: what is coloured, e.g. ``"arrow colour: |residual|"``.
+        vmax: the size drawn full red, in the recording's unit (metres).
+        unit: the unit the key is written in (``"mm"``).
+        scale: ``unit`` per recording unit (1000 for metres to mm).
+
+    Returns:
+        ``"arrow colour: |residual| green 0 .. yellow 0.1 .. red >= 0.2 mm"``.
+    """
+    if not vmax > 0:
+        raise ScenarioInputError(f"vmax must be positive (the size shown as full red), got {vmax}")
+    top = vmax * scale
+    return f"{quantity} green 0 .. yellow {top / 2:.3g} .. red >= {top:.3g} {unit}"
+
+
+#: The colour of a scene label's anchor point (white: readable on the dark background).
+LABEL_COLOR: tuple[int, int, int] = (235, 235, 235)
+
+
+def log_label(
+    rec: rr.RecordingStream,
+    path: str,
+    positions: ArrayLike,
+    labels: Sequence[str],
+    *,
+    color: tuple[int, int, int] = LABEL_COLOR,
+    radius: float = 0.006,
+) -> None:
+    """Short text labels in the 3D scene, each on a small point (static).
+
+    Rerun draws a label under its point: place the points beside or above what they name (not
+    on it), so the text does not cover the data.
+
+    Args:
+        rec: the recording.
+        path: the entity, e.g. ``"world/tracker/label"`` (in its parent's frame).
+        positions: ``(N, 3)`` anchor points, metres, in the entity's frame.
+        labels: ``N`` short texts.
+        color: the points' and labels' colour.
+        radius: the points' radius, metres.
+    """
+    p = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    if len(labels) != len(p):
+        raise ScenarioInputError(f"{len(labels)} labels for {len(p)} label positions")
+    rec.log(
+        path,
+        rr.Points3D(p, colors=[color], radii=[radius], labels=list(labels), show_labels=True),
+        static=True,
     )
 
 
