@@ -45,8 +45,10 @@ def write_recording(path: Path, config: RegionalConfig, r: RegionalRun) -> Path:
 def blueprint(config: RegionalConfig) -> Any:
     """Default layout: 3-D cell | plots (cost, corrections, region RMS) | report.
 
-    The 3-D view looks at the work cell from the front right; the true-error arrows are logged
-    but hidden (tick them on in the blueprint panel), the tracker-seen ones are shown.
+    The 3-D view looks at the work cell from the right, the tracker (x = 3 m) in view; the
+    true-error arrows are logged but hidden (tick them on in the blueprint panel), the
+    tracker-seen ones are shown. The colour key (``legend``: what the spheres' and arrows'
+    colours mean, in mm) sits above the RMS table.
     """
     import rerun.blueprint as rrb
 
@@ -58,17 +60,23 @@ def blueprint(config: RegionalConfig) -> Any:
         rrb.Horizontal(
             rrb.Spatial3DView(
                 origin="world",
-                name=f"Cell: regions coloured by RMS (tracker), errors x{config.arrow_magnify:g}",
+                name=f"Cell (m): regions coloured by RMS, errors x{config.arrow_magnify:g}, "
+                "colour: key",
                 eye_controls=rrb.EyeControls3D(
-                    position=[3.4, -0.9, 3.1], look_target=[0.6, 0.0, 0.6], eye_up=[0, 0, 1]
+                    position=[2.2, -4.4, 3.4], look_target=[1.4, 0.2, 0.7], eye_up=[0, 0, 1]
                 ),
                 overrides=hidden,
             ),
             rrb.Vertical(
+                rrb.TextDocumentView(origin="legend", name="Colour key (mm)"),
                 rrb.TextDocumentView(origin="plots/region_rms", name="RMS per region (mm)"),
-                rrb.TextDocumentView(origin="corrections", name="Parameter corrections"),
-                rrb.TextDocumentView(origin="plots/cost", name="Cost per iteration"),
-                row_shares=[2, 3, 2],
+                rrb.Tabs(
+                    rrb.TextDocumentView(
+                        origin="corrections", name="Parameter corrections (mm, arcsec)"
+                    ),
+                    rrb.TextDocumentView(origin="plots/cost", name="Cost per iteration"),
+                ),
+                row_shares=[2, 3, 4],
             ),
             rrb.TextDocumentView(origin="report", name="Report"),
             column_shares=[3, 2, 2],
@@ -101,6 +109,7 @@ def _log_recording(rec: Any, rr: Any, srec: Any, config: RegionalConfig, r: Regi
         radius=0.005,
     )
     _log_test_errors(rec, srec, config, r, vmax_m)
+    srec.log_markdown(rec, "legend", _color_key_markdown(srec, config, vmax_m))
     _log_region_table(rec, srec, res)
     _log_cost_history(rec, srec, res)
     _log_corrections(rec, srec, r)
@@ -118,7 +127,30 @@ def _log_static_scene(rec: Any, rr: Any, srec: Any, r: RegionalRun) -> dict[int,
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     srec.log_frame(rec, "world/base", cell.T_world_base, axis_length=0.25)
     srec.log_frame(rec, "world/tracker", cell.tracker.T_world_tracker, axis_length=0.2)
+    # short labels on points above what they name (Rerun draws a label under its point)
+    t_wt = cell.tracker.T_world_tracker
+    head_up = np.asarray(cell.tracker.head_position) + [0.0, 0.0, 0.3]
+    srec.log_label(
+        rec, "world/tracker/label", [tf.apply(np.linalg.inv(t_wt), head_up)], ["tracker"]
+    )
+    base = cell.T_world_base[:3, 3]
+    srec.log_label(rec, "world/robot/label", [base + [-0.4, 0.0, 0.05]], ["robot KR 5 arc"])
     return srec.log_robot_shapes(rec, cell.robot.model, cell.robot.robot_body_ids)
+
+
+def _color_key_markdown(srec: Any, config: RegionalConfig, vmax_m: float) -> str:
+    """What the colours and lengths in the 3-D view mean, in mm."""
+    return "\n".join(
+        [
+            "- "
+            + srec.color_key(
+                "colour of spheres (region RMS) and arrows (|error|):", vmax_m, "mm", scale=MM_PER_M
+            ),
+            f"- arrow length: error x{config.arrow_magnify:g} (as the tracker sees it; the "
+            "true errors are under `world/tests/<region>/true_errors`, off at start)",
+            "- blue points: calibration targets (region O); red line: the tracker beam",
+        ]
+    )
 
 
 def _log_regions(rec: Any, rr: Any, r: RegionalRun, res: RegionalResults, vmax_m: float) -> None:
