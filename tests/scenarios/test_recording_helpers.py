@@ -138,3 +138,27 @@ def test_cell_view_hides_what_it_is_told() -> None:
     view = srec.cell_view("Cell", eye=(1, 2, 3), look_at=(0, 0, 0), origin="world/cube")
     assert isinstance(view, rrb.Spatial3DView)
     assert (view.name, view.origin, view.contents) == ("Cell", "world/cube", "$origin/**")
+
+
+def test_color_key_names_the_scale_and_its_unit() -> None:
+    key = srec.color_key("arrow colour: |residual|", 0.68e-3, "mm", scale=1000.0)
+    assert key == "arrow colour: |residual| green 0 .. yellow 0.34 .. red >= 0.68 mm"
+    with pytest.raises(ValueError, match="vmax must be positive"):
+        srec.color_key("x", 0.0, "mm")
+
+
+def test_labels_are_shown_on_their_points(rrd) -> None:
+    path, rec = rrd
+    try:
+        srec.log_label(rec, "world/tracker/label", [[0, 0, 0.3]], ["tracker"])
+        with pytest.raises(ValueError, match="2 labels for 1 label positions"):
+            srec.log_label(rec, "world/x", [[0, 0, 0]], ["a", "b"])
+    finally:
+        srec.close_recording(rec)
+    assert _static(path, "world/tracker/label", "Points3D:labels") == ["tracker"]
+    assert _static(path, "world/tracker/label", "Points3D:show_labels") == [True]
+    np.testing.assert_allclose(
+        _static(path, "world/tracker/label", "Points3D:positions"), [[0, 0, 0.3]]
+    )
+    colour = _rgba(_static(path, "world/tracker/label", "Points3D:colors")[0])
+    assert colour[:3] == srec.LABEL_COLOR
