@@ -20,6 +20,7 @@ __all__ = [
     "ValueAxis",
     "bin_edges",
     "bins_markdown",
+    "box_plot_bounds",
     "box_plot_geometry",
     "histogram",
     "histogram_bounds",
@@ -282,6 +283,21 @@ def histogram_bounds(n_series: int) -> tuple[tuple[float, float], tuple[float, f
     return (-12.0, _HIST_W + 12.0), (-_GAP, bottom)
 
 
+def box_plot_bounds(
+    n_series: int, with_references: bool = False
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``(x_range, y_range)`` of a box plot's drawing, its labels included.
+
+    The axis, its tick labels and title, the boxes, their names and the groups' title, and the
+    reference lines' labels if any. Tight bounds draw the boxes as large as the view allows
+    (Rerun's automatic bounds leave a wide margin).
+    """
+    right = BOX_PITCH * (max(n_series, 1) - 0.5)
+    if with_references:
+        right += 0.5 * BOX_PITCH + 24.0
+    return (-2.8 * BOX_PITCH, right + 4.0), (-BOX_HEIGHT - 20.0, 40.0)
+
+
 def _hist_bottom(n_series: int) -> float:
     """The y of the histograms' value axis (drawing units, y down)."""
     return n_series * (_ROW + _GAP) - _GAP + 2.0
@@ -332,7 +348,7 @@ def reference_geometry(
         out["labels"].append(label)
         out["box_strips"].append(np.array([[-BOX_PITCH, y], [right, y]]))
         # the label's point a little above the line: its text (drawn below the point) sits on it
-        out["box_label_pos"].append((right + 0.5 * BOX_PITCH + 14.0, y - 2.0))
+        out["box_label_pos"].append((right + 0.5 * BOX_PITCH + 10.0, y - 2.0))
         out["hist_strips"].append(np.array([[xh, -0.5 * _GAP], [xh, bottom]]))
         out["hist_label_pos"].append((xh, bottom + 12.0 + 4.0 * (i % 2)))
     return out

@@ -46,6 +46,7 @@ from scenarios.monte_carlo.plot_geometry import (
     axis_title_positions,
     bin_edges,
     bins_markdown,
+    box_plot_bounds,
     box_plot_geometry,
     histogram_bounds,
     histogram_geometry,
@@ -241,6 +242,11 @@ def _bounds(n_series: int) -> rrb.VisualBounds2D:
     return rrb.VisualBounds2D(x_range=x_range, y_range=y_range)
 
 
+def _box_bounds(panel: Panel) -> rrb.VisualBounds2D:
+    x_range, y_range = box_plot_bounds(len(panel.series), bool(panel.references))
+    return rrb.VisualBounds2D(x_range=x_range, y_range=y_range)
+
+
 def _blueprint(panels: Sequence[Panel], active_tab: int = 0, bins: int = 20) -> rrb.Blueprint:
     tabs: list[rrb.Container | rrb.View] = []
     for p in panels:
@@ -258,6 +264,7 @@ def _blueprint(panels: Sequence[Panel], active_tab: int = 0, bins: int = 20) -> 
                 rrb.Spatial2DView(
                     origin=f"boxplots/{p.name}",
                     name=f"box plot{unit}: box 25-75 %, bar median, whiskers 5-95 %",
+                    visual_bounds=_box_bounds(p),
                 ),
                 rrb.Tabs(hist, table, active_tab=0),
                 column_shares=[2, 3],
