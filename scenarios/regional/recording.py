@@ -63,7 +63,7 @@ def blueprint(config: RegionalConfig) -> Any:
                 name=f"Cell (m): regions coloured by RMS, errors x{config.arrow_magnify:g}, "
                 "colour: key",
                 eye_controls=rrb.EyeControls3D(
-                    position=[2.2, -4.4, 3.4], look_target=[1.4, 0.2, 0.7], eye_up=[0, 0, 1]
+                    position=[2.1, -4.0, 3.0], look_target=[1.3, 0.2, 0.65], eye_up=[0, 0, 1]
                 ),
                 overrides=hidden,
             ),
@@ -79,7 +79,7 @@ def blueprint(config: RegionalConfig) -> Any:
                 row_shares=[2, 3, 4],
             ),
             rrb.TextDocumentView(origin="report", name="Report"),
-            column_shares=[3, 2, 2],
+            column_shares=[5, 3, 3],
         ),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
@@ -129,7 +129,7 @@ def _log_static_scene(rec: Any, rr: Any, srec: Any, r: RegionalRun) -> dict[int,
     srec.log_frame(rec, "world/tracker", cell.tracker.T_world_tracker, axis_length=0.2)
     # short labels on points above what they name (Rerun draws a label under its point)
     t_wt = cell.tracker.T_world_tracker
-    head_up = np.asarray(cell.tracker.head_position) + [0.0, 0.0, 0.3]
+    head_up = np.asarray(cell.tracker.head_position) + [-0.4, 0.0, 0.45]  # left of it, up
     srec.log_label(
         rec, "world/tracker/label", [tf.apply(np.linalg.inv(t_wt), head_up)], ["tracker"]
     )
