@@ -399,7 +399,9 @@ def _recording_markdown(report: Report) -> str:
         "blueprint tree (left) under `world/cube/<sensor>/residuals` and `.../registered`. "
         "Yellow: the station-transfer common points (their beams from both stations under "
         "`world/station_transfer/beams`, off at start). Plots: |delta| per point and method on "
-        f"the `pose` timeline; the RMS per method is the table beside them.\n\n"
+        f"the `pose` timeline; the colour key (mm) and the RMS per method are the tabs under them. "
+        "White and coloured labels name the tracker's two stations, the cameras, the robot and "
+        "the cube.\n\n"
     )
     return guide + report.markdown()
 
