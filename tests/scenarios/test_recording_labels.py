@@ -166,3 +166,22 @@ def test_panel_axis_title_carries_the_unit() -> None:
     p = Panel(name="a", title="true translation error, tracker (mm)", unit="mm", series=())
     assert p.axis_title() == "true translation error (mm)"
     assert p.references == () and p.groups == "method"
+
+
+def test_box_plot_bounds_hold_the_reference_labels_and_axis_titles() -> None:
+    from scenarios.monte_carlo.plot_geometry import (
+        axis_title_positions,
+        box_plot_bounds,
+        reference_geometry,
+        value_axis,
+    )
+
+    series = [("x0.5", np.array([0.7, 1.2])), ("x2", np.array([0.8, 1.5]))]
+    axis = value_axis(series, include=[v for v, _ in xr.REFERENCES])
+    geo = reference_geometry(xr.REFERENCES, axis, len(series))
+    (x0, x1), (y0, y1) = box_plot_bounds(len(series), with_references=True)
+    titles = axis_title_positions(len(series))
+    for x, y in [*geo["box_label_pos"], titles["box_value"], titles["box_groups"]]:
+        assert x0 <= x <= x1 and y0 <= y <= y1
+    # a reference outside the axis is left out, not drawn off the plot
+    assert reference_geometry([(50.0, "far")], axis, 2)["values"] == []
