@@ -251,7 +251,8 @@ def _color_key_markdown(sensors: dict[str, SensorRun]) -> str:
     lines += [
         "",
         "Points: blue nominal, orange measured, method colour registered; yellow: the "
-        "station-transfer common points; red line: the tracker beam.",
+        "station-transfer common points; red line: the tracker beam. Camera images (px): "
+        "green targets seen by that camera, grey not seen, orange this pose's target.",
     ]
     return "\n".join(lines)
 
