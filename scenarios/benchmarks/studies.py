@@ -32,23 +32,24 @@ def bench_crossover_cell(quick: bool) -> dict[str, Any]:
     """
     from threadpoolctl import threadpool_limits
 
-    from scenarios.monte_carlo import crossover_cell as xc
-    from scenarios.monte_carlo import crossover_plan as xp
+    from scenarios.monte_carlo import crossover
 
     seeds = (0, 1) if quick else (0, 1, 2, 3, 4)
     spans = (10.0, 20.0, 40.0)
-    cells: dict[str, list[float]] = {s: [] for s in xp.SENSORS}
+    cells: dict[str, list[float]] = {s: [] for s in crossover.SENSORS}
     plans: list[float] = []
     with threadpool_limits(limits=1):
-        xp.cube_program()  # the per-process cache, as every worker has it warm
+        crossover.cube_program()  # the per-process cache, as every worker has it warm
         for seed in seeds:
             t0 = time.perf_counter()
-            plan = xp.plan_seed(seed, camera=True)
+            plan = crossover.plan_seed(seed, camera=True)
             plans.append(time.perf_counter() - t0)
-            for sensor in xp.SENSORS:
-                for floor in xp.FLOORS:
+            for sensor in crossover.SENSORS:
+                for floor in crossover.FLOORS:
                     t0 = time.perf_counter()
-                    xc.run_cell(seed, plan, scale=1.0, floor=floor, spans_deg=spans, sensor=sensor)
+                    crossover.run_cell(
+                        seed, plan, scale=1.0, floor=floor, spans_deg=spans, sensor=sensor
+                    )
                     cells[sensor].append(time.perf_counter() - t0)
 
     def spread(v: Any) -> dict[str, float]:

@@ -2,7 +2,7 @@
 
 ``python -m scenarios.figures.crossover [--results RESULTS.json] [--out FIGURE.png]`` draws,
 from the ``combinations`` of the ``crossover`` Monte Carlo study
-(:mod:`scenarios.monte_carlo.crossover_study`), the median ratio delta(characteristic line) /
+(:mod:`scenarios.monte_carlo.crossover._study`), the median ratio delta(characteristic line) /
 delta(method [19]) over the seeded cells against the robot's geometric error scale, one line
 per [19] sweep span and robot error floor, with the 95 % bootstrap interval of each median as
 error bars, on a log axis, beside the paper's single figure 0.459 and the parity line 1 (below

@@ -4,7 +4,7 @@ Distributions instead of single lucky runs: each study runs ``N`` seeded virtual
 summarises what every registration method (and, for the calibration study, every identifier)
 achieved in each of them.
 
-* ``registration`` (:mod:`scenarios.monte_carlo.registration_study`): per trial a new cell (robot
+* ``registration`` (:mod:`scenarios.monte_carlo.registration._study`): per trial a new cell (robot
   perturbation, sensor noise, the rig's calibration error, the sensor stations moved within a
   range), the 80-point cube driven and measured by both sensors, every method of
   :data:`calib.registration.METHODS`; the true registration error (rotation, translation), the

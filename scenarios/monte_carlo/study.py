@@ -68,17 +68,17 @@ def get_study(name: str) -> StudySpec:
     mujoco), and ``python -m scenarios.monte_carlo --help`` answers before that.
     """
     if name == "registration":
-        from scenarios.monte_carlo import registration_study
+        from scenarios.monte_carlo.registration import SPEC
 
-        return registration_study.SPEC
+        return SPEC
     if name == "calibration":
         from scenarios.monte_carlo import calibration_study
 
         return calibration_study.SPEC
     if name == "crossover":
-        from scenarios.monte_carlo import crossover_study
+        from scenarios.monte_carlo.crossover import SPEC
 
-        return crossover_study.SPEC
+        return SPEC
     raise ScenarioInputError(f"study must be one of {sorted(STUDIES)}, got {name!r}")
 
 

@@ -35,8 +35,8 @@ def test_gravity_shares_read_the_right_way_round():
 
 
 def test_crossover_warnings_are_counted_by_kind_with_their_meaning():
-    from scenarios.monte_carlo.crossover_report import WARNING_MEANINGS, report
-    from scenarios.monte_carlo.crossover_study import warning_kinds
+    from scenarios.monte_carlo.crossover._report import WARNING_MEANINGS, report
+    from scenarios.monte_carlo.crossover._study import warning_kinds
 
     rows = [
         {"warnings": ["the camera_rig lost 30 of 60 calibration poses (target photo_2): ..."]},

@@ -10,9 +10,9 @@ import pytest
 from scipy import stats as sps
 
 from scenarios.figures.crossover import delta_ratio_figure, delta_ratio_lines
-from scenarios.monte_carlo import crossover_report as xr
-from scenarios.monte_carlo import crossover_study as xs
-from scenarios.monte_carlo.crossover_cell import WAYS
+from scenarios.monte_carlo.crossover import _report as xr
+from scenarios.monte_carlo.crossover import _study as xs
+from scenarios.monte_carlo.crossover._cell import WAYS
 from scenarios.monte_carlo.stats import bootstrap_median_ci
 from scenarios.monte_carlo.study import run_study
 
@@ -96,8 +96,8 @@ def test_same_seed_same_numbers_and_consistent_ratio():
 
 
 def test_camera_cell_is_measured_by_the_rig_in_its_own_frame():
-    from scenarios.monte_carlo import crossover_cell as xc
-    from scenarios.monte_carlo import crossover_plan as xp
+    from scenarios.monte_carlo.crossover import _cell as xc
+    from scenarios.monte_carlo.crossover import _plan as xp
     from sim.cell import build_cell
 
     plan = xp.plan_seed(5, n_test=2, regions=("O",), camera=True)

@@ -13,7 +13,7 @@ from sim.cell import CellConfig, build_cell
 
 @pytest.fixture(scope="module")
 def cell_and_poses():
-    from scenarios.monte_carlo.crossover_plan import cube_program
+    from scenarios.monte_carlo.crossover._plan import cube_program
 
     cell = build_cell(CellConfig(tracker_noise="off", camera_noise="off"), 3)
     q = np.array(cube_program().q_cube[::4])  # 20 cube poses the rig sees with photo_2

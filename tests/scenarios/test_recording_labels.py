@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scenarios.monte_carlo import crossover_report as xr
+from scenarios.monte_carlo.crossover import _report as xr
 from scenarios.monte_carlo.recording import Panel, write_recording
 from tests.scenarios.rrd import column_rows
 

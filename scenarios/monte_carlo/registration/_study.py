@@ -2,11 +2,11 @@
 
 The study's entry point (:data:`SPEC`, :func:`options`); the work is split by job:
 
-* :mod:`scenarios.monte_carlo.registration_trial`: one trial (a seeded cell with moved
+* :mod:`scenarios.monte_carlo.registration._trial`: one trial (a seeded cell with moved
   stations, the paper's cube measured by both sensors, every method of
   :data:`calib.registration.METHODS` registered, the true errors and the TRE over the working
   volume); :func:`trial`, :func:`working_volume_grid`, :data:`SENSORS`;
-* :mod:`scenarios.monte_carlo.registration_report`: the checks over the trials (``ml``'s
+* :mod:`scenarios.monte_carlo.registration._report`: the checks over the trials (``ml``'s
   predicted covariance against the empirical spread, the best methods), the printed report and
   the recording's panels; :func:`analyse`, :func:`report`, :func:`panels`.
 
@@ -22,8 +22,8 @@ import numpy as np
 
 from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo.options import merge_options
-from scenarios.monte_carlo.registration_report import analyse, panels, report
-from scenarios.monte_carlo.registration_trial import trial
+from scenarios.monte_carlo.registration._report import analyse, panels, report
+from scenarios.monte_carlo.registration._trial import trial
 
 __all__ = [
     "SPEC",
@@ -45,7 +45,7 @@ _DEFAULTS: dict[str, Any] = {
 def options(**overrides: Any) -> dict[str, Any]:
     """Validated options of the study with defaults.
 
-    What the station and rig ranges move: :mod:`scenarios.monte_carlo.registration_trial`.
+    What the station and rig ranges move: :mod:`scenarios.monte_carlo.registration._trial`.
 
     Keys: ``noise`` (preset of both sensors: off, low, default, high), ``repeats`` (per point,
     default 20), ``station_shift_mm`` (150), ``station_yaw_deg`` (20), ``rig_shift_mm`` (50),

@@ -1,6 +1,6 @@
 """Monte Carlo study ``registration``: the checks, the printed report and the recording panels.
 
-Reads the trials of :mod:`scenarios.monte_carlo.registration_trial` (rows labelled ``sensor``,
+Reads the trials of :mod:`scenarios.monte_carlo.registration._trial` (rows labelled ``sensor``,
 ``method``; ``ml``'s error vectors and covariance per sensor) and their per-group summary.
 
 The checks (:func:`analyse`): ``ml``'s prediction against the empirical spread over the trials
@@ -21,7 +21,7 @@ import numpy as np
 
 from calib.registration import METHODS
 from scenarios.monte_carlo.recording import Panel
-from scenarios.monte_carlo.registration_trial import SENSORS
+from scenarios.monte_carlo.registration._trial import SENSORS
 from scenarios.monte_carlo.stats import nees, nees_summary, spread_ratio
 from scenarios.monte_carlo.summary import format_distribution_table
 

@@ -12,7 +12,7 @@ model and measured again.
 
 With ``sensor="camera_rig"`` the cell is the rig's end to end, in the rig's frame (no
 tracker-to-rig transform is known): the rig measures the seed's photogrammetry target
-(:attr:`~scenarios.monte_carlo.crossover_plan.SeedPlan.camera_target`) on the cube, registered
+(:attr:`~scenarios.monte_carlo.crossover._plan.SeedPlan.camera_target`) on the cube, registered
 against that target's nominal cube points, in [19]'s sweeps, at the calibration poses (the ones
 fewer than two cameras see come back missing: they are dropped and counted,
 ``calibration_points_lost``, with a warning above :data:`LOST_WARN_FRACTION`) and at the
@@ -34,7 +34,7 @@ What does not change between the cells of one process (the cube, its nominal-IK 
 nominal points, the sweeps' reference pose; all planned on the nominal model with the sensors
 at their default stations) is computed once per process (:func:`cube_program`); the pose plans
 of one seed (:func:`plan_seed`) are shared by every combination of factors of that seed
-(:mod:`scenarios.monte_carlo.crossover_plan`).
+(:mod:`scenarios.monte_carlo.crossover._plan`).
 
 Measuring order in a cell (the sensor's noise stream and, with the robot's error floor on,
 the session time follow it): cube, the sweeps of every span in the order given, calibration
@@ -55,7 +55,7 @@ from numpy.typing import NDArray
 from calib import transforms as tf
 from calib.registration import register
 from scenarios.errors import ScenarioInputError, TooFewPointsError
-from scenarios.monte_carlo.crossover_plan import (
+from scenarios.monte_carlo.crossover._plan import (
     SENSORS,
     CubeProgram,
     SeedPlan,

@@ -1,6 +1,6 @@
 """The crossover study's printed table and the panels of its Rerun recording.
 
-:mod:`scenarios.monte_carlo.crossover_study` computes the combinations; this module shows them:
+:mod:`scenarios.monte_carlo.crossover._study` computes the combinations; this module shows them:
 :func:`report` a table per sensor (delta_2/delta_1 median and its 95 % interval, the share of
 cells the characteristic line wins, the other ways' ratios), :func:`panels` the delta ratio
 over the cells, one box per robot error scale, per sensor, floor and span.
@@ -16,7 +16,7 @@ import numpy as np
 from scenarios.monte_carlo.recording import Panel
 from scenarios.monte_carlo.summary import collect
 
-__all__ = ["PAPER_RATIO", "REFERENCES", "REGION_NAMES", "panels", "report"]
+__all__ = ["PAPER_RATIO", "REFERENCES", "REGION_NAMES", "WARNING_MEANINGS", "panels", "report"]
 
 #: The paper's single figure: delta_2 / delta_1 = 0.200 mm / 0.436 mm (45.8 % improvement).
 PAPER_RATIO: float = 0.200 / 0.436

@@ -15,13 +15,13 @@ answer depends on the robot, so the study crosses, fully:
   is the rig's end to end, in its own frame (cube, sweeps, calibration poses and evaluation
   measured by the rig on one photogrammetry target per seed; the poses it cannot see are
   dropped and counted, ``calibration_points_lost``; :mod:`scenarios.monte_carlo.
-  crossover_cell`). Its identifier is ``camera_identifier`` (``default``): the paper's
+  crossover._cell`). Its identifier is ``camera_identifier`` (``default``): the paper's
   unregularised 27-parameter Gauss-Newton diverged (d2 or a2 metres away from nominal,
   refused as implausible) in 5 of 7 rig cells tried, on the rig's millimetre-level non-rigid
   errors;
 
 and, per combination, every way of finding the base of
-:data:`scenarios.monte_carlo.crossover_cell.WAYS`. One trial is one seed: its pose plans, and
+:data:`scenarios.monte_carlo.crossover._cell.WAYS`. One trial is one seed: its pose plans, and
 for every (scale, floor) one seeded virtual cell (the same robot error draw, scaled) that
 measures the sweeps of every span, so the spans and scales of one seed are paired.
 
@@ -47,9 +47,9 @@ import numpy as np
 
 from scenarios.errors import ScenarioInputError
 from scenarios.monte_carlo import runner
-from scenarios.monte_carlo.crossover_cell import WAYS, run_cell
-from scenarios.monte_carlo.crossover_plan import FLOORS, SENSORS, plan_seed
-from scenarios.monte_carlo.crossover_report import PAPER_RATIO, REGION_NAMES, panels, report
+from scenarios.monte_carlo.crossover._cell import WAYS, run_cell
+from scenarios.monte_carlo.crossover._plan import FLOORS, SENSORS, plan_seed
+from scenarios.monte_carlo.crossover._report import PAPER_RATIO, REGION_NAMES, panels, report
 from scenarios.monte_carlo.options import merge_options
 from scenarios.monte_carlo.stats import bootstrap_median_ci
 from scenarios.monte_carlo.summary import collect
@@ -61,6 +61,8 @@ __all__ = [
     "combinations",
     "options",
     "trial",
+    "warning_kind",
+    "warning_kinds",
 ]
 
 #: The factors, in label order.
