@@ -395,6 +395,10 @@ def panels(records: Sequence[Mapping[str, Any]]) -> list[Panel]:
                     f"(paper: {PAPER_RATIO:.3f})",
                     unit="",
                     series=series,
+                    references=(
+                        (1.0, "1: as method [19]"),
+                        (PAPER_RATIO, f"{PAPER_RATIO:.3f}: paper"),
+                    ),
                 )
             )
     return out

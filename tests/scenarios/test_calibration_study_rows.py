@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import pytest
+
 from scenarios.monte_carlo import calibration_study as cs
 from scenarios.monte_carlo.runner import trial_seed_sequence
 from scenarios.regional import results as results_mod
@@ -63,3 +65,19 @@ def test_trial_rows_match_the_scenario_results_without_reading_them(monkeypatch)
                 assert _close(metrics[f"{r}_{suffix}"], s[suffix]), (m, ident, r, suffix)
     for key, value in out["headline"].items():
         assert _close(value, res["headline"][key]), key
+
+
+def test_the_delta_ratio_panels_draw_the_lines_at_1_and_the_papers_ratio():
+    import json
+    from pathlib import Path
+
+    golden = Path(__file__).resolve().parents[1] / "golden"
+    records = [
+        {"k": k, "result": json.loads((golden / f"mc_calibration_{k}.json").read_text())}
+        for k in range(5)
+    ]
+    ratio_panels = [p for p in cs.panels(records) if p.name.startswith("delta_ratio_")]
+    assert {p.name for p in ratio_panels} == {"delta_ratio_paper", "delta_ratio_default"}
+    for p in ratio_panels:
+        assert [v for v, _ in p.references] == [1.0, pytest.approx(0.200 / 0.436)]
+        assert "paper" in p.references[1][1]
