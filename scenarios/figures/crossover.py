@@ -32,6 +32,8 @@ __all__ = ["PAPER_RATIO", "delta_ratio_figure", "delta_ratio_lines", "main"]
 PAPER_RATIO: float = 0.200 / 0.436
 
 _DEFAULT_RESULTS = Path("out") / "monte_carlo" / "crossover" / "results.json"
+#: Where ``--quick`` writes (its own default folder): read when the full study has not run.
+_QUICK_RESULTS = Path("out") / "monte_carlo" / "crossover_quick" / "results.json"
 
 
 def delta_ratio_lines(
@@ -156,12 +158,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="delta_2/delta_1 against the robot's error scale, from the crossover "
         "Monte Carlo study's results.json",
     )
-    p.add_argument("--results", type=Path, default=_DEFAULT_RESULTS, help="results.json")
+    p.add_argument(
+        "--results",
+        type=Path,
+        default=None,
+        help=f"results.json (default: {_DEFAULT_RESULTS}, or the --quick study's "
+        f"{_QUICK_RESULTS} when only that one has run)",
+    )
     p.add_argument("--out", type=Path, default=None, help="PNG (default: beside the results)")
     args = p.parse_args(argv)
+    source = args.results
+    if source is None:
+        source = (
+            _QUICK_RESULTS
+            if not _DEFAULT_RESULTS.exists() and _QUICK_RESULTS.exists()
+            else _DEFAULT_RESULTS
+        )
+        if source == _QUICK_RESULTS:
+            print(
+                f"note: no full crossover study in {_DEFAULT_RESULTS.parent}; "
+                "drawing the --quick one"
+            )
     try:
-        results = json.loads(args.results.read_text())
-        out = args.out or args.results.with_name("crossover_delta_ratio.png")
+        results = json.loads(source.read_text())
+        out = args.out or source.with_name("crossover_delta_ratio.png")
         path = delta_ratio_figure(results, out)
     except (OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -181,3 +181,20 @@ def test_quick_study_end_to_end_writes_the_schema(tmp_path):
         return
     png = delta_ratio_figure(res, tmp_path / "figure.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_figure_reads_the_quick_study_when_only_that_one_ran(tmp_path, monkeypatch, capsys):
+    import json
+
+    from scenarios.figures.crossover import main as figure_main
+
+    monkeypatch.chdir(tmp_path)
+    assert figure_main([]) == 2  # nothing has run: the full study's file is named
+    assert "out/monte_carlo/crossover/results.json" in capsys.readouterr().err
+    quick = tmp_path / "out" / "monte_carlo" / "crossover_quick"
+    quick.mkdir(parents=True)
+    (quick / "results.json").write_text(json.dumps({"combinations": []}))
+    assert figure_main([]) == 2  # read, and refused for having no finished combination
+    out = capsys.readouterr()
+    assert "drawing the --quick one" in out.out
+    assert "no combination with a delta ratio median" in out.err
