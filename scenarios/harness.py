@@ -34,6 +34,7 @@ __all__ = [
     "prepare_for",
     "prepare_output",
     "remove_stale_staging",
+    "report_interruption",
     "scenario_main",
     "sigterm_as_interrupt",
 ]
@@ -303,8 +304,7 @@ def scenario_main(
         if out is not None:  # the signal may come before the run's discard_on_failure block
             _remove_own_staging(Path(out))
         kept = f"the previous results in {out} are kept" if out else "nothing was written"
-        print(f"aborted: {_interruption(exc)}; {kept}", file=sys.stderr)
-        return 143 if isinstance(exc, Terminated) else 130
+        return report_interruption(exc, kept)
     except OSError as exc:  # a full disk, a folder removed under the run: one clear line
         where = f" {exc.filename}" if exc.filename else ""
         print(f"error: could not write{where}: {exc.strerror or exc}", file=sys.stderr)
@@ -325,6 +325,17 @@ class Terminated(KeyboardInterrupt):
 
 def _interruption(exc: KeyboardInterrupt) -> str:
     return "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)"
+
+
+def report_interruption(exc: KeyboardInterrupt, kept: str) -> int:
+    """Print the one ``aborted:`` line of a Ctrl-C or ``SIGTERM``; return 130 or 143.
+
+    Args:
+        exc: the interrupt (:class:`Terminated` for ``SIGTERM``).
+        kept: what is left as it was, in words (``"nothing was written"``, ...).
+    """
+    print(f"aborted: {_interruption(exc)}; {kept}", file=sys.stderr)
+    return 143 if isinstance(exc, Terminated) else 130
 
 
 @contextlib.contextmanager

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from scenarios import harness
 from scenarios import io as sio
 from scenarios.benchmarks.suite import SECTIONS, run
 from scenarios.benchmarks.table import format_table
@@ -96,13 +97,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     _check_writable(args.out)
-    results = run(
-        args.quick,
-        sections=args.sections,
-        seed=args.seed,
-        progress=lambda s: print(f"benchmark: {s} ...", file=sys.stderr, flush=True),
-    )
-    jpath, mpath = write_outputs(results, args.out)
+    try:
+        with harness.sigterm_as_interrupt():
+            results = run(
+                args.quick,
+                sections=args.sections,
+                seed=args.seed,
+                progress=lambda s: print(f"benchmark: {s} ...", file=sys.stderr, flush=True),
+            )
+            jpath, mpath = write_outputs(results, args.out)
+    except KeyboardInterrupt as exc:
+        return harness.report_interruption(
+            exc, f"nothing was written; the previous files in {args.out} are kept"
+        )
     print(format_table(results))
     print(f"\nwrote {jpath} and {mpath}")
     return 1 if results["errors"] else 0

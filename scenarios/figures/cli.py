@@ -11,6 +11,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from scenarios import harness
 from scenarios.figures.cell_view import save_cell_view
 from scenarios.figures.readme import QUICK_WARNING, readme_section
 from scenarios.figures.regional import load_calibration_csv, plot_regional_accuracy
@@ -25,12 +26,19 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     out = sio.ensure_writable_dir(args.out)
     made = []
-    if args.only in (None, "cell"):
-        made.append(save_cell_view(out / "cell_camera_view.png", args.camera))
-    if args.only in (None, "regional"):
-        made.append(_make_regional(args, out))
-    if args.only in (None, "readme"):
-        made.append(_make_readme(args, out))
+    try:
+        with harness.sigterm_as_interrupt():
+            if args.only in (None, "cell"):
+                made.append(save_cell_view(out / "cell_camera_view.png", args.camera))
+            if args.only in (None, "regional"):
+                made.append(_make_regional(args, out))
+            if args.only in (None, "readme"):
+                made.append(_make_readme(args, out))
+    except KeyboardInterrupt as exc:
+        done = ", ".join(str(p) for p in made) or "none"
+        return harness.report_interruption(
+            exc, f"figures finished before it (each written whole): {done}"
+        )
     for path in made:
         print(f"wrote {path}")
     return 0

@@ -67,3 +67,25 @@ def test_report_lines_keep_their_breaks_in_the_terminal_and_in_markdown():
     assert body[2].startswith("    x")  # the continuation indented under its line
     assert body[-1] == "  axis 2: short"
     assert "(1, 2):  \n  axis 1:" in rep.markdown()
+
+
+def test_an_interrupt_is_one_line_with_its_exit_status(capsys):
+    from scenarios.harness import Terminated, report_interruption
+
+    assert report_interruption(KeyboardInterrupt(), "nothing was written") == 130
+    assert capsys.readouterr().err == "aborted: interrupted (Ctrl-C); nothing was written\n"
+    assert report_interruption(Terminated(), "kept") == 143
+    assert capsys.readouterr().err == "aborted: terminated (SIGTERM); kept\n"
+
+
+def test_ctrl_c_in_the_benchmark_is_one_line(tmp_path, monkeypatch, capsys):
+    import scenarios.benchmarks.__main__ as bench
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bench, "run", interrupted)
+    assert bench.main(["--quick", "--out", str(tmp_path / "b")]) == 130
+    err = capsys.readouterr().err
+    assert err.startswith("aborted: interrupted (Ctrl-C); nothing was written")
+    assert "Traceback" not in err and err.count("\n") == 1
