@@ -17,6 +17,7 @@ import shutil
 import signal
 import sys
 import tempfile
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -149,7 +150,10 @@ def remove_stale_staging(folder: Path, scenario: str) -> list[Path]:
 
     A run ended by ``SIGKILL`` (or a power cut) cannot remove its staging folder; its name
     holds the process id (``.<scenario>.partial-<pid>-<random>``), so the next run removes it
-    once no process has that id. Folders of running processes are left alone.
+    once no process has that id. Folders of running processes are left alone. A folder named
+    before the process id was part of the name (``.<scenario>.partial-<random>``) is removed
+    once it is older than :data:`LEGACY_STAGING_AGE_S`: no run of today's code makes one, and no
+    run of the old code takes that long.
 
     Returns:
         The folders removed.
@@ -157,12 +161,29 @@ def remove_stale_staging(folder: Path, scenario: str) -> list[Path]:
     prefix = _staging_prefix(scenario)
     removed = []
     for path in folder.glob(f"{glob.escape(prefix)}*"):
-        pid_text = path.name[len(prefix) :].partition("-")[0]
-        if not path.is_dir() or not pid_text.isdigit() or _process_alive(int(pid_text)):
+        if not path.is_dir():
+            continue
+        pid_text, sep, _ = path.name[len(prefix) :].partition("-")
+        if sep and pid_text.isdigit():
+            if _process_alive(int(pid_text)):
+                continue
+        elif not _older_than(path, LEGACY_STAGING_AGE_S):
             continue
         shutil.rmtree(path, ignore_errors=True)
         removed.append(path)
     return removed
+
+
+#: Age after which a staging folder without a process id in its name (made before the id was
+#: part of it) is taken to be abandoned, s: a day, far beyond any scenario's run.
+LEGACY_STAGING_AGE_S = 24 * 3600.0
+
+
+def _older_than(path: Path, seconds: float) -> bool:
+    try:
+        return time.time() - path.stat().st_mtime > seconds
+    except OSError:
+        return False
 
 
 def _remove_own_staging(folder: Path) -> None:

@@ -89,3 +89,19 @@ def test_ctrl_c_in_the_benchmark_is_one_line(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert err.startswith("aborted: interrupted (Ctrl-C); nothing was written")
     assert "Traceback" not in err and err.count("\n") == 1
+
+
+def test_staging_folders_named_before_the_pid_are_removed_once_a_day_old(tmp_path):
+    import os
+
+    from scenarios.harness import LEGACY_STAGING_AGE_S, remove_stale_staging
+
+    old = tmp_path / ".cube_registration.partial-k2j4_a9x"
+    fresh = tmp_path / ".cube_registration.partial-q8w1_zz0"
+    mine = tmp_path / f".cube_registration.partial-{os.getpid()}-abc"
+    for path in (old, fresh, mine):
+        path.mkdir()
+    day_ago = os.path.getmtime(old) - LEGACY_STAGING_AGE_S - 60
+    os.utime(old, (day_ago, day_ago))
+    assert remove_stale_staging(tmp_path, "cube_registration") == [old]
+    assert fresh.is_dir() and mine.is_dir()  # too young to judge; a live process's
