@@ -111,3 +111,41 @@ def test_a_published_session_prints_what_the_code_prints(
     assert _words(printed) == _words(expected), (
         f"{doc}: `{command}` now prints\n{printed}\ninstead of\n{expected}"
     )
+
+
+def _shown(value_mm: float, text: str) -> str:
+    """``value_mm`` rounded to as many decimals as the published ``text`` has."""
+    return f"{value_mm:.{len(text.partition('.')[2])}f}"
+
+
+def test_the_findings_seed_0_station_transfer_figures_are_what_the_cube_scenario_computes(
+    tmp_path: Path,
+) -> None:
+    from scenarios.cube_registration import CubeConfig, run
+
+    row = next(
+        line
+        for line in (REPO / "docs" / "findings.md").read_text().splitlines()
+        if line.startswith("| Table 4: station transfer")
+    )
+    cell = re.search(
+        r"(\d\.\d+) to (\d\.\d+), characteristic line (\d\.\d+) \(seed 0.*?; "
+        r"(\d\.\d+) to (\d\.\d+) on the paper's five points",
+        row,
+    )
+    assert cell, row
+    lo, hi, cl, paper_lo, paper_hi = cell.groups()
+    results = run(
+        CubeConfig(seed=0, out_dir=tmp_path / "cube", recording=False, quiet=True)
+    ).results
+    simulated = {
+        m: v["rms_mm"] for m, v in results["station_transfer"]["simulated"]["methods"].items()
+    }
+    paper = {
+        m: v["rms_mm"] for m, v in results["station_transfer"]["paper_data"]["methods"].items()
+    }
+    assert _shown(min(simulated.values()), lo) == lo
+    assert _shown(max(simulated.values()), hi) == hi
+    assert _shown(simulated["characteristic_line"], cl) == cl
+    assert _shown(min(paper.values()), paper_lo) == paper_lo
+    assert _shown(max(paper.values()), paper_hi) == paper_hi
