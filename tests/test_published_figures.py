@@ -4,8 +4,10 @@ The real-data guide (``docs/real_data.md``) and the README show commands with th
 the generated example dataset, ``python -m calib identify`` and ``register`` on it, and the
 refusals of bad input. Each ``$ command`` block is run here, in a scratch folder laid out like
 the repository root (``docs`` linked in, outputs under ``out/``), and its output must equal the
-published one word for word (line wrapping aside). A change that moves a published figure, or a
-message, fails here until the docs are updated with it.
+published one word for word (line wrapping aside). The findings' seed-0 figures of the cube
+scenario are checked against a run at the digits shown. A change that moves a published figure,
+or a message, fails here until the docs are updated with it. (The figures of the 200- and
+1000-cell studies are not rerun here: a study takes minutes to hours.)
 """
 
 from __future__ import annotations
