@@ -11,7 +11,7 @@ from typing import Any
 
 from scenarios import io as sio
 from scenarios.cli import positive_int, seed_int
-from scenarios.harness import Terminated, sigterm_as_interrupt
+from scenarios.harness import report_interruption, sigterm_as_interrupt
 from scenarios.monte_carlo.backends import BACKENDS, usable_cores
 from scenarios.monte_carlo.runner import MAX_TRIALS, TRIAL_DIR, execution
 from scenarios.monte_carlo.study import STUDIES, get_study, run_study
@@ -256,21 +256,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:  # a second Ctrl-C, or SIGTERM
-        print(
-            f"aborted: the running trials were ended; the finished ones are kept in "
-            f"{out / TRIAL_DIR}; run the same command again to continue",
-            file=sys.stderr,
+        return report_interruption(
+            exc,
+            f"the running trials were ended; the finished ones are kept in {out / TRIAL_DIR}; "
+            "run the same command again to continue",
         )
-        return 143 if isinstance(exc, Terminated) else 130
     try:
         return _print_outcome(run, spec.name, trials)
-    except KeyboardInterrupt:  # a second Ctrl-C while the tables print: the files are written
-        print(
-            f"aborted: the study's files are written in {out}; run the same command again to "
-            "continue",
-            file=sys.stderr,
+    except KeyboardInterrupt as exc:  # a second Ctrl-C while the tables print
+        return report_interruption(
+            exc, f"the study's files are written in {out}; run the same command again to continue"
         )
-        return 130
 
 
 def _print_outcome(run: Any, name: str, trials: int) -> int:
